@@ -1,0 +1,24 @@
+"""Built-in blocks. Importing this package registers them (see :mod:`delaycomp.registry`)."""
+
+from . import delay, lti, noise, nonlinear, sources  # noqa: F401  (registration side effects)
+from .base import (
+    Block,
+    BuildContext,
+    Compensator,
+    DelayBlock,
+    LTIBlock,
+    Nonlinearity,
+    Params,
+    Source,
+)
+
+__all__ = [
+    "Block",
+    "BuildContext",
+    "Compensator",
+    "DelayBlock",
+    "LTIBlock",
+    "Nonlinearity",
+    "Params",
+    "Source",
+]

@@ -1,0 +1,168 @@
+"""Block base classes: one family per loop slot.
+
+A block is a small class with a pydantic ``Params`` model (frozen, unknown keys forbidden) and one
+registration (``@register("step", kind="reference")``). A scenario names a block by ``type`` and
+gives its parameters beside it::
+
+    reference: {type: step, amplitude: 1.0, t0: 0.0}
+
+Each family turns its block into what the next stage needs, and nothing more:
+
+* :class:`Source` (reference, disturbance, noise): ``sample(t, rng) -> ndarray`` — open-loop.
+* :class:`LTIBlock` (plant, controller, filters): ``system(ctx) -> control.StateSpace``.
+* :class:`DelayBlock`: ``schedule(t) -> tau[k]`` in seconds.
+* :class:`Nonlinearity`: a :class:`~delaycomp.sim.diagram.StaticElement`.
+* :class:`Compensator` (DOB, Smith predictors, CDOB): ``build(loop)`` adds elements to the loop
+  builder and rewires its slot.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict
+
+__all__ = [
+    "Block",
+    "BuildContext",
+    "Compensator",
+    "DelayBlock",
+    "LTIBlock",
+    "Nonlinearity",
+    "Params",
+    "Source",
+]
+
+
+class Params(BaseModel):
+    """Base of every block's parameter model: frozen, strict about unknown keys.
+
+    Give each field a ``description`` and, where it has one, a unit via
+    ``json_schema_extra={"unit": "s"}``; ``docs/scenarios.md`` and ``delaycomp blocks`` are
+    generated from them.
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+
+
+class Block:
+    """A registered block: ``registry_name``/``registry_kind`` are set by :func:`register`."""
+
+    registry_name: ClassVar[str]
+    registry_kind: ClassVar[str]
+    Params: ClassVar[type[Params]] = Params
+    #: One line for ``delaycomp blocks``.
+    summary: ClassVar[str] = ""
+
+    def __init__(self, params: Params):
+        if not isinstance(params, self.Params):
+            raise TypeError(f"{type(self).__name__} needs {self.Params.__name__}, "
+                            f"got {type(params).__name__}")
+        self.params = params
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]) -> Block:
+        """Validate ``values`` (without ``type``) and build the block; pydantic errors propagate."""
+        return cls(cls.Params.model_validate(values))
+
+    def spec(self) -> dict[str, Any]:
+        """The block as a scenario mapping (``type`` first), for the resolved scenario."""
+        return {"type": self.registry_name, **self.params.model_dump(mode="json")}
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{k}={v!r}" for k, v in self.params.model_dump().items())
+        return f"{self.registry_name}({args})"
+
+    def __eq__(self, other: object) -> bool:
+        return type(self) is type(other) and self.params == other.params  # type: ignore[attr-defined]
+
+    def __hash__(self) -> int:
+        return hash((type(self), self.params))
+
+
+class BuildContext:
+    """What a block may know when it is turned into loop elements.
+
+    Attributes
+    ----------
+    dt : float
+        Loop step, seconds.
+    plant : control.StateSpace or None
+        The case's plant model (continuous), once built: a controller design needs it.
+    cache_dir : str or None
+        Where design steps cache their results.
+    warn : callable
+        ``warn(message)`` records a build warning shown by ``run`` and stored in the trace.
+    """
+
+    def __init__(self, dt: float, *, plant=None, cache_dir: str | None = None, warn=None):
+        self.dt = dt
+        self.plant = plant
+        self.cache_dir = cache_dir
+        self.warnings: list[str] = []
+        self._warn = warn
+
+    def warn(self, message: str) -> None:
+        self.warnings.append(message)
+        if self._warn is not None:
+            self._warn(message)
+
+
+class Source(Block):
+    """An open-loop signal: reference, disturbance or noise. Sampled before the kernel runs."""
+
+    #: Unit of the signal ("plant input units", "plant output units", ...), for docs and traces.
+    unit: ClassVar[str] = ""
+
+    def sample(self, t: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """Values at the loop's time grid ``t`` (seconds)."""
+        raise NotImplementedError
+
+
+class LTIBlock(Block):
+    """A linear time-invariant system: plant, controller or filter (SISO unless stated)."""
+
+    #: Default discretisation method (see ``delaycomp.sim.diagram.DISCRETISATION_METHODS``).
+    default_method: ClassVar[str] = "zoh"
+
+    def system(self, ctx: BuildContext):
+        """Return the continuous-time ``control.StateSpace`` of this block."""
+        raise NotImplementedError
+
+    @property
+    def method(self) -> str:
+        return getattr(self.params, "discretization", None) or self.default_method
+
+
+class DelayBlock(Block):
+    """A transport delay with a schedule tau(t) in seconds (constant or time-varying)."""
+
+    def schedule(self, t: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def max_tau(self, t_end: float) -> float:
+        return float(np.max(self.schedule(np.linspace(0.0, t_end, 10001))))
+
+    def is_zero(self) -> bool:
+        return False
+
+
+class Nonlinearity(Block):
+    """A memoryless nonlinearity placed on the control signal u."""
+
+    def element(self, name: str, input_, output: str):
+        raise NotImplementedError
+
+
+class Compensator(Block):
+    """A compensator that plugs into a named slot of the loop (later issues: DOB, SP, CDOB).
+
+    ``slot`` is one of :data:`delaycomp.loop.SLOTS`; ``build(loop)`` adds its elements to the
+    :class:`~delaycomp.loop.LoopBuilder` and rewires the slot's signals.
+    """
+
+    slot: ClassVar[str] = ""
+
+    def build(self, loop) -> None:
+        raise NotImplementedError

@@ -1,0 +1,265 @@
+"""Linear time-invariant blocks for the plant and controller slots (and filters).
+
+Polynomials are coefficient lists in descending powers of s: ``[1, 2, 3]`` is s² + 2s + 3. A block
+is continuous; it is discretised at build time with its ``discretization`` method (plant default:
+exact ZOH; the H∞ controller: Tustin).
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import control
+import numpy as np
+from pydantic import Field, field_validator, model_validator
+
+from ..registry import register
+from ..sim.diagram import DISCRETISATION_METHODS
+from .base import LTIBlock, Params
+
+__all__ = [
+    "TOWER_TRAINER_60_DEN",
+    "TOWER_TRAINER_60_NUM",
+    "HinfMixsyn",
+    "StateSpaceBlock",
+    "TowerTrainer60",
+    "TransferFunction",
+    "ZerosPolesGain",
+    "check_polynomial",
+]
+
+#: eq. 5-1: Tower Trainer 60 elevator angle → altitude (units not stated in the thesis).
+TOWER_TRAINER_60_NUM = (-34.16, -144.4, 7047.0, 557.2)
+TOWER_TRAINER_60_DEN = (1.0, 13.18, 95.93, 14.61, 31.94, 0.0)
+
+_METHOD = Field(None, description="discretisation method: " + ", ".join(DISCRETISATION_METHODS)
+                + " (default: the block's own)")
+
+
+def check_polynomial(v: Any, what: str) -> tuple[float, ...]:
+    """Validate a coefficient list: numbers, finite, not all zero; strip leading zeros."""
+    if isinstance(v, int | float) and not isinstance(v, bool):
+        v = [v]
+    if not isinstance(v, list | tuple):
+        raise ValueError(f"{what} must be a list of coefficients in descending powers of s "
+                         f"(e.g. [1, 2] for s + 2), found {v!r}")
+    if len(v) == 0:
+        raise ValueError(f"{what} is empty; expected at least one coefficient")
+    out = []
+    for i, c in enumerate(v):
+        if isinstance(c, bool) or not isinstance(c, int | float):
+            raise ValueError(f"{what}[{i}] must be a number, found {c!r}")
+        if not np.isfinite(c):
+            raise ValueError(f"{what}[{i}] must be finite, found {c!r}")
+        out.append(float(c))
+    arr = np.trim_zeros(np.asarray(out), "f")
+    if arr.size == 0:
+        raise ValueError(f"{what} is all zeros, found {list(v)!r}")
+    return tuple(arr.tolist())
+
+
+def _check_method(v):
+    if v is not None and v not in DISCRETISATION_METHODS:
+        raise ValueError(f"unknown discretisation {v!r}; expected one of "
+                         + ", ".join(DISCRETISATION_METHODS))
+    return v
+
+
+class _TFParams(Params):
+    num: tuple[float, ...] = Field(..., description="numerator, descending powers of s")
+    den: tuple[float, ...] = Field(..., description="denominator, descending powers of s")
+    discretization: str | None = _METHOD
+
+    @field_validator("num", "den", mode="before")
+    @classmethod
+    def _poly(cls, v, info):
+        return check_polynomial(v, info.field_name)
+
+    _method = field_validator("discretization")(_check_method)
+
+    @model_validator(mode="after")
+    def _proper(self):
+        if len(self.num) > len(self.den):
+            raise ValueError(f"improper transfer function: numerator degree {len(self.num) - 1} "
+                             f"> denominator degree {len(self.den) - 1}; a simulated block must "
+                             "be proper")
+        return self
+
+
+@register("tf", kind="lti")
+class TransferFunction(LTIBlock):
+    summary = "transfer function num(s)/den(s)"
+    Params = _TFParams
+
+    def system(self, ctx):
+        return control.ss(control.tf(list(self.params.num), list(self.params.den)))
+
+
+@register("zpk", kind="lti")
+class ZerosPolesGain(LTIBlock):
+    summary = "zeros, poles (numbers or [re, im] pairs, conjugates added) and gain"
+
+    class Params(Params):
+        zeros: tuple[Any, ...] = Field((), description="zeros, rad/s; complex as [re, im]")
+        poles: tuple[Any, ...] = Field(..., description="poles, rad/s; complex as [re, im]")
+        gain: float = Field(..., description="gain k in k·Π(s − z)/Π(s − p)", allow_inf_nan=False)
+        discretization: str | None = _METHOD
+
+        @field_validator("zeros", "poles", mode="before")
+        @classmethod
+        def _roots(cls, v, info):
+            if not isinstance(v, list | tuple):
+                raise ValueError(f"{info.field_name} must be a list, found {v!r}")
+            out = []
+            for i, r in enumerate(v):
+                if isinstance(r, list | tuple) and len(r) == 2 and all(
+                        isinstance(c, int | float) and not isinstance(c, bool) for c in r):
+                    out.append((float(r[0]), float(r[1])))
+                elif isinstance(r, int | float) and not isinstance(r, bool):
+                    out.append((float(r), 0.0))
+                else:
+                    raise ValueError(f"{info.field_name}[{i}] must be a number or [re, im], "
+                                     f"found {r!r}")
+            return tuple(out)
+
+        _method = field_validator("discretization")(_check_method)
+
+        @model_validator(mode="after")
+        def _proper(self):
+            if len(self._expand(self.zeros)) > len(self._expand(self.poles)):
+                raise ValueError("improper: more zeros than poles")
+            return self
+
+        @staticmethod
+        def _expand(roots):
+            out = []
+            for re, im in roots:
+                out.append(complex(re, im))
+                if im != 0.0:
+                    out.append(complex(re, -im))  # conjugate, so the polynomial is real
+            return out
+
+    def system(self, ctx):
+        p = self.params
+        num = np.real(np.poly(p._expand(p.zeros))) * p.gain if p.zeros else np.array([p.gain])
+        den = np.real(np.poly(p._expand(p.poles)))
+        return control.ss(control.tf(num, den))
+
+
+@register("ss", kind="lti")
+class StateSpaceBlock(LTIBlock):
+    summary = "state space A, B, C, D (SISO); loads a controller exported by `design hinf`"
+
+    class Params(Params):
+        A: tuple[tuple[float, ...], ...] = Field(..., description="n×n state matrix")
+        B: tuple[tuple[float, ...], ...] = Field(..., description="n×1 input matrix")
+        C: tuple[tuple[float, ...], ...] = Field(..., description="1×n output matrix")
+        D: tuple[tuple[float, ...], ...] = Field(((0.0,),), description="1×1 feedthrough")
+        discretization: str | None = _METHOD
+
+        _method = field_validator("discretization")(_check_method)
+
+        @model_validator(mode="after")
+        def _shapes(self):
+            n = len(self.A)
+            if any(len(row) != n for row in self.A):
+                raise ValueError(f"A must be square, found rows of lengths "
+                                 f"{[len(r) for r in self.A]}")
+            if len(self.B) != n or any(len(r) != 1 for r in self.B):
+                raise ValueError(f"B must be {n}×1")
+            if len(self.C) != 1 or len(self.C[0]) != n:
+                raise ValueError(f"C must be 1×{n}")
+            if len(self.D) != 1 or len(self.D[0]) != 1:
+                raise ValueError("D must be 1×1")
+            if not all(np.isfinite(np.concatenate([np.ravel(m) for m in
+                                                   (self.A, self.B, self.C, self.D) if len(m)]))):
+                raise ValueError("matrices must be finite")
+            return self
+
+    def system(self, ctx):
+        p = self.params
+        return control.ss(np.array(p.A, float).reshape(len(p.A), len(p.A)),
+                          np.array(p.B, float).reshape(len(p.A), 1),
+                          np.array(p.C, float).reshape(1, len(p.A)), np.array(p.D, float))
+
+
+@register("tower_trainer_60", kind="lti")
+class TowerTrainer60(LTIBlock):
+    summary = ("Tower Trainer 60 altitude/elevator model, eq. 5-1 (RHP zero ≈ 12.449 rad/s; "
+               "units not stated in the thesis)")
+
+    class Params(Params):
+        discretization: str | None = _METHOD
+        _method = field_validator("discretization")(_check_method)
+
+    num: ClassVar = TOWER_TRAINER_60_NUM
+    den: ClassVar = TOWER_TRAINER_60_DEN
+
+    def system(self, ctx):
+        return control.ss(control.tf(list(self.num), list(self.den)))
+
+
+# eq. 5-5
+_WS_NUM = (1.0, 1.84, 0.846)
+_WS_DEN = (0.001, 1.002, 1.84, 1.84e-06)
+
+
+@register("hinf_mixsyn", kind="lti")
+class HinfMixsyn(LTIBlock):
+    """H∞ mixed-sensitivity controller designed against the case's plant (eq. 5-2…5-5)."""
+
+    summary = ("H∞ mixed-sensitivity controller for the case's plant (eq. 5-5 weights; "
+               "W_T pole at −0.001, see docs); designed at build time and cached")
+    default_method = "tustin"
+
+    class Params(Params):
+        ws_num: tuple[float, ...] = Field(_WS_NUM, description="W_S numerator (eq. 5-5)")
+        ws_den: tuple[float, ...] = Field(_WS_DEN, description="W_S denominator (eq. 5-5)")
+        wt_gain: float = Field(0.2, gt=0, description="W_T = wt_gain·s·s/(s − wt_pole): 1/5")
+        wt_pole: float = Field(-0.001, lt=0, description="W_T's pole; the thesis prints +0.001, "
+                               "which no controller can stabilise", json_schema_extra={
+                                   "unit": "rad/s"})
+        eps_u: float = Field(1e-2, gt=0, description="constant control weight z3 = eps_u·u")
+        shift: float = Field(1e-4, gt=0, description="design model's integrator s → s + shift",
+                             json_schema_extra={"unit": "rad/s"})
+        backoff: float = Field(0.0013, ge=0, description="γ = γ_opt·(1 + backoff)")
+        timeout: float = Field(120.0, gt=0, description="synthesis time limit",
+                               json_schema_extra={"unit": "s"})
+        reduce_above: float | None = Field(
+            None, gt=0, description="residualise controller poles faster than this (matchdc); "
+                                    "margins before and after are reported",
+            json_schema_extra={"unit": "rad/s"})
+        discretization: str | None = _METHOD
+
+        @field_validator("ws_num", "ws_den", mode="before")
+        @classmethod
+        def _poly(cls, v, info):
+            return check_polynomial(v, info.field_name)
+
+        _method = field_validator("discretization")(_check_method)
+
+    def design(self, ctx):
+        from ..design.hinf import design_mixsyn
+
+        if ctx.plant is None:
+            raise ValueError("hinf_mixsyn needs the case's plant")
+        tf = control.tf(ctx.plant)
+        num = np.trim_zeros(np.ravel(tf.num[0][0]), "f")
+        den = np.ravel(tf.den[0][0])
+        p = self.params
+        return design_mixsyn(num, den, p.ws_num, p.ws_den, wt_gain=p.wt_gain, wt_pole=p.wt_pole,
+                             eps_u=p.eps_u, shift=p.shift, backoff=p.backoff, timeout=p.timeout,
+                             cache_dir=ctx.cache_dir)
+
+    def system(self, ctx):
+        design = self.design(ctx)
+        controller = design.controller
+        if self.params.reduce_above is not None:
+            from ..design.reduction import residualize_fast_poles
+
+            red = residualize_fast_poles(controller, self.params.reduce_above)
+            ctx.warn(f"controller reduced from order {controller.nstates} to "
+                     f"{red.reduced.nstates} by residualising {len(red.removed)} poles faster "
+                     f"than {self.params.reduce_above:g} rad/s")
+            controller = red.reduced
+        return controller

@@ -1,0 +1,222 @@
+"""The ``delaycomp`` command line: a thin layer over the Python API.
+
+Every user error (a :class:`~delaycomp.errors.DelaycompError`) prints one message to stderr and
+exits with status 2; a traceback is a bug.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from .errors import DelaycompError
+
+__all__ = ["app", "main"]
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  help="Time-delay and disturbance compensation experiments (NMP-DOB, "
+                       "adaptive Smith predictor) for linear non-minimum-phase loops.")
+design_app = typer.Typer(no_args_is_help=True, help="Design steps: H∞ controller, ...")
+app.add_typer(design_app, name="design")
+
+SetOpt = Annotated[list[str] | None, typer.Option(
+    "--set", help="Override a key: --set time.t_end=50 or --set cases.tau10.delay.tau=5")]
+FastOpt = Annotated[bool, typer.Option("--fast", help="Apply the scenario's `fast:` overrides")]
+ScenarioArg = Annotated[Path, typer.Argument(help="Scenario YAML file", dir_okay=False)]
+
+
+def _fail(err: Exception) -> None:
+    typer.echo(f"error: {err}", err=True)
+    raise typer.Exit(2)
+
+
+def _fmt(v, spec=".3g") -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, float) and math.isnan(v):
+        return "-"
+    if isinstance(v, float) and math.isinf(v):
+        return "inf"
+    return format(v, spec)
+
+
+def case_table(result) -> str:
+    """The per-case table `run` prints: status, peak, overshoot, settling, errors, margins."""
+    ref = None
+    for c in result.cases.values():
+        ref = ref or next((k[7:] for k in c.metrics if k.startswith("rms_vs_")), None)
+    head = ["case", "status", "t_div s", "peak", "OS %", "t_s s", "e_ss", "IAE", "ISE",
+            f"RMS vs {ref}" if ref else "RMS", "GM dB", "PM deg", "wall s"]
+    rows = [head]
+    for c in result.cases.values():
+        m = c.metrics
+        g = c.margins or {}
+        rows.append([c.name, c.status, _fmt(c.diverged_at), _fmt(m.get("peak")),
+                     _fmt(m.get("overshoot")), _fmt(m.get("settling_time")),
+                     _fmt(m.get("steady_state_error")), _fmt(m.get("iae")), _fmt(m.get("ise")),
+                     _fmt(m.get(f"rms_vs_{ref}")) if ref else "-",
+                     _fmt(g.get("gm_db"), ".2f"), _fmt(g.get("pm_deg"), ".2f"),
+                     _fmt(c.timing.get("wall_s"), ".2f")])
+    widths = [max(len(r[i]) for r in rows) for i in range(len(head))]
+    lines = ["  ".join(cell.ljust(w) for cell, w in zip(r, widths, strict=True)) for r in rows]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+@app.command()
+def run(scenario: ScenarioArg, set_: SetOpt = None, fast: FastOpt = False,
+        out: Annotated[Path | None, typer.Option("--out", help="Output folder "
+                                                 "(default results/<scenario>/)")] = None,
+        no_plot: Annotated[bool, typer.Option("--no-plot", help="Skip the figure")] = False):
+    """Simulate every case of SCENARIO, write traces.h5 and render the figure."""
+    from .simulate import run_scenario
+
+    def progress(name, res):
+        extra = f" at t = {res.diverged_at:.3f} s" if res.diverged_at is not None else ""
+        typer.echo(f"  {name}: {res.status}{extra} ({res.timing['wall_s']:.2f} s)", err=True)
+        for w in res.warnings:
+            typer.echo(f"  warning [{name}]: {w}", err=True)
+
+    try:
+        result, trace, figures = run_scenario(scenario, overrides=set_ or (), fast=fast,
+                                              out_dir=out, plot=not no_plot, progress=progress)
+    except DelaycompError as err:
+        _fail(err)
+    typer.echo(case_table(result))
+    typer.echo(f"traces: {trace}")
+    for f in figures:
+        typer.echo(f"figure: {f}")
+
+
+@app.command()
+def validate(files: Annotated[list[Path], typer.Argument(help="Scenario files")],
+             set_: SetOpt = None, fast: FastOpt = False):
+    """Check scenario files without running them."""
+    from .scenario import load_scenario
+
+    bad = 0
+    for f in files:
+        try:
+            sc = load_scenario(f, overrides=set_ or (), fast=fast)
+        except DelaycompError as err:
+            typer.echo(f"error: {err}", err=True)
+            bad += 1
+            continue
+        typer.echo(f"{f}: ok ({len(sc.cases)} cases: {', '.join(sc.cases)})")
+    if bad:
+        raise typer.Exit(2)
+
+
+@app.command()
+def plot(trace: Annotated[Path, typer.Argument(help="traces.h5 written by `run`")],
+         out: Annotated[Path | None, typer.Option("--out", help="Figure folder")] = None):
+    """Render the figure of a trace file, from the file alone."""
+    from .figures import plot_traces
+
+    try:
+        for f in plot_traces(trace, out):
+            typer.echo(f"figure: {f}")
+    except DelaycompError as err:
+        _fail(err)
+
+
+@app.command()
+def inspect(trace: Annotated[Path, typer.Argument(help="traces.h5 written by `run`")]):
+    """Summarise a trace file: cases, status, signals, margins, metrics."""
+    from .traces import inspect_traces
+
+    try:
+        typer.echo(inspect_traces(trace))
+    except DelaycompError as err:
+        _fail(err)
+
+
+@app.command()
+def blocks():
+    """List the registered blocks with their parameters and units."""
+    from .registry import names
+
+    for kind, table in names().items():
+        typer.echo(f"[{kind}]")
+        if not table:
+            typer.echo("  (none yet)")
+        for name, cls in table.items():
+            typer.echo(f"  {name}: {cls.summary}")
+            for fname, field in cls.Params.model_fields.items():
+                unit = (field.json_schema_extra or {}).get("unit", "") \
+                    if isinstance(field.json_schema_extra, dict) else ""
+                default = "required" if field.is_required() else f"default {field.default!r}"
+                typer.echo(f"      {fname}" + (f" [{unit}]" if unit else "")
+                           + f" ({default}): {field.description or ''}")
+
+
+@app.command()
+def report(traces: Annotated[list[Path] | None, typer.Argument(
+               help="Trace files (default: results/*/traces.h5)")] = None,
+           out: Annotated[Path, typer.Option("--out")] = Path("docs/reproduction.md")):
+    """Write docs/reproduction.md: every thesis number beside ours, with the reason for gaps."""
+    from .report import write_report
+
+    files = traces or sorted(Path("results").glob("*/traces.h5"))
+    try:
+        path = write_report(files, out)
+    except DelaycompError as err:
+        _fail(err)
+    typer.echo(f"report: {path}")
+
+
+@design_app.command("hinf")
+def design_hinf(
+        backoff: Annotated[float, typer.Option(help="γ = γ_opt·(1 + backoff)")] = 0.0013,
+        eps_u: Annotated[float, typer.Option(help="control weight z3 = eps_u·u")] = 1e-2,
+        shift: Annotated[float, typer.Option(help="design integrator s → s + shift, rad/s")]
+        = 1e-4,
+        out: Annotated[Path | None, typer.Option(
+            "--out", help="Export folder (writes hinf_controller.yaml and .npz)")] = None):
+    """Design the H∞ mixed-sensitivity controller of eq. 5-5 for the Tower Trainer 60."""
+    import control
+    import numpy as np
+
+    from .analysis.margins import loop_margins
+    from .blocks.lti import TOWER_TRAINER_60_DEN, TOWER_TRAINER_60_NUM
+    from .design.hinf import export_npz, export_yaml, tower_trainer_design
+
+    try:
+        d = tower_trainer_design(backoff=backoff, eps_u=eps_u, shift=shift)
+    except DelaycompError as err:
+        _fail(err)
+    K = d.controller
+    P = control.tf(list(TOWER_TRAINER_60_NUM), list(TOWER_TRAINER_60_DEN))
+    m = loop_margins(control.series(K, control.ss(P)))
+    tf = control.tf(K)
+    np.set_printoptions(precision=6, linewidth=120)
+    typer.echo(f"gamma_opt = {d.gamma_opt:.6f}, gamma = {d.gamma:.6f} (backoff {backoff:g})")
+    typer.echo(f"controller order {K.nstates}; poles {np.sort_complex(K.poles())}")
+    typer.echo(f"num = {np.ravel(tf.num[0][0])}")
+    typer.echo(f"den = {np.ravel(tf.den[0][0])}")
+    typer.echo(f"GM = {m.gm_db:.2f} dB at {m.wpc:.4g} rad/s, PM = {m.pm_deg:.2f} deg at "
+               f"{m.wgc:.4g} rad/s (thesis: 38.5 dB, 76.1 deg)")
+    for w, g in m.phase_crossings:
+        typer.echo(f"  phase crossing {w:.4g} rad/s: GM {g:.2f} dB")
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        export_yaml(d, out / "hinf_controller.yaml")
+        export_npz(d, out / "hinf_controller.npz")
+        typer.echo(f"exported {out / 'hinf_controller.yaml'} and {out / 'hinf_controller.npz'}")
+
+
+def main() -> None:
+    """Console-script entry point."""
+    try:
+        app()
+    except DelaycompError as err:  # a user error that escaped a command: still no traceback
+        print(f"error: {err}", file=sys.stderr)
+        sys.exit(2)
+
+
+if __name__ == "__main__":
+    main()

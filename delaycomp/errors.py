@@ -1,0 +1,85 @@
+"""Exceptions raised by delaycomp.
+
+Every error a user can cause derives from :class:`DelaycompError`; the CLI catches it, prints its
+one-line message to stderr and exits with status 2. Anything else escaping is a bug.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "DelaycompError",
+    "DesignError",
+    "RegistryError",
+    "ScenarioError",
+    "SimulationError",
+    "TopologyError",
+    "TraceError",
+]
+
+
+class DelaycompError(Exception):
+    """Base class of every error a user can cause; the CLI exits 2 on it."""
+
+
+class ScenarioError(DelaycompError, ValueError):
+    """A scenario file (or a ``--set`` override) is invalid.
+
+    Parameters
+    ----------
+    message : str
+        What was found and what was expected.
+    file : str, optional
+        The scenario file.
+    key : str, optional
+        Dotted key path inside the file, e.g. ``cases.tau10.delay.tau``.
+    line : int, optional
+        1-based line in the file, when the parser knows it.
+    """
+
+    def __init__(self, message: str, *, file: str | None = None, key: str | None = None,
+                 line: int | None = None):
+        self.message = message
+        self.file = file
+        self.key = key
+        self.line = line
+        super().__init__(self.format())
+
+    def format(self) -> str:
+        where = self.file or "<scenario>"
+        if self.line is not None:
+            where += f":{self.line}"
+        if self.key:
+            where += f": {self.key}"
+        return f"{where}: {self.message}"
+
+    def located(self, *, file: str | None = None, key_prefix: str | None = None,
+                line: int | None = None) -> ScenarioError:
+        """Return a copy with the file, a key prefix or a line filled in."""
+        key = self.key
+        if key_prefix:
+            key = f"{key_prefix}.{key}" if key else key_prefix
+        return ScenarioError(self.message, file=file or self.file, key=key,
+                             line=self.line if self.line is not None else line)
+
+
+class RegistryError(DelaycompError, KeyError):
+    """An unknown or duplicate block name."""
+
+    def __str__(self) -> str:  # KeyError quotes its argument; we want the plain message
+        return str(self.args[0]) if self.args else ""
+
+
+class TopologyError(DelaycompError, ValueError):
+    """The loop cannot be built: an algebraic loop through a nonlinear block, a missing slot."""
+
+
+class DesignError(DelaycompError, RuntimeError):
+    """A design step (H∞ synthesis, MP approximation, Q-filter) failed or timed out."""
+
+
+class SimulationError(DelaycompError, RuntimeError):
+    """The simulation could not run (not a divergence: divergence is a result)."""
+
+
+class TraceError(DelaycompError, OSError):
+    """A trace file is missing, unreadable or not a delaycomp trace."""

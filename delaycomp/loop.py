@@ -1,0 +1,177 @@
+"""The loop topology, and the builder that turns one validated case into a :class:`Diagram`.
+
+One documented loop (after the thesis's Fig 1.4, with delays)::
+
+    r ─►(+)─e─► controller ─u─► [saturation] ─► input delay τ_i ─u_delayed─►(+)─u_plant─► plant
+         ▲−                                                         d ──────┘+
+         │                                                    y_plant ─► output delay τ_o
+         └──── y_meas ◄─(+)── noise σ                              │
+                          ▲                                        ▼
+                          └─────────── y ◄──(+)── output disturbance
+
+Compensators plug into named **slots** (:data:`SLOTS`) by rewriting the term lists of two summing
+junctions, never the simulator:
+
+* ``plant_input`` — the sum that forms the plant's input, ``u_delayed + d`` by default. A DOB at
+  the plant subtracts its estimate here and reads ``u_delayed`` / ``y_meas``.
+* ``feedback`` — the sum the controller sees, ``r − y_meas`` by default. A Smith predictor
+  replaces ``y_meas`` by its prediction here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import control
+import numpy as np
+
+from .blocks.base import BuildContext
+from .errors import TopologyError
+from .sim.diagram import DelayElement, Diagram, LTIElement, Term, signal_sum
+
+__all__ = ["SLOTS", "STANDARD_RECORD", "BuiltLoop", "LoopBuilder", "build_case"]
+
+#: Slots a compensator can fill, see the module docstring.
+SLOTS = ("plant_input", "feedback")
+
+#: Trace name → (diagram signal, unit) of the standard signals every case records.
+STANDARD_RECORD = {
+    "r": ("r", "plant output units"),
+    "u": ("u", "plant input units"),
+    "d": ("d", "plant input units"),
+    "y": ("y", "plant output units"),
+    "y_meas": ("y_meas", "plant output units"),
+    "noise": ("noise", "plant output units"),
+    "tau": ("tau", "s"),
+}
+
+
+def _gain(name: str, inputs: tuple[tuple[Term, ...], ...], output: str) -> LTIElement:
+    """A stateless summing element: output = Σ of its one input sum (lets a sum be recorded)."""
+    sys = control.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.ones((1, 1)))
+    return LTIElement(name, sys, inputs, (output,))
+
+
+@dataclass(frozen=True)
+class BuiltLoop:
+    """A case turned into elements, plus what the loop analysis needs.
+
+    ``plant`` and ``controller`` are the continuous models; ``loop_delay`` is the delay used for
+    margins (τ_i + τ_o at their maximum over the run: the conservative choice for a varying delay).
+    """
+
+    diagram: Diagram
+    plant: control.StateSpace
+    controller: control.StateSpace
+    loop_delay: float
+    warnings: tuple[str, ...]
+
+
+class LoopBuilder:
+    """Builds the standard loop of one case; compensators call :meth:`add` and edit the slots."""
+
+    def __init__(self, case, *, cache_dir: str | None = None):
+        self.case = case
+        self.dt = case.time.dt
+        self.n_steps = case.time.n_steps
+        self.t = np.arange(self.n_steps) * self.dt
+        self.ctx = BuildContext(self.dt, cache_dir=cache_dir)
+        self.elements: list = []
+        self.exogenous: dict[str, np.ndarray] = {}
+        self.record: dict[str, str] = {}
+        self.units: dict[str, str] = {}
+        #: slot term lists, see SLOTS
+        self.slots: dict[str, list[Term]] = {
+            "plant_input": [Term("u_delayed"), Term("d")],
+            "feedback": [Term("r"), Term("y_meas", -1.0)],
+        }
+        self._used_names: set[str] = set()
+
+    # -- what compensators use ------------------------------------------------------------------
+    def add(self, element) -> None:
+        """Add an element; its name must be unique (``"<compensator>/<part>"`` by convention)."""
+        if element.name in self._used_names:
+            raise TopologyError(f"two elements are named {element.name!r}")
+        self._used_names.add(element.name)
+        self.elements.append(element)
+
+    def record_signal(self, trace_name: str, signal: str, unit: str) -> None:
+        """Store ``signal`` in the trace as ``trace_name`` (e.g. ``dob/d_hat``)."""
+        self.record[trace_name] = signal
+        self.units[trace_name] = unit
+
+    def slot(self, name: str) -> list[Term]:
+        if name not in self.slots:
+            raise TopologyError(f"unknown slot {name!r}; slots are {', '.join(SLOTS)}")
+        return self.slots[name]
+
+    # -- the standard loop ----------------------------------------------------------------------
+    def build(self) -> BuiltLoop:
+        case = self.case
+        t = self.t
+        rng = np.random.default_rng(np.random.SeedSequence(case.seed))
+        self.exogenous["r"] = case.reference.sample(t, rng).astype(float)
+        zeros = np.zeros(self.n_steps)
+        self.exogenous["d"] = (case.disturbance.sample(t, rng).astype(float)
+                               if case.disturbance is not None else zeros.copy())
+        self.exogenous["d_out"] = (case.output_disturbance.sample(t, rng).astype(float)
+                                   if case.output_disturbance is not None else zeros.copy())
+        self.exogenous["noise"] = (case.noise.sample(t, rng).astype(float)
+                                   if case.noise is not None else zeros.copy())
+        tau_i = case.delay.schedule(t).astype(float)
+        tau_o = case.output_delay.schedule(t).astype(float)
+        self.exogenous["tau"] = tau_i
+
+        plant = control.ss(case.plant.system(self.ctx))
+        self.ctx.plant = plant
+        controller = control.ss(case.controller.system(self.ctx))
+        for sys, what in ((plant, "plant"), (controller, "controller")):
+            if sys.ninputs != 1 or sys.noutputs != 1:
+                raise TopologyError(f"the {what} must be SISO, found {sys.noutputs}×{sys.ninputs}")
+
+        for comp in case.compensators:
+            comp.build(self)
+
+        # controller: e → u (the feedback slot decides what e is)
+        self.add(LTIElement("controller", controller, (tuple(self.slots["feedback"]),), ("u",),
+                            method=case.controller.method))
+        u_out = "u"
+        if case.saturation is not None:
+            self.add(case.saturation.element("saturation", signal_sum("u"), "u_sat"))
+            u_out = "u_sat"
+        if case.delay.is_zero():
+            self.add(_gain("input_delay", (signal_sum(u_out),), "u_delayed"))
+        else:
+            self.add(DelayElement("input_delay", signal_sum(u_out), "u_delayed", tau_i))
+        self.add(LTIElement("plant", plant, (tuple(self.slots["plant_input"]),), ("y_plant",),
+                            method=case.plant.method))
+        if case.output_delay.is_zero():
+            y_after = "y_plant"
+        else:
+            self.add(DelayElement("output_delay", signal_sum("y_plant"), "y_plant_delayed", tau_o))
+            y_after = "y_plant_delayed"
+        self.add(_gain("y", (signal_sum(y_after, "d_out"),), "y"))
+        self.add(_gain("y_meas", (signal_sum("y", "noise"),), "y_meas"))
+
+        for trace, (signal, unit) in STANDARD_RECORD.items():
+            self.record.setdefault(trace, signal)
+            self.units.setdefault(trace, unit)
+        wanted = set(case.record.signals) - {"t"}
+        unknown = wanted - set(self.record)
+        if unknown:
+            raise TopologyError(f"record.signals: no signal named {', '.join(sorted(unknown))} in "
+                                f"this loop; available: {', '.join(sorted(self.record))}")
+        # the standard signals are always kept (the trace layout is pinned); extra block
+        # signals only when asked for
+        record = {k: v for k, v in self.record.items() if k in STANDARD_RECORD or k in wanted}
+        diagram = Diagram(dt=self.dt, n_steps=self.n_steps, exogenous=self.exogenous,
+                          elements=self.elements, record=record,
+                          units={k: self.units[k] for k in record},
+                          divergence_bound=case.divergence.bound)
+        loop_delay = float(np.max(tau_i) + np.max(tau_o))
+        return BuiltLoop(diagram, plant, controller, loop_delay, tuple(self.ctx.warnings))
+
+
+def build_case(case, *, cache_dir: str | None = None) -> BuiltLoop:
+    """Turn one validated case into a diagram (designs such as H∞ run here, cached)."""
+    return LoopBuilder(case, cache_dir=cache_dir).build()

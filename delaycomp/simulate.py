@@ -1,0 +1,129 @@
+"""Simulate a scenario: every case built, compiled, run in the kernel, analysed.
+
+>>> from delaycomp import load_scenario, simulate
+>>> result = simulate(load_scenario("configs/fig6_8.yaml"))
+>>> result.cases["tau10"].status
+'diverged'
+
+A case that diverges is a result (status ``diverged``, time kept); the other cases still run.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import control
+import numpy as np
+
+from .analysis.frequency import frequency_response
+from .analysis.margins import loop_margins
+from .analysis.metrics import rms, step_metrics
+from .loop import build_case
+from .results import CaseResult, SimResult
+from .sim import compile_diagram, run_compiled
+
+__all__ = ["loop_analysis", "run_scenario", "simulate", "simulate_case"]
+
+
+def loop_analysis(plant, controller, delay: float, analysis) -> tuple[dict, dict]:
+    """Margins and frequency response of L(s) = P(s)·K(s)·e^(−sτ) (continuous models).
+
+    Returns ``(margins, frequency)`` as plain dicts (dB, degrees, rad/s, seconds).
+    """
+    L = control.series(controller, plant)
+    omega = np.logspace(np.log10(analysis.omega_min), np.log10(analysis.omega_max),
+                        analysis.n_omega)
+    m = loop_margins(L, delay=delay)
+    margins = {
+        "gm_db": float(m.gm_db), "pm_deg": float(m.pm_deg), "wgc": float(m.wgc),
+        "wpc": float(m.wpc), "dm_s": float(m.dm_s), "stable": bool(m.stable),
+        "phase_crossings": np.asarray(m.phase_crossings, float).reshape(-1, 2),
+        "gain_crossings": np.asarray(m.gain_crossings, float).reshape(-1, 2),
+        "delay_s": float(delay),
+    }
+    frequency = {"omega": omega, "L": frequency_response(L, omega, delay=delay)}
+    return margins, frequency
+
+
+def simulate_case(case, *, cache_dir: str | None = None, band: float = 0.02) -> CaseResult:
+    """Build, compile and run one case; analyse its loop; no metrics against other cases yet."""
+    t0 = time.perf_counter()
+    built = build_case(case, cache_dir=cache_dir)
+    t1 = time.perf_counter()
+    compiled = compile_diagram(built.diagram)
+    t2 = time.perf_counter()
+    kr = run_compiled(compiled)
+    t3 = time.perf_counter()
+    margins = frequency = None
+    if case.analysis.margins:
+        margins, frequency = loop_analysis(built.plant, built.controller, built.loop_delay,
+                                           case.analysis)
+    signals = dict(kr.signals)
+    metrics = step_metrics(kr.t, signals["y"], signals["r"], band=band)
+    warnings = tuple(built.warnings) + tuple(compiled.warnings) + tuple(kr.warnings)
+    return CaseResult(
+        name=case.name, t=kr.t, signals=signals, units=dict(built.diagram.units),
+        status=kr.status, diverged_at=kr.diverged_at, margins=margins, frequency=frequency,
+        metrics=metrics, warnings=warnings,
+        timing={"build_s": t1 - t0, "compile_s": t2 - t1 + kr.compile_s, "run_s": kr.run_s,
+                "wall_s": t3 - t0},
+        attrs={"dt": case.time.dt, "t_end": case.time.t_end, "n_steps": case.time.n_steps},
+    )
+
+
+def _rms_against(results: dict[str, CaseResult], ref: str) -> None:
+    ref_res = results[ref]
+    for res in results.values():
+        if res.name == ref:
+            continue
+        n = min(res.t.size, ref_res.t.size)
+        value = rms(res.signals["y"][:n], ref_res.signals["y"][:n]) if n else float("nan")
+        res.metrics[f"rms_vs_{ref}"] = float(value)
+
+
+def simulate(scenario, *, cache_dir: str | None = None, progress=None) -> SimResult:
+    """Simulate every case of a validated :class:`~delaycomp.scenario.Scenario`.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        From :func:`delaycomp.load_scenario`.
+    cache_dir : str, optional
+        Where design results (H∞ controllers) are cached.
+    progress : callable, optional
+        ``progress(case_name, case_result)`` after each case.
+    """
+    results: dict[str, CaseResult] = {}
+    for name, case in scenario.cases.items():
+        res = simulate_case(case, cache_dir=cache_dir, band=scenario.metrics.band)
+        results[name] = res
+        if progress is not None:
+            progress(name, res)
+    ref = scenario.metrics.reference_case
+    if ref is not None:
+        _rms_against(results, ref)
+    figure = scenario.figure.model_dump(mode="json") if hasattr(scenario.figure, "model_dump") \
+        else dict(scenario.figure or {})
+    return SimResult(scenario=scenario.name, resolved_yaml=scenario.resolved_yaml(),
+                     seed=scenario.seed, cases=results, figure=figure,
+                     source=str(scenario.file) if scenario.file else None)
+
+
+def run_scenario(path, *, overrides=(), fast: bool = False, out_dir=None, plot: bool = True,
+                 cache_dir: str | None = None, progress=None):
+    """Load, simulate, write ``results/<scenario>/traces.h5`` and render its figure.
+
+    Returns ``(result, trace_path, figure_paths)``.
+    """
+    from .figures import plot_traces
+    from .scenario import load_scenario
+    from .traces import write_traces
+
+    scenario = load_scenario(path, overrides=overrides, fast=fast)
+    result = simulate(scenario, cache_dir=cache_dir, progress=progress)
+    out = Path(out_dir) if out_dir is not None else Path("results") / scenario.name
+    out.mkdir(parents=True, exist_ok=True)
+    trace_path = write_traces(result, out / "traces.h5")
+    figures = plot_traces(trace_path, out) if plot else []
+    return result, trace_path, figures
