@@ -39,7 +39,13 @@ backed-off ``γ = γ_opt (1 + backoff)``; ``backoff = 0.0013`` reproduces the th
 
 ``SB10AD`` can hang on ill-posed problems, so the whole synthesis runs in a child process that is
 killed after ``timeout`` seconds; results are cached on disk (``.npz`` keyed by a sha256 of every
-input).
+input). The child is started with the ``spawn`` method (≈ 1–2 s of start-up, mostly importing
+python-control): a *script* that calls :func:`design_mixsyn` at import time must therefore guard
+it with ``if __name__ == "__main__":``, as for any ``multiprocessing`` use.
+
+Measured (Tower Trainer 60, defaults): γ_opt = 1.005539, γ = 1.006846, GM = 38.39 dB at
+12.02 rad/s (the only phase crossover), PM = 76.26° at 0.4446 rad/s; at backoff = 0 the GM is
+43.25 dB and a controller pole runs off to ≈ −7.7e3 rad/s (the degenerate optimum).
 """
 
 from __future__ import annotations
@@ -140,6 +146,8 @@ class HinfDesign:
         Poles of the loop design model (shifted integrator) with ``K``, rad/s.
     stable : bool
         Both loops (real plant and design model) have every pole in the open left half-plane.
+        :func:`design_mixsyn` raises rather than return an unstable design, so it is ``False``
+        only for a file edited by hand.
     plant_num, plant_den, ws_num, ws_den : tuple of float
         The inputs (descending powers of ``s``), as given.
     gamma_tol : float
@@ -533,13 +541,16 @@ def _design_from_raw(params: Mapping[str, Any], raw: Mapping[str, Any], key: str
 
 
 def _ss_to_tf_coeffs(K: control.StateSpace) -> tuple[np.ndarray, np.ndarray]:
-    # den = char. polynomial of A, num from D·den + C adj(sI − A) B via poly(A − B C / ...):
-    # for SISO, num = den·D + (poly(A − B C) − poly(A)) — exact identity det(sI − A + B C).
+    # Via poles/zeros (eig + SLICOT AB08ND) and the first non-zero Markov parameter: on this
+    # realisation (poles from 1e-6 to 1e3 rad/s) it is ≈ 10× more accurate than control.ss2tf
+    # (relative frequency-response error ≈ 1e-6 against ≈ 1.5e-5).
     A, B, C, D = (np.asarray(M, dtype=float) for M in (K.A, K.B, K.C, K.D))
-    den = np.real(np.poly(A))
-    num = np.real(np.poly(A - B @ C)) - den + float(D[0, 0]) * den
-    num = np.trim_zeros(np.where(np.abs(num) <= 1e-14 * np.max(np.abs(num)), 0.0, num), "f")
-    return num, den
+    poles = np.linalg.eigvals(A)
+    zeros = np.asarray(control.zeros(K), dtype=complex)
+    rel_deg = poles.size - zeros.size
+    gain = float(D[0, 0]) if rel_deg == 0 else float(
+        (C @ np.linalg.matrix_power(A, rel_deg - 1) @ B)[0, 0])
+    return np.real(gain * np.poly(zeros)), np.real(np.poly(poles))
 
 
 # --------------------------------------------------------------------------------------------

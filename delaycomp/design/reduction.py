@@ -1,0 +1,354 @@
+"""Controller order reduction by residualising fast poles (singular perturbation, DC-matched).
+
+Why: the H∞ controller of :mod:`delaycomp.design.hinf` has poles far above any realistic
+sampling rate (W_S's pole at ≈ −1000 rad/s and others), and ``SB10AD``'s realisation is badly
+conditioned (cond(A) ≈ 1e14). Tustin at 10 ms maps a pole at −1000 rad/s to z ≈ −0.67 (the
+control signal rings at the Nyquist rate), and python-control's balanced truncation fails on the
+realisation (NaN Hankel singular values). Residualisation instead:
+
+1. balances the state scaling (SLICOT ``TB01ID``, diagonal similarity);
+2. computes an ordered real Schur form ``Zᵀ A Z = [[A11, A12], [0, A22]]`` with the *slow*
+   poles (``|p| ≤ w_max``) in ``A11`` — orthogonal, hence well conditioned;
+3. block-diagonalises by the Sylvester equation ``A11 X − X A22 = −A12`` (well conditioned when
+   the slow and fast spectra are separated; ``‖X‖`` is reported);
+4. replaces the fast states by their quasi-static value ``x2 = −A22⁻¹ B2 u``::
+
+       A_r = A11,  B_r = B1,  C_r = C1,  D_r = D − C2 A22⁻¹ B2
+
+   i.e. ``K_r(s) = K_slow(s) + K_fast(0)``: the DC gain is kept exactly ("matchdc") and so is
+   every slow pole; only the fast poles are removed, and the result says which.
+
+Caution, measured on the Tower Trainer 60 controller (γ backoff 0.0013): its fastest poles are
+−1000.2 (W_S's) and −683.4 rad/s, with large, nearly cancelling residues (−5.9e3, +9.2e3) that
+act as a lead term ≈ 0.0035·s. ``K`` also cancels the plant's lightly damped phugoid
+(−0.054 ± 0.58j rad/s, ``|P(j0.58)| ≈ 1200``) with zeros, so the residualisation error
+(≈ 2e-3 at 0.58 rad/s) breaks that cancellation: with ``w_max`` anywhere in 65…683 rad/s the
+loop is *unstable*, with ``w_max`` in 683…1000 it is stable but distorted (PM −140° at one of three
+gain crossovers), and ``w_max = 30`` (removing 4 poles) gives GM 26.2 dB / PM 50.1°. ZOH
+discretisation breaks the same cancellation (unstable at 5–50 ms); Tustin of the full controller
+keeps it (10 ms: GM 37.2 dB, PM 76.1°, fast poles at z ≈ −0.67 and −0.55, decaying ringing).
+Use :func:`compare_margins` before trusting any reduction.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+import warnings
+from typing import Any
+
+import control
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+import slycot
+
+from delaycomp.errors import DesignError
+
+__all__ = [
+    "LoopMargins",
+    "MarginComparison",
+    "ReductionResult",
+    "compare_margins",
+    "loop_margins",
+    "residualize_fast_poles",
+]
+
+_log = logging.getLogger(__name__)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class ReductionResult:
+    """Result of :func:`residualize_fast_poles`.
+
+    Attributes
+    ----------
+    reduced : control.StateSpace
+        Reduced system (continuous), realised in (block-diagonal) real Schur coordinates.
+    removed_poles : numpy.ndarray
+        Poles removed (``|p| > w_max``), rad/s, sorted by modulus.
+    kept_poles : numpy.ndarray
+        Poles kept (``|p| ≤ w_max``), rad/s, sorted by modulus.
+    full_order, reduced_order : int
+        Number of states before and after.
+    w_max : float
+        Threshold on the pole modulus, rad/s.
+    dc_gain_full, dc_gain_reduced : numpy.ndarray
+        ``G(0)`` before and after (equal up to rounding; ``inf`` entries if ``G`` has a pole at
+        0), shape (outputs, inputs).
+    coupling_norm : float
+        ``‖X‖₂`` of the Sylvester decoupling; large values (≫ 1e3) mean the slow and fast
+        spectra are not well separated at ``w_max`` and the reduced model is less reliable.
+    """
+
+    reduced: control.StateSpace
+    removed_poles: np.ndarray
+    kept_poles: np.ndarray
+    full_order: int
+    reduced_order: int
+    w_max: float
+    dc_gain_full: np.ndarray
+    dc_gain_reduced: np.ndarray
+    coupling_norm: float
+
+    @property
+    def removed(self) -> np.ndarray:
+        """Alias of :attr:`removed_poles` (used by ``delaycomp.blocks.lti``)."""
+        return self.removed_poles
+
+    @property
+    def n_removed(self) -> int:
+        """Number of states removed."""
+        return self.full_order - self.reduced_order
+
+
+@dataclasses.dataclass(frozen=True)
+class LoopMargins:
+    """Classical margins of a loop ``L = P·K`` (negative feedback).
+
+    Attributes
+    ----------
+    gm_db : float
+        Smallest gain margin, dB (``inf`` if the phase never crosses −180°).
+    w_gm : float
+        Phase-crossover frequency of ``gm_db``, rad/s (``nan`` if none).
+    pm_deg : float
+        Smallest phase margin, degrees (``inf`` if ``|L|`` never crosses 1).
+    w_pm : float
+        Gain-crossover frequency of ``pm_deg``, rad/s.
+    phase_crossings : tuple of (float, float)
+        Every phase crossover as ``(w [rad/s], gain margin [dB])``.
+    gain_crossings : tuple of (float, float)
+        Every gain crossover as ``(w [rad/s], phase margin [deg])``.
+    stable : bool
+        Closed loop has every pole in the open left half-plane.
+    max_real_pole : float
+        Largest real part of the closed-loop poles, rad/s.
+    """
+
+    gm_db: float
+    w_gm: float
+    pm_deg: float
+    w_pm: float
+    phase_crossings: tuple[tuple[float, float], ...]
+    gain_crossings: tuple[tuple[float, float], ...]
+    stable: bool
+    max_real_pole: float
+
+
+@dataclasses.dataclass(frozen=True)
+class MarginComparison:
+    """Margins of the loop with the full and with the reduced controller.
+
+    Attributes
+    ----------
+    full, reduced : LoopMargins
+    """
+
+    full: LoopMargins
+    reduced: LoopMargins
+
+    @property
+    def delta_gm_db(self) -> float:
+        """``reduced.gm_db − full.gm_db``, dB."""
+        return self.reduced.gm_db - self.full.gm_db
+
+    @property
+    def delta_pm_deg(self) -> float:
+        """``reduced.pm_deg − full.pm_deg``, degrees."""
+        return self.reduced.pm_deg - self.full.pm_deg
+
+    def summary(self) -> str:
+        """One line per loop, for logs and reports."""
+        def line(name: str, m: LoopMargins) -> str:
+            return (f"{name}: GM {m.gm_db:.2f} dB @ {m.w_gm:.4g} rad/s, PM {m.pm_deg:.2f}° @ "
+                    f"{m.w_pm:.4g} rad/s, {'stable' if m.stable else 'UNSTABLE'}")
+        return line("full", self.full) + "\n" + line("reduced", self.reduced)
+
+
+def residualize_fast_poles(sys: control.StateSpace, w_max: float) -> ReductionResult:
+    """Remove the poles with ``|p| > w_max`` by DC-matched singular-perturbation residualisation.
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        Continuous-time system (any number of inputs/outputs).
+    w_max : float
+        Pole-modulus threshold in rad/s (> 0): poles with ``|p| > w_max`` are residualised.
+        A pole with ``|p|`` equal to ``w_max`` within rounding is refused (ambiguous).
+
+    Returns
+    -------
+    ReductionResult
+        Always — also when nothing is removed (``removed_poles`` empty, ``reduced`` is ``sys``).
+
+    Raises
+    ------
+    TypeError
+        ``sys`` is not a :class:`control.StateSpace`.
+    DesignError
+        ``sys`` is discrete-time, ``w_max`` is invalid, or the decomposition fails.
+    """
+    if not isinstance(sys, control.StateSpace):
+        raise TypeError(f"sys must be a control.StateSpace, got {type(sys).__name__}")
+    if sys.dt not in (0, None):
+        raise DesignError(f"residualize_fast_poles needs a continuous-time system (dt = {sys.dt})")
+    if isinstance(w_max, bool) or not isinstance(w_max, (int, float, np.floating, np.integer)) \
+            or not (math.isfinite(float(w_max)) and float(w_max) > 0):
+        raise DesignError(f"w_max must be a finite frequency > 0 rad/s, got {w_max!r}")
+    w_max = float(w_max)
+    A, B, C, D = (np.array(M, dtype=float) for M in (sys.A, sys.B, sys.C, sys.D))
+    n = A.shape[0]
+    if n == 0:
+        return ReductionResult(sys, np.zeros(0, complex), np.zeros(0, complex), 0, 0, w_max,
+                               D.copy(), D.copy(), 0.0)
+
+    # 1. diagonal state scaling of [A B; C 0] (K(s) unchanged; SB10AD output has ‖A‖ ≈ 5e7).
+    _, A, B, C, _ = slycot.tb01id(n, B.shape[1], C.shape[0], 0.0, A, B, C, job="A")
+
+    # 2. ordered real Schur form, slow block first (orthogonal Z: no conditioning loss).
+    T, Z, k = scipy.linalg.schur(A, output="real",
+                                 sort=lambda re, im: math.hypot(re, im) <= w_max)
+    Bz, Cz = Z.T @ B, C @ Z
+    poles = np.linalg.eigvals(T)
+    slow = np.abs(poles) <= w_max
+    kept = _sorted_by_modulus(poles[slow])
+    removed = _sorted_by_modulus(poles[~slow])
+    if k != kept.size:  # a pole sits on |p| = w_max within rounding: refuse to guess
+        raise DesignError(f"pole(s) at |p| ≈ w_max = {w_max:g} rad/s; choose w_max between poles")
+    if k == n:
+        dc = _dc_gain(A, B, C, D)
+        return ReductionResult(sys, removed, kept, n, n, w_max, dc, dc, 0.0)
+
+    # 3. block-diagonalise: A11 X − X A22 = −A12, x = Z [I X; 0 I] x̃.
+    T11, T12, T22 = T[:k, :k], T[:k, k:], T[k:, k:]
+    if k:
+        X = scipy.linalg.solve_sylvester(T11, -T22, -T12)
+        B1 = Bz[:k] - X @ Bz[k:]
+        C2 = Cz[:, :k] @ X + Cz[:, k:]
+    else:
+        X = np.zeros((0, n))
+        B1 = Bz[:0]
+        C2 = Cz
+    C1, B2 = Cz[:, :k], Bz[k:]
+    coupling = float(np.linalg.norm(X, 2)) if X.size else 0.0
+
+    # 4. residualise the fast block: ẋ2 = 0 ⇒ x2 = −A22⁻¹ B2 u (DC-matched).
+    Dr = D - C2 @ np.linalg.solve(T22, B2)
+    reduced = control.ss(T11, B1, C1, Dr)
+    dc_full = _dc_gain(A, B, C, D)
+    dc_red = _dc_gain(T11, B1, C1, Dr)
+    _log.info("residualised %d pole(s) with |p| > %g rad/s: %s", n - k, w_max, removed)
+    return ReductionResult(reduced, removed, kept, n, k, w_max, dc_full, dc_red, coupling)
+
+
+def loop_margins(plant: Any, controller: Any, *, points_per_decade: int = 400) -> LoopMargins:
+    """GM/PM of ``L = plant · controller`` (negative feedback), from the state-space loop.
+
+    Crossings are bracketed on a logarithmic frequency grid and refined with Brent's method on
+    ``Im L(jω) = 0`` (phase crossover) and ``|L(jω)| = 1`` (gain crossover). This avoids the
+    ss → tf conversion of :func:`control.stability_margins`, which on this 14th-order loop with
+    near pole/zero cancellations reports a spurious phase crossing at ω = 0 once the controller
+    is biproper (after residualisation).
+
+    Parameters
+    ----------
+    plant, controller : control.LTI
+        Continuous SISO systems (``TransferFunction`` or ``StateSpace``).
+    points_per_decade : int, optional
+        Grid density; two crossings closer than one grid step are missed.
+
+    Returns
+    -------
+    LoopMargins
+    """
+    if isinstance(points_per_decade, bool) or not isinstance(points_per_decade, int) \
+            or points_per_decade < 10:
+        raise DesignError(f"points_per_decade must be an int ≥ 10, got {points_per_decade!r}")
+    L = control.series(control.ss(controller), control.ss(plant))
+    if L.dt not in (0, None) or L.ninputs != 1 or L.noutputs != 1:
+        raise DesignError("loop_margins needs continuous SISO plant and controller")
+    A, B, C, D = (np.asarray(M, dtype=float) for M in (L.A, L.B, L.C, L.D))
+
+    def resp(w: np.ndarray) -> np.ndarray:
+        # L(jω) = C (jωI − A)⁻¹ B + D, one solve per frequency (no tf conversion).
+        eye = np.eye(A.shape[0])
+        return np.array([(C @ np.linalg.solve(1j * x * eye - A, B))[0, 0] + D[0, 0]
+                         for x in np.atleast_1d(w)])
+
+    poles = np.linalg.eigvals(A) if A.size else np.zeros(0)
+    zeros = np.asarray(control.zeros(L)) if A.size else np.zeros(0)
+    mods = np.abs(np.concatenate([poles, zeros]))
+    mods = mods[(mods > 0) & np.isfinite(mods)]
+    lo = max(1e-8, mods.min() / 10) if mods.size else 1e-3
+    hi = min(1e8, mods.max() * 100) if mods.size else 1e3
+    w = np.logspace(np.log10(lo), np.log10(hi),
+                    int(np.ceil(np.log10(hi / lo) * points_per_decade)) + 1)
+    h = resp(w)
+    f_im = lambda x: float(resp(x)[0].imag)  # noqa: E731
+    f_mag = lambda x: float(abs(resp(x)[0]) - 1.0)  # noqa: E731
+
+    phase: list[tuple[float, float]] = []
+    for i in np.flatnonzero(np.signbit(h.imag[:-1]) != np.signbit(h.imag[1:])):
+        x = scipy.optimize.brentq(f_im, w[i], w[i + 1], xtol=1e-14, rtol=1e-13)
+        v = resp(x)[0]
+        # A sign change through a pole is not a crossing: require Im L ≈ 0 there.
+        if v.real < 0 and abs(v.imag) <= 1e-6 * abs(v):
+            phase.append((float(x), float(-20.0 * np.log10(abs(v)))))
+    gain: list[tuple[float, float]] = []
+    mag = np.abs(h) - 1.0
+    for i in np.flatnonzero(np.signbit(mag[:-1]) != np.signbit(mag[1:])):
+        x = scipy.optimize.brentq(f_mag, w[i], w[i + 1], xtol=1e-14, rtol=1e-13)
+        gain.append((float(x), float(np.degrees(np.angle(-resp(x)[0])))))
+
+    if phase:
+        w_gm, gm_db = min(phase, key=lambda t: t[1])
+    else:
+        w_gm, gm_db = math.nan, math.inf
+    if gain:
+        w_pm, pm_deg = min(gain, key=lambda t: t[1])
+    else:
+        w_pm, pm_deg = math.nan, math.inf
+    cl = control.feedback(L, 1)
+    max_re = float(np.max(np.real(cl.poles()))) if cl.nstates else -math.inf
+    return LoopMargins(gm_db, w_gm, pm_deg, w_pm, tuple(phase), tuple(gain), max_re < 0, max_re)
+
+
+def compare_margins(plant: Any, full: Any, reduced: Any) -> MarginComparison:
+    """Margins of the loop with the full and the reduced controller.
+
+    Parameters
+    ----------
+    plant : control.LTI
+        The real plant (continuous SISO).
+    full, reduced : control.LTI or ReductionResult
+        Controllers; a :class:`ReductionResult` stands for its ``reduced`` system.
+
+    Returns
+    -------
+    MarginComparison
+    """
+    if isinstance(full, ReductionResult):
+        full = full.reduced
+    if isinstance(reduced, ReductionResult):
+        reduced = reduced.reduced
+    return MarginComparison(loop_margins(plant, full), loop_margins(plant, reduced))
+
+
+def _sorted_by_modulus(p: np.ndarray) -> np.ndarray:
+    p = np.asarray(p, dtype=complex)
+    out = p[np.lexsort((p.imag, np.abs(p)))]
+    out.setflags(write=False)
+    return out
+
+
+def _dc_gain(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray) -> np.ndarray:
+    if A.shape[0] == 0:
+        return D.copy()
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", category=scipy.linalg.LinAlgWarning)
+            return D - C @ scipy.linalg.solve(A, B)
+    except (np.linalg.LinAlgError, scipy.linalg.LinAlgWarning):
+        return np.full(D.shape, np.inf)
