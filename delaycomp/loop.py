@@ -124,6 +124,7 @@ class LoopBuilder:
 
         plant = control.ss(case.plant.system(self.ctx))
         self.ctx.plant = plant
+        self.ctx.plant_block = case.plant
         controller = control.ss(case.controller.system(self.ctx))
         for sys, what in ((plant, "plant"), (controller, "controller")):
             if sys.ninputs != 1 or sys.noutputs != 1:

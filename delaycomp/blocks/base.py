@@ -90,15 +90,19 @@ class BuildContext:
         Loop step, seconds.
     plant : control.StateSpace or None
         The case's plant model (continuous), once built: a controller design needs it.
+    plant_block : LTIBlock or None
+        The plant block itself (its exact coefficients, for designs).
     cache_dir : str or None
         Where design steps cache their results.
     warn : callable
         ``warn(message)`` records a build warning shown by ``run`` and stored in the trace.
     """
 
-    def __init__(self, dt: float, *, plant=None, cache_dir: str | None = None, warn=None):
+    def __init__(self, dt: float, *, plant=None, plant_block=None, cache_dir: str | None = None,
+                 warn=None):
         self.dt = dt
         self.plant = plant
+        self.plant_block = plant_block
         self.cache_dir = cache_dir
         self.warnings: list[str] = []
         self._warn = warn
@@ -129,6 +133,13 @@ class LTIBlock(Block):
     def system(self, ctx: BuildContext):
         """Return the continuous-time ``control.StateSpace`` of this block."""
         raise NotImplementedError
+
+    def coefficients(self, ctx: BuildContext) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """``(num, den)`` in descending powers of s; exact where the block is given that way."""
+        import control
+
+        tf = control.tf(self.system(ctx))
+        return tuple(np.ravel(tf.num[0][0])), tuple(np.ravel(tf.den[0][0]))
 
     @property
     def method(self) -> str:

@@ -11,6 +11,7 @@ from typing import Any, ClassVar
 
 import control
 import numpy as np
+import scipy.signal
 from pydantic import Field, field_validator, model_validator
 
 from ..registry import register
@@ -58,6 +59,17 @@ def check_polynomial(v: Any, what: str) -> tuple[float, ...]:
     return tuple(arr.tolist())
 
 
+def tf_to_ss(num, den) -> control.StateSpace:
+    """An exact (controller-canonical) realisation of num/den.
+
+    python-control's conversion goes through a minimal-realisation routine that leaves 1e-15
+    round-off where the companion form has exact zeros (the integrator of eq. 5-1 among them);
+    scipy's companion form keeps the coefficients as given.
+    """
+    A, B, C, D = scipy.signal.tf2ss(np.asarray(num, float), np.asarray(den, float))
+    return control.ss(A, B, C, D)
+
+
 def _check_method(v):
     if v is not None and v not in DISCRETISATION_METHODS:
         raise ValueError(f"unknown discretisation {v!r}; expected one of "
@@ -91,8 +103,11 @@ class TransferFunction(LTIBlock):
     summary = "transfer function num(s)/den(s)"
     Params = _TFParams
 
+    def coefficients(self, ctx):
+        return self.params.num, self.params.den
+
     def system(self, ctx):
-        return control.ss(control.tf(list(self.params.num), list(self.params.den)))
+        return tf_to_ss(self.params.num, self.params.den)
 
 
 @register("zpk", kind="lti")
@@ -141,9 +156,12 @@ class ZerosPolesGain(LTIBlock):
 
     def system(self, ctx):
         p = self.params
+        return tf_to_ss(*self.coefficients(ctx))
+
+    def coefficients(self, ctx):
+        p = self.params
         num = np.real(np.poly(p._expand(p.zeros))) * p.gain if p.zeros else np.array([p.gain])
-        den = np.real(np.poly(p._expand(p.poles)))
-        return control.ss(control.tf(num, den))
+        return tuple(num), tuple(np.real(np.poly(p._expand(p.poles))))
 
 
 @register("ss", kind="lti")
@@ -195,8 +213,11 @@ class TowerTrainer60(LTIBlock):
     num: ClassVar = TOWER_TRAINER_60_NUM
     den: ClassVar = TOWER_TRAINER_60_DEN
 
+    def coefficients(self, ctx):
+        return self.num, self.den
+
     def system(self, ctx):
-        return control.ss(control.tf(list(self.num), list(self.den)))
+        return tf_to_ss(self.num, self.den)
 
 
 # eq. 5-5
@@ -241,11 +262,9 @@ class HinfMixsyn(LTIBlock):
     def design(self, ctx):
         from ..design.hinf import design_mixsyn
 
-        if ctx.plant is None:
+        if ctx.plant_block is None:
             raise ValueError("hinf_mixsyn needs the case's plant")
-        tf = control.tf(ctx.plant)
-        num = np.trim_zeros(np.ravel(tf.num[0][0]), "f")
-        den = np.ravel(tf.den[0][0])
+        num, den = ctx.plant_block.coefficients(ctx)
         p = self.params
         return design_mixsyn(num, den, p.ws_num, p.ws_den, wt_gain=p.wt_gain, wt_pole=p.wt_pole,
                              eps_u=p.eps_u, shift=p.shift, backoff=p.backoff, timeout=p.timeout,

@@ -1,0 +1,675 @@
+"""Trace files: one HDF5 file per scenario run, the only thing figures and reports read.
+
+A :class:`~delaycomp.results.SimResult` is written once by :func:`write_traces`; everything
+downstream (``delaycomp plot``, ``delaycomp inspect``, ``delaycomp report``) reads the file back
+with :func:`read_traces`, so any figure can be redrawn without re-simulating. The layout is pinned
+and documented in ``docs/traces.md`` (a test checks the two agree)::
+
+    /                                  root attributes: scenario, resolved_yaml, versions, ...
+    cases/<case>/                      case attributes: status, diverged_at, warnings, ...
+    cases/<case>/t, r, u, d, y, ...    signals (1-D, attribute ``units``)
+    cases/<case>/dob/d_hat             block signals: a ``/`` in the name nests
+    cases/<case>/metrics               attributes: one per metric
+    cases/<case>/margins               attributes gm_db, pm_deg, ...; datasets *_crossings
+    cases/<case>/frequency             datasets omega, L_re, L_im
+
+The file is written to a temporary file next to the target and renamed over it with
+:func:`os.replace`, so a crash leaves either the old file or the new one, never half a file.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib.metadata
+import json
+import math
+import os
+import subprocess
+import tempfile
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from .errors import TraceError
+from .results import SimResult
+
+__all__ = [
+    "DEPENDENCIES",
+    "FORMAT",
+    "FORMAT_VERSION",
+    "RESERVED_GROUPS",
+    "CaseTrace",
+    "TraceFile",
+    "inspect_traces",
+    "read_traces",
+    "write_traces",
+]
+
+#: Value of the root attribute ``format``: how a reader tells a delaycomp trace from other HDF5.
+FORMAT = "delaycomp-traces"
+#: Layout version (root attribute ``format_version``); bump on any incompatible layout change.
+FORMAT_VERSION = 1
+#: Distributions whose versions are recorded in the root attribute ``dependency_versions``.
+DEPENDENCIES = ("numpy", "scipy", "control", "slycot", "numba", "h5py", "matplotlib")
+#: Sub-groups of a case group that are not signals (a signal may not be named like them).
+RESERVED_GROUPS = ("metrics", "margins", "frequency")
+
+# Arrays at least this long are chunked and gzip-compressed; shorter ones stay contiguous, where
+# the chunk index would cost more than compression saves.
+_COMPRESS_MIN = 4096
+# 16384 float64 = 128 KiB per chunk: large enough for good gzip ratios, small enough that
+# reading a slice does not inflate the whole trace.
+_CHUNK = 16384
+_GZIP_LEVEL = 4
+
+# Units of the datasets the writer itself names (signals carry the units the blocks declare).
+_MARGIN_ARRAY_UNITS = {"phase_crossings": "rad/s, dB", "gain_crossings": "rad/s, deg"}
+_MARGIN_ARRAY_COLUMNS = {"phase_crossings": ["omega", "gm_db"], "gain_crossings": ["omega", "pm_deg"]}
+_DEFAULT_UNITS = {"t": "s", "tau": "s"}
+
+
+# --------------------------------------------------------------------------------------------
+# Data read back
+# --------------------------------------------------------------------------------------------
+
+# eq=False: identity comparison; field-wise == on numpy arrays has no truth value.
+@dataclass(eq=False)
+class CaseTrace:
+    """One case as read from a trace file.
+
+    Attributes
+    ----------
+    name : str
+        Case name (the group name under ``cases/``).
+    t : ndarray
+        Time, s.
+    signals : dict[str, ndarray]
+        Trace name → samples at ``t``, in file order (everything but ``t``; block signals keep
+        their ``/`` names, e.g. ``dob/d_hat``).
+    units : dict[str, str]
+        Trace name → unit, including ``t``.
+    status : str
+        ``"ok"`` or ``"diverged"``.
+    diverged_at : float or None
+        Divergence time, s (None when the case did not diverge).
+    margins : dict or None
+        ``gm_db`` (dB), ``pm_deg`` (deg), ``wgc``, ``wpc`` (rad/s), ``dm_s`` (s), ``stable``
+        (bool), ``phase_crossings`` / ``gain_crossings`` ((n, 2) arrays), when recorded.
+    frequency : dict or None
+        ``omega`` (rad/s) and complex ``L`` (plus any other stored response), when recorded.
+    metrics : dict[str, float]
+        Metric name → value.
+    warnings : tuple of str
+        Build and discretisation warnings.
+    timing : dict[str, float]
+        ``build_s``, ``compile_s``, ``run_s``, s.
+    attrs : dict
+        The case's extra attributes (``CaseResult.attrs``).
+    raw_attrs : dict
+        Every HDF5 attribute of the case group, as stored.
+    """
+
+    name: str
+    t: np.ndarray
+    signals: dict[str, np.ndarray]
+    units: dict[str, str]
+    status: str
+    diverged_at: float | None
+    margins: dict[str, Any] | None
+    frequency: dict[str, np.ndarray] | None
+    metrics: dict[str, float]
+    warnings: tuple[str, ...]
+    timing: dict[str, float] = field(default_factory=dict)
+    attrs: dict[str, Any] = field(default_factory=dict)
+    raw_attrs: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def n_samples(self) -> int:
+        """Number of time samples."""
+        return int(self.t.size)
+
+    @property
+    def duration(self) -> float:
+        """Simulated time span ``t[-1] - t[0]``, s (0 for fewer than two samples)."""
+        return float(self.t[-1] - self.t[0]) if self.t.size > 1 else 0.0
+
+
+@dataclass(eq=False)
+class TraceFile:
+    """A whole trace file, read into memory.
+
+    Attributes
+    ----------
+    path : Path
+        The file read.
+    scenario : str
+        Scenario name.
+    resolved_yaml : str
+        The fully resolved scenario text.
+    seed : int
+        Random seed of the run.
+    source : str or None
+        The scenario file, when known.
+    case_order : list of str
+        Case names in file order (``cases`` iterates in this order).
+    cases : dict[str, CaseTrace]
+        Case name → case.
+    figure : dict
+        The scenario's figure section (``kind``, ``signals``, ``title``, ``colors``).
+    versions : dict[str, str or None]
+        Dependency versions at write time (None: not installed).
+    delaycomp_version : str
+    git_commit : str or None
+        Commit of the delaycomp checkout that wrote the file, when known.
+    created_by : str
+    attrs : dict
+        Every root attribute, as stored.
+    """
+
+    path: Path
+    scenario: str
+    resolved_yaml: str
+    seed: int
+    source: str | None
+    case_order: list[str]
+    cases: dict[str, CaseTrace]
+    figure: dict[str, Any]
+    versions: dict[str, str | None]
+    delaycomp_version: str
+    git_commit: str | None
+    created_by: str
+    attrs: dict[str, Any]
+
+
+# --------------------------------------------------------------------------------------------
+# Writing
+# --------------------------------------------------------------------------------------------
+
+def write_traces(result: SimResult, path: str | os.PathLike) -> Path:
+    """Write a simulation result to one HDF5 trace file, atomically.
+
+    Parameters
+    ----------
+    result : SimResult
+        The run to store (cases are written in ``result.cases`` order, recorded as
+        ``case_order``).
+    path : str or path-like
+        Target file, conventionally ``results/<scenario>/traces.h5``; parent folders are created.
+        An existing file is replaced only once the new one is complete.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    TraceError
+        The file cannot be written (folder not writable, disk full, target is a folder), or a
+        case or signal name cannot be stored
+        (a ``/`` in a case name, a signal named like a reserved sub-group).
+    ValueError
+        A signal's length differs from its case's time vector (a simulator bug).
+    """
+    path = Path(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        # Same directory as the target, so os.replace is a rename on one file system (atomic).
+        fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as err:
+        raise TraceError(f"{path}: cannot write trace file: {err}") from err
+    os.close(fd)
+    tmp = Path(tmp_name)
+    try:
+        with h5py.File(tmp, "w") as f:
+            _write_root(f, result)
+            cases = f.create_group("cases")
+            for name, case in result.cases.items():
+                _write_case(cases, name, case)
+        # Flush the bytes to disk before the rename, or a power cut could leave a renamed but
+        # empty file behind.
+        with open(tmp, "rb") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException as err:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        if isinstance(err, OSError) and not isinstance(err, TraceError):
+            # Disk full, target is a folder, ...: a user-facing error naming the file.
+            raise TraceError(f"{path}: cannot write trace file: {err}") from err
+        raise
+    return path
+
+
+def _write_root(f: h5py.File, result: SimResult) -> None:
+    version = _delaycomp_version()
+    a = f.attrs
+    a["format"] = FORMAT
+    a["format_version"] = np.int64(FORMAT_VERSION)
+    a["scenario"] = str(result.scenario)
+    a["resolved_yaml"] = str(result.resolved_yaml)
+    a["seed"] = np.int64(result.seed)
+    a["delaycomp_version"] = version
+    a["dependency_versions"] = json.dumps(_dependency_versions(), sort_keys=True)
+    a["created_by"] = f"delaycomp {version} (delaycomp.traces.write_traces)"
+    a["case_order"] = json.dumps(list(result.cases))
+    a["figure_json"] = _dumps(result.figure or {})
+    if result.source is not None:
+        a["source"] = str(result.source)
+    commit = _git_commit()
+    if commit:
+        a["git_commit"] = commit
+
+
+def _write_case(cases: h5py.Group, name: str, case) -> None:
+    if not name or "/" in name or name in (".", ".."):
+        raise TraceError(f"case name {name!r} cannot be stored in a trace file "
+                         f"(it becomes an HDF5 group name: no '/', not empty)")
+    g = cases.create_group(name)
+    t = np.asarray(case.t, dtype=np.float64).reshape(-1)
+    units = dict(case.units)
+    _write_array(g, "t", t, units.get("t", _DEFAULT_UNITS["t"]))
+
+    order: list[str] = []
+    for sig, values in case.signals.items():
+        arr = np.asarray(values, dtype=np.float64).reshape(-1)
+        if sig == "t":
+            # Some simulators list t among the signals too; it must be the same time vector.
+            if arr.shape != t.shape or not np.array_equal(arr, t, equal_nan=True):
+                raise ValueError(f"case {name!r}: signals['t'] differs from the case's t")
+            continue
+        _check_signal_name(name, sig)
+        if arr.shape != t.shape:
+            raise ValueError(f"case {name!r}: signal {sig!r} has {arr.size} samples, "
+                             f"t has {t.size}")
+        _write_array(g, sig, arr, units.get(sig, _DEFAULT_UNITS.get(sig, "")))
+        order.append(sig)
+
+    diverged_at = case.diverged_at
+    a = g.attrs
+    a["status"] = str(case.status)
+    a["diverged_at"] = np.float64(math.nan if diverged_at is None else diverged_at)
+    a["warnings"] = json.dumps([str(w) for w in case.warnings])
+    a["metrics_json"] = _dumps(dict(case.metrics))
+    a["timing_json"] = _dumps(dict(case.timing))
+    a["signal_order"] = json.dumps(order)
+    a["attrs_json"] = _dumps(dict(case.attrs))
+
+    m = g.create_group("metrics")
+    for key, value in case.metrics.items():
+        m.attrs[str(key)] = _scalar_attr(value)
+
+    if case.margins is not None:
+        mg = g.create_group("margins")
+        for key, value in case.margins.items():
+            arr = np.asarray(value) if value is not None else None
+            if arr is not None and arr.ndim >= 1:
+                # Crossings are (n, 2): keep the shape even when there are none.
+                arr = np.asarray(arr, dtype=np.float64)
+                if key in _MARGIN_ARRAY_COLUMNS:
+                    arr = arr.reshape(-1, 2)
+                ds = _write_array(mg, key, arr, _MARGIN_ARRAY_UNITS.get(key, ""))
+                if key in _MARGIN_ARRAY_COLUMNS:
+                    ds.attrs["columns"] = json.dumps(_MARGIN_ARRAY_COLUMNS[key])
+            else:
+                mg.attrs[str(key)] = _scalar_attr(value)
+
+    if case.frequency is not None:
+        fg = g.create_group("frequency")
+        for key, value in case.frequency.items():
+            arr = np.asarray(value).reshape(-1)
+            if np.iscomplexobj(arr):
+                # HDF5 has no portable complex type; re/im pairs read anywhere.
+                _write_array(fg, f"{key}_re", arr.real.astype(np.float64), "1")
+                _write_array(fg, f"{key}_im", arr.imag.astype(np.float64), "1")
+            else:
+                unit = "rad/s" if key == "omega" else ""
+                _write_array(fg, key, arr.astype(np.float64), unit)
+
+
+def _check_signal_name(case: str, sig: str) -> None:
+    parts = sig.split("/")
+    if not sig or any(p in ("", ".", "..") for p in parts):
+        raise TraceError(f"case {case!r}: signal name {sig!r} cannot be stored "
+                         f"(empty path component)")
+    if parts[0] in RESERVED_GROUPS or sig == "t":
+        raise TraceError(f"case {case!r}: signal name {sig!r} collides with the reserved "
+                         f"trace group {parts[0]!r} (reserved: {', '.join(RESERVED_GROUPS)}, t)")
+
+
+def _write_array(g: h5py.Group, name: str, arr: np.ndarray, units: str) -> h5py.Dataset:
+    kwargs: dict[str, Any] = {}
+    if arr.size >= _COMPRESS_MIN:
+        chunks = (min(arr.shape[0], _CHUNK), *arr.shape[1:])
+        kwargs = {"chunks": chunks, "compression": "gzip", "compression_opts": _GZIP_LEVEL,
+                  "shuffle": True}
+    # A '/' in the name creates the intermediate groups (dob/d_hat → group dob, dataset d_hat).
+    ds = g.create_dataset(name, data=arr, **kwargs)
+    ds.attrs["units"] = str(units)
+    return ds
+
+
+def _scalar_attr(value: Any) -> Any:
+    """A metric or margin value as an HDF5 attribute (None → NaN, bools stay bools)."""
+    if value is None:
+        return np.float64(math.nan)
+    if isinstance(value, (bool, np.bool_)):
+        return np.bool_(value)
+    if isinstance(value, (int, np.integer)):
+        return np.int64(value)
+    if isinstance(value, (float, np.floating)):
+        return np.float64(value)
+    if isinstance(value, str):
+        return value
+    return _dumps(value)
+
+
+def _jsonable(obj: Any) -> Any:
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, (set, frozenset)):
+        return sorted(obj)
+    if isinstance(obj, os.PathLike):
+        return os.fspath(obj)
+    raise TypeError(f"{type(obj).__name__} is not JSON serialisable")
+
+
+def _dumps(obj: Any) -> str:
+    # Python's json writes NaN/Infinity tokens (not strict JSON, but exact round trips through
+    # json.loads, which is what every reader here uses).
+    return json.dumps(obj, default=_jsonable)
+
+
+def _delaycomp_version() -> str:
+    try:
+        import delaycomp
+        v = getattr(delaycomp, "__version__", None)
+        if v:
+            return str(v)
+    except ImportError:  # pragma: no cover - we are inside the package
+        pass
+    try:
+        return importlib.metadata.version("delaycomp")
+    except importlib.metadata.PackageNotFoundError:
+        return "unknown"
+
+
+def _dependency_versions() -> dict[str, str | None]:
+    # Read from the installed metadata, not by importing: importing numba or slycot only to ask
+    # their version would cost seconds.
+    out: dict[str, str | None] = {}
+    for dist in DEPENDENCIES:
+        try:
+            out[dist] = importlib.metadata.version(dist)
+        except importlib.metadata.PackageNotFoundError:
+            out[dist] = None
+    return out
+
+
+def _git_commit() -> str | None:
+    """``git rev-parse HEAD`` in the package's checkout, or None (not a checkout, no git, ...)."""
+    here = Path(__file__).resolve().parent
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True,
+                             text=True, timeout=10, check=False)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    commit = out.stdout.strip()
+    return commit if out.returncode == 0 and commit else None
+
+
+# --------------------------------------------------------------------------------------------
+# Reading
+# --------------------------------------------------------------------------------------------
+
+def read_traces(path: str | os.PathLike) -> TraceFile:
+    """Read a whole trace file into memory.
+
+    Parameters
+    ----------
+    path : str or path-like
+        A file written by :func:`write_traces`.
+
+    Returns
+    -------
+    TraceFile
+
+    Raises
+    ------
+    TraceError
+        The file is missing, not HDF5, not a delaycomp trace, of a newer layout version, or
+        malformed; the message names the file.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise TraceError(f"{path}: no such trace file")
+    if not path.is_file():
+        raise TraceError(f"{path}: not a file")
+    try:
+        is_hdf5 = h5py.is_hdf5(path)
+    except OSError as err:
+        raise TraceError(f"{path}: cannot read: {err}") from err
+    if not is_hdf5:
+        raise TraceError(f"{path}: not an HDF5 file (expected a delaycomp trace file)")
+    try:
+        with h5py.File(path, "r") as f:
+            return _read_file(path, f)
+    except TraceError:
+        raise
+    except (OSError, KeyError, ValueError, TypeError) as err:
+        raise TraceError(f"{path}: malformed delaycomp trace file: {err}") from err
+
+
+def _read_file(path: Path, f: h5py.File) -> TraceFile:
+    attrs = {k: _attr(v) for k, v in f.attrs.items()}
+    if attrs.get("format") != FORMAT:
+        raise TraceError(f"{path}: not a delaycomp trace file (root attribute 'format' is "
+                         f"{attrs.get('format')!r}, expected {FORMAT!r})")
+    version = int(attrs.get("format_version", 0))
+    if version > FORMAT_VERSION:
+        raise TraceError(f"{path}: trace layout version {version} is newer than this delaycomp "
+                         f"reads ({FORMAT_VERSION}); upgrade delaycomp")
+    order = json.loads(attrs["case_order"])
+    group = f["cases"]
+    missing = [c for c in order if c not in group]
+    if missing:
+        raise TraceError(f"{path}: case_order lists cases not in the file: {', '.join(missing)}")
+    # Cases not in case_order (written by hand?) still read, after the listed ones.
+    names = list(order) + sorted(c for c in group if c not in order)
+    cases = {name: _read_case(group[name]) for name in names}
+    return TraceFile(
+        path=path,
+        scenario=str(attrs["scenario"]),
+        resolved_yaml=str(attrs.get("resolved_yaml", "")),
+        seed=int(attrs.get("seed", 0)),
+        source=attrs.get("source"),
+        case_order=names,
+        cases=cases,
+        figure=json.loads(attrs.get("figure_json", "{}")),
+        versions=json.loads(attrs.get("dependency_versions", "{}")),
+        delaycomp_version=str(attrs.get("delaycomp_version", "unknown")),
+        git_commit=attrs.get("git_commit"),
+        created_by=str(attrs.get("created_by", "")),
+        attrs=attrs,
+    )
+
+
+def _read_case(g: h5py.Group) -> CaseTrace:
+    raw = {k: _attr(v) for k, v in g.attrs.items()}
+    name = g.name.rsplit("/", 1)[-1]
+    if "signal_order" in raw:
+        order = json.loads(raw["signal_order"])
+    else:
+        # Files without the order attribute: every dataset outside the reserved groups.
+        order = []
+
+        def visit(name: str, obj: Any) -> None:
+            if (isinstance(obj, h5py.Dataset) and name != "t"
+                    and name.split("/")[0] not in RESERVED_GROUPS):
+                order.append(name)
+
+        g.visititems(visit)
+    t = g["t"][()]
+    units = {"t": _attr(g["t"].attrs.get("units", ""))}
+    signals: dict[str, np.ndarray] = {}
+    for sig in order:
+        ds = g[sig]
+        signals[sig] = ds[()]
+        units[sig] = _attr(ds.attrs.get("units", ""))
+
+    margins = None
+    if "margins" in g:
+        mg = g["margins"]
+        margins = {k: _attr(v) for k, v in mg.attrs.items()}
+        for k, ds in mg.items():
+            margins[k] = ds[()]
+    frequency = None
+    if "frequency" in g:
+        fg = g["frequency"]
+        stored = {k: ds[()] for k, ds in fg.items()}
+        frequency = {}
+        for k, arr in stored.items():
+            if k.endswith("_re") and f"{k[:-3]}_im" in stored:
+                frequency[k[:-3]] = arr + 1j * stored[f"{k[:-3]}_im"]
+            elif k.endswith("_im") and f"{k[:-3]}_re" in stored:
+                continue
+            else:
+                frequency[k] = arr
+
+    diverged = float(raw.get("diverged_at", math.nan))
+    return CaseTrace(
+        name=name,
+        t=t,
+        signals=signals,
+        units=units,
+        status=str(raw.get("status", "ok")),
+        diverged_at=None if math.isnan(diverged) else diverged,
+        margins=margins,
+        frequency=frequency,
+        metrics=json.loads(raw.get("metrics_json", "{}")),
+        warnings=tuple(json.loads(raw.get("warnings", "[]"))),
+        timing=json.loads(raw.get("timing_json", "{}")),
+        attrs=json.loads(raw.get("attrs_json", "{}")),
+        raw_attrs=raw,
+    )
+
+
+def _attr(v: Any) -> Any:
+    """An HDF5 attribute as a plain Python value (numpy scalars → float/int/bool, bytes → str)."""
+    if isinstance(v, bytes):
+        return v.decode("utf-8")
+    if isinstance(v, np.generic):
+        return v.item()
+    return v
+
+
+# --------------------------------------------------------------------------------------------
+# Human summary
+# --------------------------------------------------------------------------------------------
+
+def inspect_traces(path: str | os.PathLike) -> str:
+    """A human-readable summary of a trace file, for ``delaycomp inspect FILE``.
+
+    Lists the scenario, the versions it was written with, the figure section, and per case:
+    status and divergence time, number of samples and duration, every signal with its unit and
+    min/max, the loop margins and the metrics.
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    str
+        The summary, lines joined by ``\\n`` (no trailing newline).
+
+    Raises
+    ------
+    TraceError
+        As :func:`read_traces`.
+    """
+    tf = read_traces(path)
+    lines = [f"trace file: {tf.path}",
+             f"scenario: {tf.scenario}    seed: {tf.seed}"
+             + (f"    source: {tf.source}" if tf.source else ""),
+             f"written by: {tf.created_by}"
+             + (f", git {tf.git_commit}" if tf.git_commit else ", git commit unknown"),
+             "versions: " + ", ".join(f"{k} {v or 'not installed'}"
+                                      for k, v in sorted(tf.versions.items()))]
+    fig = tf.figure
+    if fig:
+        lines.append(f"figure: {fig.get('kind', 'time')}"
+                     + (f", signals {', '.join(fig.get('signals', []))}" if fig.get("signals") else "")
+                     + (f", title {fig['title']!r}" if fig.get("title") else ""))
+    lines.append(f"cases ({len(tf.cases)}): {', '.join(tf.case_order)}")
+    for case in tf.cases.values():
+        lines.append("")
+        status = case.status
+        if case.diverged_at is not None:
+            status = f"{status} at {_fmt(case.diverged_at)} s"
+        if case.n_samples:
+            span = (f"t = {_fmt(case.t[0])} … {_fmt(case.t[-1])} s "
+                    f"(duration {_fmt(case.duration)} s)")
+        else:
+            span = "no samples"
+        lines.append(f"case {case.name}: {status}; {case.n_samples} samples, {span}")
+        if case.signals:
+            lines.append("  signals:")
+            width = max(len(s) for s in case.signals)
+            uwidth = max(len(case.units.get(s, "")) for s in case.signals) + 2
+            for sig, arr in case.signals.items():
+                unit = f"[{case.units.get(sig, '')}]"
+                lo, hi = _finite_range(arr)
+                lines.append(f"    {sig:<{width}}  {unit:<{uwidth}}  min {lo:>11}  max {hi:>11}")
+        if case.margins is not None:
+            lines.append("  margins: " + _margins_text(case.margins))
+        if case.metrics:
+            lines.append("  metrics: " + ", ".join(f"{k} {_fmt(v)}"
+                                                   for k, v in case.metrics.items()))
+        if case.warnings:
+            lines.append(f"  warnings ({len(case.warnings)}):")
+            lines.extend(f"    - {w}" for w in case.warnings)
+        if case.frequency is not None and "omega" in case.frequency:
+            w = case.frequency["omega"]
+            if w.size:
+                lines.append(f"  frequency response: {w.size} points, ω = {_fmt(np.min(w))} … "
+                             f"{_fmt(np.max(w))} rad/s")
+    return "\n".join(lines)
+
+
+def _margins_text(m: Mapping[str, Any]) -> str:
+    parts = []
+    if "gm_db" in m:
+        parts.append(f"GM {_fmt(m['gm_db'])} dB" + (f" at {_fmt(m['wpc'])} rad/s" if "wpc" in m else ""))
+    if "pm_deg" in m:
+        parts.append(f"PM {_fmt(m['pm_deg'])} deg" + (f" at {_fmt(m['wgc'])} rad/s" if "wgc" in m else ""))
+    if "dm_s" in m:
+        parts.append(f"DM {_fmt(m['dm_s'])} s")
+    if "stable" in m:
+        parts.append(f"closed loop stable: {'yes' if m['stable'] else 'no'}")
+    for key in ("phase_crossings", "gain_crossings"):
+        if key in m:
+            parts.append(f"{np.asarray(m[key]).reshape(-1, 2).shape[0]} {key.replace('_', ' ')}")
+    return ", ".join(parts) if parts else "(none)"
+
+
+def _finite_range(arr: np.ndarray) -> tuple[str, str]:
+    finite = arr[np.isfinite(arr)]
+    if finite.size == 0:
+        return "n/a", "n/a"
+    return _fmt(finite.min()), _fmt(finite.max())
+
+
+def _fmt(x: Any) -> str:
+    """Numbers to 6 significant digits, the rest as str."""
+    if isinstance(x, (bool, np.bool_)):
+        return "yes" if x else "no"
+    if isinstance(x, (int, float, np.integer, np.floating)):
+        return f"{float(x):.6g}"
+    return str(x)
