@@ -233,6 +233,10 @@ def build_block(kind: str, mapping: Any, *, key: str | None = None) -> Block:
         raise pydantic_error_to_scenario_error(err, key=key, model=cls.Params) from None
     except ScenarioError as err:
         raise err.located(key_prefix=key) from None
+    except (TypeError, OverflowError) as err:
+        # a validator that trips over an exotic value (a 31-digit integer) is still bad input
+        raise ScenarioError(f"invalid {kind} block parameters ({type(err).__name__}: {err}), "
+                            f"found {describe_value(values)}", key=key) from None
 
 
 def _known(kind: str) -> str:

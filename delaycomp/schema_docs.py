@@ -1,0 +1,370 @@
+"""Generate ``docs/scenarios.md`` from the scenario schema and the block registry.
+
+::
+
+    python -m delaycomp.schema_docs > docs/scenarios.md
+
+Everything in the page comes from code: the top-level keys from :data:`delaycomp.scenario.KEYS`,
+the sections from their pydantic models (field descriptions, defaults, constraints and
+``json_schema_extra={"unit": ...}``), the blocks from the registry (class ``summary`` and the
+``Params`` model). A test checks that the committed page equals :func:`render_scenarios_md`, so
+regenerate it after adding a block or a key.
+"""
+
+from __future__ import annotations
+
+import sys
+import types
+import typing
+from typing import Any
+
+import annotated_types
+import yaml
+from pydantic import BaseModel
+from pydantic_core import PydanticUndefined
+
+from .registry import KINDS, names
+from .scenario import KEYS, STANDARD_SIGNALS, KeySpec, _Dumper
+
+__all__ = ["main", "render_scenarios_md"]
+
+#: What each registry family is for, and which top-level keys take it.
+FAMILIES = {
+    "signal": "Open-loop signals, sampled before the run: `reference`, `disturbance`, "
+              "`output_disturbance`. Amplitudes are in the units of the slot (plant input units "
+              "for `disturbance`, plant output units for `reference` and `output_disturbance`).",
+    "lti": "Linear time-invariant systems (continuous; discretised at build time by each block's "
+           "`discretization` method): `plant`, `controller`.",
+    "delay": "Transport delays τ(t) in seconds: `delay` (τ_i) and `output_delay` (τ_o). The "
+             "largest τ over the run must stay below `time.t_end`.",
+    "noise": "Measurement noise σ added to y to give y_meas (plant output units): `noise`.",
+    "nonlinearity": "Memoryless nonlinearities on the control signal u: `saturation`.",
+    "compensator": "Compensators, listed under `compensators`; each plugs into a slot of the "
+                   "loop (see *The loop*).",
+}
+
+LOOP_DRAWING = r"""
+                 slot `feedback`: e = r - y_meas
+                 (a Smith predictor replaces y_meas by its prediction)
+                  |
+                  v
+  r ---->(+)----- e ----> controller ---- u ----> [saturation] ----> input delay tau_i
+          ^ -                                                                 |
+          |                                                                   | u_delayed
+          |                                                                   v
+          |              d (input disturbance, acts on the plant) ---------->(+)
+          |                                                                   |
+          |    slot `plant_input`: u_plant = u_delayed + d                    | u_plant
+          |    (a DOB sits next to the plant: it reads u_delayed and          v
+          |     y_meas, and subtracts its estimate of d here)               plant
+          |                                                                   |
+          |                                                                   | y_plant
+          |                                                                   v
+          |                                                           output delay tau_o
+          |                                                                   |
+          |                                                                   v
+          |                                 output disturbance ------------->(+)
+          |                                                                   |
+          |                                                                   | y
+          |                                                                   v
+          |                                 noise sigma -------------------->(+)
+          |                                                                   |
+          |                                                                   | y_meas
+          +-------------------------------------------------------------------+
+""".strip("\n")
+
+
+def _inline(value: Any) -> str:
+    """A value as one line of YAML (flow style), as a user would write it."""
+    if isinstance(value, tuple):
+        value = [_plain(v) for v in value]
+    value = _plain(value)
+    text = yaml.dump(value, Dumper=_Dumper, default_flow_style=True, width=10_000,
+                     allow_unicode=True, sort_keys=False).strip()
+    return text.removesuffix("\n...").removesuffix("...").strip()
+
+
+def _plain(v: Any) -> Any:
+    if isinstance(v, tuple | list):
+        return [_plain(x) for x in v]
+    if isinstance(v, dict):
+        return {k: _plain(x) for k, x in v.items()}
+    if isinstance(v, BaseModel):
+        return v.model_dump(mode="json")
+    return v
+
+
+def _type_text(ann: Any) -> str:
+    """A readable name of a field's type: ``number``, ``list of numbers``, ``string or null``."""
+    origin = typing.get_origin(ann)
+    args = typing.get_args(ann)
+    if origin is typing.Annotated:
+        return _type_text(args[0])
+    if origin is typing.Literal:
+        return "one of " + ", ".join(f"`{a}`" for a in args)
+    if origin in (typing.Union, types.UnionType):
+        parts = [a for a in args if a is not type(None)]
+        text = " or ".join(_type_text(a) for a in parts)
+        return text + " or null" if len(parts) < len(args) else text
+    if origin in (tuple, list, set, frozenset):
+        inner = args[0] if args else Any
+        return "list of " + _plural(_type_text(inner)) if inner is not Any else "list"
+    if origin is dict:
+        return f"mapping of {_type_text(args[0])} to {_type_text(args[1])}" if args else "mapping"
+    return {float: "number", int: "integer", bool: "boolean", str: "string",
+            type(None): "null"}.get(ann, getattr(ann, "__name__", str(ann)))
+
+
+def _plural(text: str) -> str:
+    if text.startswith("list of "):
+        return "lists of " + text[len("list of "):]
+    return {"number": "numbers", "integer": "integers", "string": "strings",
+            "boolean": "booleans", "list": "lists"}.get(text, text)
+
+
+def _constraints(field) -> str:
+    out = []
+    for m in field.metadata:
+        if isinstance(m, annotated_types.Gt):
+            out.append(f"> {m.gt:g}")
+        elif isinstance(m, annotated_types.Ge):
+            out.append(f">= {m.ge:g}")
+        elif isinstance(m, annotated_types.Lt):
+            out.append(f"< {m.lt:g}")
+        elif isinstance(m, annotated_types.Le):
+            out.append(f"<= {m.le:g}")
+        elif isinstance(m, annotated_types.MinLen) and m.min_length:
+            out.append(f"at least {m.min_length} item{'s' if m.min_length != 1 else ''}")
+        elif isinstance(m, annotated_types.MaxLen):
+            out.append(f"at most {m.max_length} items")
+    return ", ".join(out)
+
+
+def _unit(field) -> str:
+    extra = field.json_schema_extra
+    return str(extra.get("unit", "")) if isinstance(extra, dict) else ""
+
+
+def _cell(text: Any) -> str:
+    # a table cell: one line, and a literal | would split the cell
+    return str(text).replace("\n", " ").replace("|", "\\|")
+
+
+def _default(field) -> str:
+    if field.is_required():
+        return "required"
+    value = field.get_default(call_default_factory=True)
+    return "—" if value is PydanticUndefined else f"`{_inline(value)}`"
+
+
+def _fields_table(model: type[BaseModel], *, head: str = "key") -> list[str]:
+    rows = [f"| {head} | type | default | unit | description |",
+            "|---|---|---|---|---|"]
+    for name, field in model.model_fields.items():
+        kind = _type_text(field.annotation)
+        cons = _constraints(field)
+        rows.append("| " + " | ".join(_cell(c) for c in (
+            f"`{name}`", kind + (f", {cons}" if cons else ""), _default(field),
+            _unit(field) or "—", field.description or "")) + " |")
+    return rows
+
+
+def _key_type(k: KeySpec) -> str:
+    text = {"str": "string", "int": "integer", "section": "mapping (see below)",
+            "block": f"{k.family} block", "blocks": f"list of {k.family} blocks",
+            "mapping": "mapping"}[k.kind]
+    return text + " or null" if k.nullable and k.kind != "mapping" else text
+
+
+def _key_default(k: KeySpec) -> str:
+    if k.required:
+        return "required"
+    if k.name == "name":
+        return "the file's stem"
+    if k.kind == "section":
+        return "all defaults"
+    if k.name == "cases":
+        return "one case `main`"
+    if k.name == "fast":
+        return "none"
+    return f"`{_inline(k.default)}`"
+
+
+def _top_level() -> list[str]:
+    rows = ["| key | per case | type | default | unit | description |",
+            "|---|---|---|---|---|---|"]
+    for k in KEYS:
+        rows.append("| " + " | ".join(_cell(c) for c in (
+            f"`{k.name}`", "yes" if k.scope == "case" else "no", _key_type(k), _key_default(k),
+            k.unit or "—", k.description)) + " |")
+    return rows
+
+
+def _blocks() -> list[str]:
+    out: list[str] = []
+    table = names()
+    for kind in KINDS:
+        out += [f"### Family `{kind}`", "", FAMILIES.get(kind, ""), ""]
+        blocks = table.get(kind, {})
+        if not blocks:
+            out += ["No block of this family is registered yet.", ""]
+            continue
+        for name in sorted(blocks):
+            cls = blocks[name]
+            summary = getattr(cls, "summary", "") or _first_line(cls.__doc__)
+            out += [f"#### `type: {name}`", "", summary, ""]
+            unit = getattr(cls, "unit", "")
+            if unit:
+                out += [f"Signal unit: {unit}.", ""]
+            if cls.Params.model_fields:
+                out += [*_fields_table(cls.Params, head="parameter"), ""]
+            else:
+                out += ["No parameters.", ""]
+    return out
+
+
+def _first_line(doc: str | None) -> str:
+    """A docstring's summary line in Markdown (RST ``code`` → `code`)."""
+    return (doc or "").strip().split("\n")[0].replace("``", "`")
+
+
+def render_scenarios_md() -> str:
+    """The text of ``docs/scenarios.md``, generated from the schema and the registry."""
+    sections = [k for k in KEYS if k.kind == "section"]
+    lines = [
+        "# Scenario files",
+        "",
+        "<!-- Generated by `python -m delaycomp.schema_docs > docs/scenarios.md` from the scenario "
+        "schema (delaycomp/scenario.py) and the block registry. Do not edit by hand. -->",
+        "",
+        "A scenario is a YAML file that describes one closed loop and the *cases* (variants of "
+        "it) compared on the same inputs. `delaycomp validate FILE` checks one without running "
+        "it; `delaycomp run FILE` simulates every case.",
+        "",
+        "```yaml",
+        "name: fig6_8",
+        "description: H∞ loop, step reference, input delay τ = 10 s against no delay",
+        "time: {dt: 0.01, t_end: 200}",
+        "plant: {type: tower_trainer_60}",
+        "controller: {type: hinf_mixsyn}",
+        "reference: {type: step}",
+        "delay: {type: constant, tau: 0}",
+        "divergence: {bound: 1.0e3}",
+        "metrics: {reference_case: no_delay}",
+        "figure: {kind: time, signals: [y, u], colors: {no_delay: green, tau10: red}}",
+        "fast:",
+        "  time: {t_end: 150}",
+        "cases:",
+        "  no_delay: {}",
+        "  tau10: {delay: {tau: 10.0}}",
+        "```",
+        "",
+        "## Units",
+        "",
+        "Times and delays are in seconds (s), frequencies in rad/s, margins in dB and degrees. "
+        "Signals are in the plant's own units: u, d and the saturation limits in plant input "
+        "units; r, y, y_meas, the noise σ and the output disturbance in plant output units. "
+        "The thesis does not state the units of the Tower Trainer 60 model (elevator angle in, "
+        "altitude out), so neither do we.",
+        "",
+        "## The loop",
+        "",
+        "Every case builds the same loop; the keys fill its slots. Compensators plug into two "
+        "named slots by rewriting a summing junction:",
+        "",
+        "```text",
+        LOOP_DRAWING,
+        "```",
+        "",
+        "* `feedback` — what the controller sees, `e = r − y_meas` by default. A Smith predictor "
+        "rewrites it (it replaces y_meas by its prediction of the undelayed output).",
+        "* `plant_input` — the plant's input, `u_plant = u_delayed + d` by default. A disturbance "
+        "observer (DOB) sits next to the plant: it reads `u_delayed` and `y_meas` and subtracts "
+        "its estimate of d here.",
+        "",
+        "`delay` is the input delay τ_i (between the saturation and the plant), `output_delay` "
+        "the output delay τ_o (between the plant and y). `disturbance` d acts at the plant input, "
+        "`output_disturbance` is added to the delayed plant output, `noise` σ to y (the "
+        "controller sees y_meas = y + σ).",
+        "",
+        "Recordable signals: " + ", ".join(f"`{s}`" for s in STANDARD_SIGNALS)
+        + " (`tau` is τ_i(t)), and block signals named `block/signal`.",
+        "",
+        "## Top-level keys",
+        "",
+        "Keys marked *per case* can be given at the top level (shared by all cases) and "
+        "overridden in each case; the others belong to the whole scenario. Unknown keys are "
+        "errors.",
+        "",
+        *_top_level(),
+        "",
+        "A block is written `{type: <name>, <parameter>: <value>, ...}`; a bare name (`step`) "
+        "means `{type: step}`. The blocks of each family are listed under *Blocks*.",
+        "",
+    ]
+    for k in sections:
+        lines += [f"### `{k.name}`", "", _first_line(k.model.__doc__), "",
+                  *_fields_table(k.model), ""]
+    lines += [
+        "## Cases, `fast` and `--set`",
+        "",
+        "* **Cases.** `cases` maps each case name (an identifier: letters, digits, `_`) to a "
+        "partial mapping merged over the top-level keys. Without `cases` there is one case, "
+        "`main`. A case may override any per-case key, but not `name`, `description`, `cases`, "
+        "`fast`, `metrics` or `figure`. `name: {}` (or `name:` with nothing) is a case with no "
+        "overrides.",
+        "* **Merge rule.** Mappings merge deeply. A block whose `type` changes is *replaced "
+        "whole*; with the same (or no) `type` its parameters merge, so "
+        "`cases: {tau10: {delay: {tau: 10}}}` works over `delay: {type: constant, tau: 0}` (or "
+        "over the default delay). Lists and scalars are replaced. `null` sets an optional key "
+        "(`disturbance`, `output_disturbance`, `noise`, `saturation`, `compensators`) to none.",
+        "* **`fast`.** With `--fast` (CI's short mode) the `fast` mapping is merged over the top "
+        "level first, by the same rules, before the cases; it may override existing cases as "
+        "`fast: {cases: {tau10: {...}}}`. Without `--fast` only its keys are checked.",
+        "* **`--set key.path=value`.** Applied last, in order, so it wins over the file and "
+        "`fast`. The value is read as a YAML scalar or flow collection (`--set time.t_end=50`, "
+        "`--set cases.tau10.delay.tau=5`, `--set 'disturbance={type: step, amplitude: 0.1}'`, "
+        "`--set noise=` for null) and merges by the rule above. `--set` cannot change `fast` "
+        "or create a case.",
+        "* **Checks after merging.** Each case is validated on its own: `time.dt < time.t_end`, "
+        "and every delay's largest value over the run must be below `time.t_end`. An error in a "
+        "value a case set is reported at the case's key (`cases.tau10.delay.tau`), otherwise "
+        "at the top-level key.",
+        "",
+        "## YAML rules and errors",
+        "",
+        "Scenario files are plain data: strings, numbers, booleans, null, lists and mappings, "
+        "read with YAML 1.2 core scalars (`true`/`false` only, so `yes`, `no`, `on` are strings; "
+        "`1e6` is a number; dates stay strings). Tags (`!!python/...`, `!custom`, `!!binary`, "
+        "`!!set`, ...), aliases (`*name`), merge keys (`<<`) and duplicate keys are refused; a "
+        "tag never constructs anything.",
+        "",
+        "Every mistake is reported as one line, `file:line: key.path: what was found and what "
+        "was expected`, with \"did you mean …\" for a misspelt key or block type, e.g.:",
+        "",
+        "```text",
+        "configs/x.yaml:3: plant.type: unknown lti block 'tf2'; did you mean 'tf'? (known: ...)",
+        "configs/x.yaml:9: cases.tau10.delay.tau: the input delay τ_i reaches 40 s, not shorter "
+        "than the run (time.t_end = 30 s): ...",
+        "--set: time.dtt: unknown key 'dtt'; did you mean 'dt'? (expected one of: dt, t_end)",
+        "```",
+        "",
+        "## Blocks",
+        "",
+        "Generated from the registry (`delaycomp blocks` prints the same). Parameters without a "
+        "default are required.",
+        "",
+        *_blocks(),
+    ]
+    while lines and lines[-1] == "":
+        lines.pop()
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    """Print ``docs/scenarios.md`` to stdout."""
+    sys.stdout.write(render_scenarios_md())
+
+
+if __name__ == "__main__":
+    main()

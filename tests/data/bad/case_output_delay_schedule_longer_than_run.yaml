@@ -1,0 +1,10 @@
+time: {dt: 0.01, t_end: 10}
+plant: {type: tf, num: [1], den: [1, 1]}
+controller: {type: tf, num: [1], den: [1]}
+cases:
+  nominal: {}
+  varying:
+    output_delay:
+      type: piecewise_linear
+      times: [0, 5]
+      values: [1, 11]

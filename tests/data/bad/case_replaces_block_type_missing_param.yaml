@@ -1,0 +1,11 @@
+time: {dt: 0.01, t_end: 10}
+plant: {type: tf, num: [1], den: [1, 1]}
+controller: {type: tf, num: [1], den: [1]}
+delay: {type: constant, tau: 0.5}
+cases:
+  nominal: {}
+  varying:
+    delay:
+      type: sinusoidal
+      mean: 1
+      period: 5

@@ -1,0 +1,1 @@
+# a scenario file with nothing but this comment

@@ -1,0 +1,10 @@
+time: {dt: 0.01, t_end: 10}
+plant: {type: tf, num: [1], den: [1, 1]}
+controller: {type: tf, num: [1], den: [1]}
+figure:
+  colors:
+    no_delay: green
+    tau_10: red
+cases:
+  no_delay: {}
+  tau10: {delay: {tau: 1}}

@@ -1,0 +1,2 @@
+plant: {type: tf, num: [1], den: [1, 1]}
+controller: {type: tf, num: [1], den: [1]}

@@ -1,0 +1,8 @@
+time: {dt: 0.01, t_end: 10}
+plant: {type: tf, num: [1], den: [1, 1]}
+controller: {type: tf, num: [1], den: [1]}
+metrics:
+  reference_case: nodelay
+cases:
+  no_delay: {}
+  tau1: {delay: {tau: 1}}
