@@ -1,0 +1,485 @@
+"""Gain, phase and delay margins of a SISO loop L(s)·e^{-sτ} (thesis ch. 5.2, Fig. 5.3-5.8).
+
+The thesis reports the margins of the H∞ loop (GM 38.5 dB, PM 76.1°) and of the NMP-DOB inner
+loop (GM ∞, PM 90°), then repeats the analysis over 100 Monte Carlo plants. This module gives
+
+* :func:`loop_margins` -- every phase and gain crossover of one loop, found on a dense grid and
+  refined with :func:`scipy.optimize.brentq` on the exact response, plus closed-loop stability;
+* :func:`batch_margins` -- the same margins for thousands of loops given as a response matrix
+  (numba kernel, grid interpolation), for the Monte Carlo studies.
+
+Definitions (units: dB, degrees, rad/s, seconds)
+------------------------------------------------
+* Phase crossover ω_pc: arg L(jω_pc) = -180° (mod 360°), i.e. L crosses the negative real axis.
+  Its gain margin is GM = -20·log10|L(jω_pc)| dB. The reported ``gm_db`` is the crossing with
+  the smallest |GM| (closest to instability), as python-control's ``stability_margins`` does;
+  python-control returns the ratio 1/|L|, we return dB.
+* Gain crossover ω_gc: |L(jω_gc)| = 1. Its phase margin is PM = (arg L mod 360°) - 180° in
+  [-180°, 180°) (python-control's convention); ``pm_deg`` is the one with smallest |PM|.
+* Delay margin: the extra delay that brings a gain crossover onto -180°,
+  DM = ((PM mod 360°) in rad)/ω_gc; ``dm_s`` is the minimum over all gain crossovers. For a
+  positive PM this is the usual PM/ω_gc. It is a property of the crossings only -- read it
+  together with ``stable``.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import control as ct
+import numpy as np
+from numba import njit
+from scipy.optimize import brentq
+
+from .frequency import (
+    _BOUNDARY_RTOL,
+    _check_omega,
+    _Loop,
+    _open_loop_unstable,
+    _phase_grid,
+    _winding,
+    _wrap,
+    default_grid,
+)
+
+__all__ = ["BatchMargins", "Margins", "batch_margins", "loop_margins"]
+
+_DB_PER_NEPER = 20.0 / math.log(10.0)
+#: A sample within this many radians (or nepers) of a crossing level only *touches* it.
+_TOUCH_TOL = 1e-12
+
+
+@dataclass(frozen=True)
+class Margins:
+    """Stability margins of one loop.
+
+    Attributes
+    ----------
+    gm_db : float
+        Gain margin in dB at the phase crossover closest to instability (smallest |GM|);
+        ``inf`` if the phase never crosses -180°.
+    pm_deg : float
+        Phase margin in degrees at the gain crossover with smallest |PM|; ``inf`` if |L|
+        never crosses 1.
+    wgc : float
+        Gain-crossover frequency of ``pm_deg``, rad/s (``nan`` if none).
+    wpc : float
+        Phase-crossover frequency of ``gm_db``, rad/s (``nan`` if none).
+    dm_s : float
+        Delay margin in seconds, minimum over all gain crossovers of (PM mod 360°)/ω_gc;
+        ``inf`` if there is no gain crossover.
+    stable : bool
+        Closed-loop stability of 1/(1 + L·e^{-sτ}): from the closed-loop poles when the loop
+        is rational (no delay, or a discrete loop whose delay is z^{-k}); from the Nyquist
+        criterion Z = N + P (winding number) with a continuous delay.
+    phase_crossings : tuple of (float, float)
+        Every phase crossover found, as (ω rad/s, GM dB), by increasing frequency.
+    gain_crossings : tuple of (float, float)
+        Every gain crossover found, as (ω rad/s, PM deg), by increasing frequency.
+    truncated : bool
+        More than ``max_crossings`` crossings of one kind exist on the grid (typical with a
+        delay, whose phase keeps falling); only the lowest-frequency ones are listed and used.
+    """
+
+    gm_db: float
+    pm_deg: float
+    wgc: float
+    wpc: float
+    dm_s: float
+    stable: bool
+    phase_crossings: tuple[tuple[float, float], ...]
+    gain_crossings: tuple[tuple[float, float], ...]
+    truncated: bool = False
+
+    @property
+    def gm_ratio(self) -> float:
+        """Gain margin as a ratio (python-control's ``stability_margins`` convention)."""
+        return 10.0 ** (self.gm_db / 20.0)
+
+
+def _pm_of_phase(phase_rad: float) -> float:
+    """PM (deg) from the loop phase at a gain crossover: (arg L mod 360°) - 180°."""
+    return float(np.remainder(math.degrees(phase_rad), 360.0) - 180.0)
+
+
+def _strict_sign(x: np.ndarray, tol: float) -> np.ndarray:
+    """Sign of ``x`` with |x| <= tol (and nan) mapped to 0 (a touch, not a side)."""
+    s = np.sign(x)
+    s[~(np.abs(x) > tol)] = 0.0
+    return s
+
+
+def _brackets(sgn: np.ndarray) -> list[tuple[int, int]]:
+    """Index pairs (i, j), consecutive among the non-zero signs, where the sign flips."""
+    idx = np.flatnonzero(sgn != 0)
+    flips = np.flatnonzero(sgn[idx[1:]] != sgn[idx[:-1]])
+    return [(int(idx[f]), int(idx[f + 1])) for f in flips]
+
+
+def loop_margins(L, *, delay: float = 0.0, omega=None, max_crossings: int = 100) -> Margins:
+    """Gain, phase and delay margins of ``L``·e^{-sτ}, with every crossover listed.
+
+    Parameters
+    ----------
+    L : control.TransferFunction or control.StateSpace
+        SISO loop transfer function, continuous or discrete (``dt > 0``; evaluated on
+        z = e^{jωΔt}, frequencies up to π/Δt).
+    delay : float, optional
+        Loop delay τ in seconds (default 0). For a discrete loop, a whole number of samples.
+    omega : array_like of float, optional
+        Strictly increasing positive search grid in rad/s. Default :func:`default_grid`, which
+        contains every gain crossover. Crossings are searched between ``omega[0]`` and
+        ``omega[-1]``; ω = 0 (and ω = π/Δt for a discrete loop) are checked analytically.
+    max_crossings : int, optional
+        Cap on the number of phase (and of gain) crossings kept, lowest frequencies first
+        (default 100). A delay makes the phase fall without bound, so there are infinitely
+        many phase crossings; the grid's upper end and this cap bound them.
+
+    Returns
+    -------
+    Margins
+
+    Notes
+    -----
+    The grid is first bisected wherever the phase of L moves by more than 45° between
+    samples (light damping); the delay phase -ωτ is added analytically, so it never needs
+    unwrapping. A crossing is bracketed by a sign change of ln|L| (gain) or of
+    arg L + 180° - 360°·n (phase) between samples and solved with ``brentq`` in ln ω on the
+    exact response, to ~1e-14 relative in ω. Samples lying on a level (within 1e-12) only
+    touch it: a phase that sits at -180° (L = k/s²) has no crossover; nor is the 180° phase
+    jump at an undamped pole on the boundary (±jω₀) a crossover.
+    """
+    loop = _Loop(L, delay)
+    max_crossings = int(max_crossings)
+    if max_crossings < 1:
+        raise ValueError(f"max_crossings must be >= 1, got {max_crossings}")
+    w0 = default_grid(L) if omega is None else _check_omega(omega, loop)
+    w, v, ph_rat = _phase_grid(loop, w0)
+    keep = (w >= w0[0]) & (w <= w0[-1])
+    w, v, ph_rat = w[keep], v[keep], ph_rat[keep]
+    tau = loop.delay
+    u = np.log(w)
+
+    def phase_at(x: float) -> float:
+        """Continuous phase (rad) at x rad/s: unwrapped from the grid sample at or below x."""
+        i = min(max(int(np.searchsorted(w, x, side="right")) - 1, 0), w.size - 1)
+        val = loop.value_at(complex(loop.point(x)))
+        return ph_rat[i] + float(_wrap(np.angle(val) - ph_rat[i])) - x * tau
+
+    def logmag_at(x: float) -> float:
+        return math.log(abs(loop.value_at(complex(loop.point(x)))))
+
+    truncated = False
+    # undamped poles on the boundary (±jω₀, z = e^{±jω₀Δt}, z = -1): the curve runs through
+    # infinity there and its phase jumps by 180°, which is no crossover of the finite curve
+    pole_w = np.array([wp for wp, _ in loop.boundary_poles()])
+
+    def across_pole(a: int, b: int) -> bool:
+        return bool(pole_w.size) and bool(np.any((pole_w >= w[a]) & (pole_w <= w[b])))
+
+    # --- gain crossovers: sign changes of ln|L| --------------------------------------------
+    with np.errstate(divide="ignore"):
+        lm = np.log(np.abs(v))
+    gains: list[tuple[float, float]] = []
+    for i, j in _brackets(_strict_sign(lm, _TOUCH_TOL)):
+        if not (np.isfinite(lm[i]) and np.isfinite(lm[j])) or across_pole(i, j):
+            continue
+        if len(gains) == max_crossings:
+            truncated = True
+            break
+        uc = brentq(lambda x: logmag_at(math.exp(x)), u[i], u[j], xtol=1e-14, rtol=1e-15)
+        wc = math.exp(uc)
+        gains.append((wc, _pm_of_phase(phase_at(wc))))
+    # --- phase crossovers: arg L + π = 2π·n ------------------------------------------------
+    q = (ph_rat - w * tau + math.pi) / (2.0 * math.pi)
+    near = np.round(q)
+    touching = ~(np.abs(q - near) > _TOUCH_TOL)
+    idx = np.flatnonzero(~touching)
+    phases: list[tuple[float, float]] = []
+    origin_cross = _boundary_crossing(loop, 0.0)
+    if origin_cross is not None:
+        phases.append(origin_cross)
+    for a, b in itertools.pairwise(idx):
+        if across_pole(a, b):
+            continue
+        lo, hi = sorted((q[a], q[b]))
+        levels = np.arange(math.floor(lo) + 1, math.ceil(hi))
+        if q[b] < q[a]:
+            levels = levels[::-1]
+        for n in levels:
+            if len(phases) == max_crossings:
+                truncated = True
+                break
+            target = 2.0 * math.pi * n - math.pi
+            up = brentq(lambda x, t=target: phase_at(math.exp(x)) - t, u[a], u[b],
+                        xtol=1e-14, rtol=1e-15)
+            wp = math.exp(up)
+            mag = abs(loop.value_at(complex(loop.point(wp))))
+            phases.append((wp, _gm_db(mag)))
+        if truncated:
+            break
+    if loop.discrete and not truncated:
+        nyq = _boundary_crossing(loop, loop.nyquist_frequency)
+        if nyq is not None:
+            if len(phases) == max_crossings:
+                truncated = True
+            else:
+                phases.append(nyq)
+    # --- summary ---------------------------------------------------------------------------
+    if phases:
+        k = int(np.argmin([abs(g) for _, g in phases]))
+        wpc, gm_db = phases[k]
+    else:
+        wpc, gm_db = math.nan, math.inf
+    if gains:
+        k = int(np.argmin([abs(p) for _, p in gains]))
+        wgc, pm_deg = gains[k]
+        dm = min(math.radians(p % 360.0) / wc for wc, p in gains)
+    else:
+        wgc, pm_deg, dm = math.nan, math.inf, math.inf
+    return Margins(gm_db=float(gm_db), pm_deg=float(pm_deg), wgc=float(wgc), wpc=float(wpc),
+                   dm_s=float(dm), stable=_closed_loop_stable(loop),
+                   phase_crossings=tuple((float(a), float(b)) for a, b in phases),
+                   gain_crossings=tuple((float(a), float(b)) for a, b in gains),
+                   truncated=truncated)
+
+
+def _gm_db(mag: float) -> float:
+    if mag == 0.0:
+        return math.inf
+    return -20.0 * math.log10(mag)
+
+
+def _boundary_crossing(loop: _Loop, w: float) -> tuple[float, float] | None:
+    """A phase crossover exactly at ω = 0 or ω = π/Δt, where L is real.
+
+    There the Nyquist curve meets its own mirror image, so a finite negative real value of
+    L is a genuine crossing of the negative real axis (python-control reports it too, e.g.
+    GM = 1/2 at ω = 0 for L = -2/(s + 1)).
+    """
+    x0 = complex(loop.point(w))
+    if loop.net_multiplicity_at(x0) != 0:
+        return None  # a pole (L infinite) or a zero (L = 0) there
+    val = complex(loop.full(np.array([w]))[0])
+    if not (math.isfinite(val.real) and val.real < 0.0) or abs(val.imag) > 1e-9 * abs(val):
+        return None
+    return (float(w), _gm_db(abs(val)))
+
+
+def _closed_loop_stable(loop: _Loop) -> bool:
+    """Closed-loop stability of 1/(1 + L)."""
+    if loop.delay > 0.0 and not loop.discrete:
+        # not rational: Nyquist criterion Z = N + P on the winding number
+        n_cw, marginal = _winding(loop, default_grid(loop.sys))
+        return (n_cw + _open_loop_unstable(loop)) == 0 and not marginal
+    poles = np.atleast_1d(ct.feedback(loop.rational_with_delay(), 1).poles())
+    if poles.size == 0:
+        return True
+    mag = np.maximum(1.0, np.abs(poles))
+    if loop.discrete:
+        return bool(np.all(np.abs(poles) < 1.0 - _BOUNDARY_RTOL))
+    return bool(np.all(poles.real < -_BOUNDARY_RTOL * mag))
+
+
+# --------------------------------------------------------------------------------------------
+# Batched margins (Monte Carlo)
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class BatchMargins:
+    """Margins of many loops, one entry per row of the response matrix.
+
+    Attributes
+    ----------
+    gm_db, pm_deg, wgc, wpc, dm_s : ndarray of float, shape (n_plants,)
+        As in :class:`Margins` (``inf``/``nan`` where there is no crossing).
+    n_phase_crossings, n_gain_crossings : ndarray of int, shape (n_plants,)
+        Number of crossings found on the grid.
+    """
+
+    gm_db: np.ndarray
+    pm_deg: np.ndarray
+    wgc: np.ndarray
+    wpc: np.ndarray
+    dm_s: np.ndarray
+    n_phase_crossings: np.ndarray
+    n_gain_crossings: np.ndarray
+
+
+@njit(parallel=False, cache=True, error_model="numpy")
+def _lagrange3(x, x0, x1, x2, y0, y1, y2):
+    """Value and slope at ``x`` of the parabola through (x0, y0), (x1, y1), (x2, y2)."""
+    d0 = (x0 - x1) * (x0 - x2)
+    d1 = (x1 - x0) * (x1 - x2)
+    d2 = (x2 - x0) * (x2 - x1)
+    val = (y0 * (x - x1) * (x - x2) / d0 + y1 * (x - x0) * (x - x2) / d1
+           + y2 * (x - x0) * (x - x1) / d2)
+    der = (y0 * ((x - x1) + (x - x2)) / d0 + y1 * ((x - x0) + (x - x2)) / d1
+           + y2 * ((x - x0) + (x - x1)) / d2)
+    return val, der
+
+
+@njit(parallel=False, cache=True, error_model="numpy")
+def _locate(H, u, p, k, t_lin, f_a, f_b, g_a, g_b, psa, want_phase):
+    """Crossing in [u_k, u_{k+1}] of f (= 0), and the other quantity g there.
+
+    f, g are ln|L| and ψ = arg(-L) (``want_phase`` False: f = ln|L|, g = ψ; True: swapped).
+    Starts from the linear estimate ``t_lin`` and corrects it with the parabola through a
+    third sample (k-1 or k+2, whichever is nearer the crossing): Newton on the parabola,
+    error O(h³) instead of the O(h²) of linear interpolation. Falls back to linear if the
+    third sample is missing or not finite.
+    """
+    nw = u.shape[0]
+    ua = u[k]
+    ub = u[k + 1]
+    x_lin = ua + t_lin * (ub - ua)
+    g_lin = g_a + t_lin * (g_b - g_a)
+    c = k - 1 if (t_lin < 0.5 and k >= 1) or k + 2 >= nw else k + 2
+    if c < 0 or c >= nw:
+        return x_lin, g_lin
+    cr = H[p, c].real
+    ci = H[p, c].imag
+    ar = H[p, k].real
+    ai = H[p, k].imag
+    m2c = cr * cr + ci * ci
+    if not (math.isfinite(cr) and math.isfinite(ci)) or m2c == 0.0:
+        return x_lin, g_lin
+    lc = 0.5 * math.log(m2c)
+    psc = psa + math.atan2(ar * ci - ai * cr, ar * cr + ai * ci)
+    f_c = psc if want_phase else lc
+    g_c = lc if want_phase else psc
+    uc = u[c]
+    x = x_lin
+    for _ in range(4):
+        val, der = _lagrange3(x, ua, ub, uc, f_a, f_b, f_c)
+        if der == 0.0 or not math.isfinite(der):
+            break
+        x = x - val / der
+    if not (ua <= x <= ub):  # the parabola misbehaved: keep the linear estimate
+        return x_lin, g_lin
+    g, _ = _lagrange3(x, ua, ub, uc, g_a, g_b, g_c)
+    return x, g
+
+
+@njit(parallel=False, cache=True, error_model="numpy")
+def _batch_margins_kernel(H, u, gm, pm, wgc, wpc, dm, npc, ngc):
+    n_rows, nw = H.shape
+    two_pi = 2.0 * math.pi
+    for p in range(n_rows):
+        best_gm = math.inf
+        best_pm = math.inf
+        best_dm = math.inf
+        w_gm = math.nan
+        w_pm = math.nan
+        c_pc = 0
+        c_gc = 0
+        ar = H[p, 0].real
+        ai = H[p, 0].imag
+        for k in range(nw - 1):
+            br = H[p, k + 1].real
+            bi = H[p, k + 1].imag
+            if not (math.isfinite(ar) and math.isfinite(ai) and math.isfinite(br)
+                    and math.isfinite(bi)):
+                ar = br
+                ai = bi
+                continue
+            m2a = ar * ar + ai * ai
+            m2b = br * br + bi * bi
+            gain_x = (m2a >= 1.0) != (m2b >= 1.0) and m2a > 0.0 and m2b > 0.0
+            # the negative real axis can only be crossed where Im L changes sign
+            phase_x = ai * bi <= 0.0 and (ar < 0.0 or br < 0.0) and m2a > 0.0 and m2b > 0.0
+            if gain_x or phase_x:
+                la = 0.5 * math.log(m2a)
+                lb = 0.5 * math.log(m2b)
+                # ψ = arg(-L), continuous across the interval: ψ_b = ψ_a + arg(L_b / L_a);
+                # ψ = 0 on the negative real axis, PM = ψ wrapped to [-180°, 180°)
+                psa = math.atan2(-ai, -ar)
+                psb = psa + math.atan2(ar * bi - ai * br, ar * br + ai * bi)
+                if gain_x:
+                    x, ps = _locate(H, u, p, k, la / (la - lb), la, lb, psa, psb, psa, False)
+                    w = math.exp(x)
+                    pmk = ((ps + math.pi) % two_pi) - math.pi
+                    pmk_deg = math.degrees(pmk)
+                    c_gc += 1
+                    if abs(pmk_deg) < abs(best_pm):
+                        best_pm = pmk_deg
+                        w_pm = w
+                    d = (pmk % two_pi) / w
+                    if d < best_dm:
+                        best_dm = d
+                if phase_x and (psa < 0.0) != (psb < 0.0):
+                    x, lg = _locate(H, u, p, k, psa / (psa - psb), psa, psb, la, lb, psa, True)
+                    g = -_DB_PER_NEPER * lg
+                    c_pc += 1
+                    if abs(g) < abs(best_gm):
+                        best_gm = g
+                        w_gm = math.exp(x)
+            ar = br
+            ai = bi
+        gm[p] = best_gm
+        pm[p] = best_pm
+        wgc[p] = w_pm
+        wpc[p] = w_gm
+        dm[p] = best_dm
+        npc[p] = c_pc
+        ngc[p] = c_gc
+
+
+def batch_margins(H, omega) -> BatchMargins:
+    """Gain/phase/delay margins of many loops from their responses on a common grid.
+
+    Parameters
+    ----------
+    H : array_like of complex, shape (n_plants, n_omega) or (n_omega,)
+        Loop responses L_i(jω_k) (e.g. from
+        :func:`~delaycomp.analysis.frequency.batch_frequency_response`, times e^{-jωτ} for a
+        delay).
+    omega : array_like of float, shape (n_omega,)
+        Strictly increasing positive frequencies, rad/s (a log grid is best).
+
+    Returns
+    -------
+    BatchMargins
+
+    Notes
+    -----
+    A gain crossover is a change of side of |L| = 1 between samples k and k+1, a phase
+    crossover a sign change of ψ = arg(-L), tracked continuously across the interval as
+    ψ_a + arg(L_b/L_a). No global unwrap is needed, so a delay factor in ``H`` is fine as long
+    as the phase moves by less than 180° between samples.
+
+    Each crossing is first placed by linear interpolation in ln ω of ln|L| (gain) or ψ
+    (phase), then corrected with the parabola through a third neighbouring sample (Newton on
+    the parabola); the other quantity is read off the same parabola. The error is that of
+    3-point interpolation, O(h³·f''') with h = Δ ln ω, instead of h²/8·|f''| for linear
+    interpolation alone. On 2000 log-spaced points over 5-6 decades and random loops with
+    damping 0.2-0.9 near the crossover, linear interpolation alone was off by up to 1e-3 dB /
+    4e-3°; with the correction the worst of 200 loops was 2e-5 dB / 4e-5° against
+    :func:`loop_margins`. A crossing on a resonance with damping below ~0.05 needs a finer
+    grid. Selection rules (smallest |GM|, smallest |PM|, minimum DM) are those of
+    :func:`loop_margins`; ω = 0 / π/Δt boundary crossings are not looked for, and closed-loop
+    stability is not computed (it needs the poles or the loop's structure).
+    """
+    H = np.asarray(H)
+    if H.ndim == 1:
+        H = H[None, :]
+    if H.ndim != 2:
+        raise ValueError(f"H must be 2-D (n_plants, n_omega), got shape {H.shape}")
+    H = np.ascontiguousarray(H, dtype=np.complex128)
+    w = _check_omega(omega)
+    if w.size != H.shape[1]:
+        raise ValueError(f"omega has {w.size} points but H has {H.shape[1]} columns")
+    n = H.shape[0]
+    gm = np.empty(n)
+    pm = np.empty(n)
+    wgc = np.empty(n)
+    wpc = np.empty(n)
+    dm = np.empty(n)
+    npc = np.empty(n, dtype=np.int64)
+    ngc = np.empty(n, dtype=np.int64)
+    _batch_margins_kernel(H, np.log(w), gm, pm, wgc, wpc, dm, npc, ngc)
+    for a in (gm, pm, wgc, wpc, dm, npc, ngc):
+        a.setflags(write=False)
+    return BatchMargins(gm_db=gm, pm_deg=pm, wgc=wgc, wpc=wpc, dm_s=dm,
+                        n_phase_crossings=npc, n_gain_crossings=ngc)

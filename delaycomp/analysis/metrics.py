@@ -1,0 +1,293 @@
+"""Per-trace time-domain metrics of a closed-loop run: error integrals and step-response data.
+
+Every function takes the time vector ``t`` (s), the output ``y`` and the reference ``r``
+(same units as ``y``) of one simulated trace (thesis ch. 5.4, 6.3, 7.3: step reference,
+disturbances, noise) and returns a float. The error is e = r - y.
+
+Diverged traces
+---------------
+A simulation that blows up stops early and leaves NaN (or inf) after some index. Every metric
+then uses only the *finite prefix* -- the samples before the first index where any of t, y, r
+is not finite -- and never raises on it. :func:`finite_prefix` exposes the cut and the
+``truncated`` flag; :func:`step_metrics` reports it as ``truncated`` = 1.0 and
+``t_valid_s``. With fewer than two finite samples the integrals are ``nan``.
+
+Step conventions
+----------------
+The step amplitude is A = r_f - y_0: r_f the final reference value (the last finite sample of
+r), y_0 the initial output. Overshoot, undershoot and the settling band are relative to |A|
+(for a step from rest, A = r_f, so the overshoot is "percent over the final reference value").
+A trace that never settles has ``settling_time`` = ``inf``; a diverged (truncated) trace
+never settles by definition. ``nan`` means "not defined" (A = 0, or no finite samples).
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+__all__ = [
+    "FinitePrefix",
+    "finite_prefix",
+    "iae",
+    "ise",
+    "itae",
+    "overshoot",
+    "rms",
+    "settling_time",
+    "steady_state_error",
+    "step_metrics",
+    "undershoot",
+]
+
+
+class FinitePrefix(NamedTuple):
+    """The leading finite part of a trace.
+
+    Attributes
+    ----------
+    t, y, r : ndarray
+        Samples ``[:n_valid]`` (r broadcast to the shape of y).
+    n_valid : int
+        Number of leading samples where t, y and r are all finite.
+    truncated : bool
+        ``True`` if the trace had non-finite samples after the prefix (it diverged/stopped).
+    """
+
+    t: np.ndarray
+    y: np.ndarray
+    r: np.ndarray
+    n_valid: int
+    truncated: bool
+
+
+def finite_prefix(t, y, r) -> FinitePrefix:
+    """Validate a trace and cut it at the first non-finite sample.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Time in seconds, non-decreasing over the finite prefix.
+    y : array_like, shape (n,)
+        Output.
+    r : array_like, shape (n,) or scalar
+        Reference (a scalar is a constant reference).
+
+    Returns
+    -------
+    FinitePrefix
+
+    Raises
+    ------
+    ValueError
+        If the shapes disagree or the time goes backwards inside the finite prefix.
+    """
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    if t.ndim != 1 or y.shape != t.shape:
+        raise ValueError(f"t and y must be 1-D of equal length, got shapes {t.shape} and "
+                         f"{y.shape}")
+    r = np.broadcast_to(np.asarray(r, dtype=float), t.shape)
+    bad = ~(np.isfinite(t) & np.isfinite(y) & np.isfinite(r))
+    n = int(np.argmax(bad)) if bad.any() else t.size
+    if np.any(np.diff(t[:n]) < 0.0):
+        raise ValueError("t must be non-decreasing")
+    return FinitePrefix(t[:n], y[:n], r[:n], n, n < t.size)
+
+
+def _trapezoid(f: np.ndarray, t: np.ndarray) -> float:
+    # written out: np.trapz is deprecated in numpy 2 and np.trapezoid absent before it
+    return float(np.sum(0.5 * (f[1:] + f[:-1]) * np.diff(t)))
+
+
+def _integral(t: np.ndarray, f: np.ndarray) -> float:
+    if t.size < 2:
+        return float("nan")
+    return _trapezoid(f, t)
+
+
+def iae(t, y, r) -> float:
+    """Integral of the absolute error, ∫|r - y| dt (trapezoidal rule), units·s."""
+    p = finite_prefix(t, y, r)
+    return _integral(p.t, np.abs(p.r - p.y))
+
+
+def ise(t, y, r) -> float:
+    """Integral of the squared error, ∫(r - y)² dt (trapezoidal rule), units²·s."""
+    p = finite_prefix(t, y, r)
+    return _integral(p.t, (p.r - p.y) ** 2)
+
+
+def itae(t, y, r) -> float:
+    """Integral of time-weighted absolute error, ∫ t·|r - y| dt, units·s².
+
+    ``t`` is used as given: pass the time since the step (t - t_step) to weight from the step.
+    """
+    p = finite_prefix(t, y, r)
+    return _integral(p.t, p.t * np.abs(p.r - p.y))
+
+
+def _step_amplitude(p: FinitePrefix) -> float:
+    if p.n_valid == 0:
+        return float("nan")
+    return float(p.r[-1] - p.y[0])
+
+
+def overshoot(t, y, r) -> float:
+    """Peak overshoot in percent of the step amplitude |r_f - y_0|.
+
+    Returns
+    -------
+    float
+        100·max(0, max over the trace of sign(A)·(y - r_f))/|A|, with A = r_f - y_0;
+        0 for a response that never passes r_f; ``nan`` if A = 0 or there is no finite sample.
+    """
+    p = finite_prefix(t, y, r)
+    a = _step_amplitude(p)
+    if not np.isfinite(a) or a == 0.0:
+        return float("nan")
+    excess = float(np.max(np.sign(a) * (p.y - p.r[-1])))
+    return 100.0 * max(0.0, excess) / abs(a)
+
+
+def undershoot(t, y, r) -> float:
+    """Initial undershoot in percent of |r_f - y_0| (the wrong-way start of an NMP loop).
+
+    Returns
+    -------
+    float
+        100·max(0, max over the trace of -sign(A)·(y - y_0))/|A|; ``nan`` if A = 0.
+    """
+    p = finite_prefix(t, y, r)
+    a = _step_amplitude(p)
+    if not np.isfinite(a) or a == 0.0:
+        return float("nan")
+    wrong_way = float(np.max(-np.sign(a) * (p.y - p.y[0])))
+    return 100.0 * max(0.0, wrong_way) / abs(a)
+
+
+def settling_time(t, y, r, *, band: float = 0.02) -> float:
+    """Time after which y stays within ``band``·|A| of the final reference r_f.
+
+    Parameters
+    ----------
+    t, y, r : array_like
+        The trace (see :func:`finite_prefix`).
+    band : float, optional
+        Half-width of the band as a fraction of the step amplitude |A| = |r_f - y_0|
+        (default 0.02, the 2 % band).
+
+    Returns
+    -------
+    float
+        Seconds from t[0] to the last entry into the band, linearly interpolated between the
+        last sample outside and the first sample inside (so it does not snap to the sampling
+        grid); 0 if y never leaves the band. ``inf`` if the last sample is outside the band,
+        or the trace diverged (truncated): it never settles. ``nan`` if A = 0.
+    """
+    band = float(band)
+    if not band > 0.0:
+        raise ValueError(f"band must be > 0, got {band}")
+    p = finite_prefix(t, y, r)
+    a = _step_amplitude(p)
+    if not np.isfinite(a) or a == 0.0:
+        return float("nan")
+    if p.truncated:
+        return float("inf")
+    dev = np.abs(p.y - p.r[-1]) - band * abs(a)   # <= 0 inside the band
+    outside = np.flatnonzero(dev > 0.0)
+    if outside.size == 0:
+        return 0.0
+    k = int(outside[-1])
+    if k == p.n_valid - 1:
+        return float("inf")
+    # |y - r_f| enters the band between samples k (outside) and k+1 (inside)
+    d0, d1 = dev[k], dev[k + 1]
+    frac = d0 / (d0 - d1) if d0 != d1 else 1.0
+    return float(p.t[k] + frac * (p.t[k + 1] - p.t[k]) - p.t[0])
+
+
+def steady_state_error(t, y, r, *, tail: float = 0.1) -> float:
+    """Time-average of r - y over the last ``tail`` fraction of the (finite) run.
+
+    Parameters
+    ----------
+    t, y, r : array_like
+        The trace (see :func:`finite_prefix`).
+    tail : float, optional
+        Fraction of the duration t[-1] - t[0] to average over (default 0.1, the last 10 %).
+
+    Returns
+    -------
+    float
+        (1/T)∫(r - y) dt over the window (trapezoidal); the plain mean if the window holds a
+        single sample; ``nan`` without finite samples.
+    """
+    tail = float(tail)
+    if not 0.0 < tail <= 1.0:
+        raise ValueError(f"tail must be in (0, 1], got {tail}")
+    p = finite_prefix(t, y, r)
+    if p.n_valid == 0:
+        return float("nan")
+    t0 = p.t[-1] - tail * (p.t[-1] - p.t[0])
+    sel = p.t >= t0
+    e = p.r[sel] - p.y[sel]
+    ts = p.t[sel]
+    if ts.size < 2 or ts[-1] == ts[0]:
+        return float(np.mean(e))
+    return float(_trapezoid(e, ts) / (ts[-1] - ts[0]))
+
+
+def rms(y, y_ref=None) -> float:
+    """Root-mean-square of y - y_ref over the samples (``y_ref`` default 0).
+
+    Uses the finite prefix like the other metrics; ``nan`` without finite samples.
+    """
+    y = np.asarray(y, dtype=float)
+    if y.ndim != 1:
+        raise ValueError(f"y must be 1-D, got shape {y.shape}")
+    ref = np.zeros_like(y) if y_ref is None else np.broadcast_to(
+        np.asarray(y_ref, dtype=float), y.shape)
+    bad = ~(np.isfinite(y) & np.isfinite(ref))
+    n = int(np.argmax(bad)) if bad.any() else y.size
+    if n == 0:
+        return float("nan")
+    return float(np.sqrt(np.mean((y[:n] - ref[:n]) ** 2)))
+
+
+def step_metrics(t, y, r, *, band: float = 0.02, tail: float = 0.1) -> dict[str, float]:
+    """All step-response metrics of one trace, for the run table.
+
+    Parameters
+    ----------
+    t, y, r : array_like
+        The trace (see :func:`finite_prefix`).
+    band : float, optional
+        Settling band as a fraction of the step amplitude (default 0.02).
+    tail : float, optional
+        Fraction of the run averaged for the steady-state error (default 0.1).
+
+    Returns
+    -------
+    dict of str to float
+        ``iae``, ``ise``, ``itae``, ``overshoot_pct``, ``undershoot_pct``,
+        ``settling_time_s``, ``steady_state_error``, ``rms_error`` (RMS of r - y),
+        ``truncated`` (1.0 if the trace diverged and only its finite prefix was used, else
+        0.0) and ``t_valid_s`` (duration of the finite prefix, s).
+    """
+    p = finite_prefix(t, y, r)
+    args = (p.t, p.y, p.r)
+    return {
+        "iae": iae(*args),
+        "ise": ise(*args),
+        "itae": itae(*args),
+        "overshoot_pct": overshoot(*args),
+        "undershoot_pct": undershoot(*args),
+        # the prefix alone would look settled; a diverged run never settles
+        "settling_time_s": float("inf") if p.truncated else settling_time(*args, band=band),
+        "steady_state_error": steady_state_error(*args, tail=tail),
+        "rms_error": rms(p.y, p.r),
+        "truncated": 1.0 if p.truncated else 0.0,
+        "t_valid_s": float(p.t[-1] - p.t[0]) if p.n_valid else 0.0,
+    }
