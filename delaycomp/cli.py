@@ -56,7 +56,7 @@ def case_table(result) -> str:
         m = c.metrics
         g = c.margins or {}
         rows.append([c.name, c.status, _fmt(c.diverged_at), _fmt(m.get("peak")),
-                     _fmt(m.get("overshoot")), _fmt(m.get("settling_time")),
+                     _fmt(m.get("overshoot_pct")), _fmt(m.get("settling_time_s")),
                      _fmt(m.get("steady_state_error")), _fmt(m.get("iae")), _fmt(m.get("ise")),
                      _fmt(m.get(f"rms_vs_{ref}")) if ref else "-",
                      _fmt(g.get("gm_db"), ".2f"), _fmt(g.get("pm_deg"), ".2f"),

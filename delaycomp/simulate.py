@@ -61,6 +61,8 @@ def simulate_case(case, *, cache_dir: str | None = None, band: float = 0.02) -> 
                                            case.analysis)
     signals = dict(kr.signals)
     metrics = step_metrics(kr.t, signals["y"], signals["r"], band=band)
+    y = signals["y"]
+    metrics["peak"] = float(np.max(y)) if y.size else float("nan")
     warnings = tuple(built.warnings) + tuple(compiled.warnings) + tuple(kr.warnings)
     return CaseResult(
         name=case.name, t=kr.t, signals=signals, units=dict(built.diagram.units),

@@ -1,0 +1,856 @@
+"""Compile a :class:`~delaycomp.sim.diagram.Diagram` into flat arrays for the kernel.
+
+Everything that needs python-control, scipy or a decision is done here, once per case, so that
+:mod:`delaycomp.sim.kernel` only steps numbers:
+
+1. **Signals.** Exogenous signals get indices ``0 .. n_exo-1`` (written into the signal vector at
+   the start of each step), element outputs follow in element order. Every element input is a
+   weighted sum of signals (a *port*: a list of ``(signal index, gain)`` terms).
+2. **Discretisation.** A continuous LTI element is discretised at ``every * dt`` with its own
+   method and converted to state space; a discrete one must already run at ``every * dt``.
+3. **Ordering by feedthrough.** Element outputs are evaluated in a topological order of the
+   *same-step* dependencies: an LTI element depends on the producers of input ``j`` iff column
+   ``j`` of its (discrete) ``D`` is nonzero; a delay iff ``min tau < dt`` (it then reads the
+   sample written this step); a static element always. A strongly connected component of that
+   graph is an algebraic loop: made of LTI elements only (of one rate) it is merged into one LTI
+   element solved exactly (see :func:`_merge_lti`); through a delay or a static element it is
+   refused with :class:`~delaycomp.errors.TopologyError` naming the blocks of the cycle.
+4. **Flattening.** Per element family one integer table (columns named in
+   :mod:`~delaycomp.sim.kernel`) and one float store; states, ring buffers and delay schedules
+   are flat arrays indexed by offsets. A stateless LTI element (a gain or summing junction of
+   the loop builder) becomes a static weighted sum: same value, no state update.
+
+Delay schedules are converted to samples, ``s[k] = tau[k] / dt``; a value within 1e-9 (relative)
+of an integer is snapped to it so that a whole-sample delay is an exact shift rather than an
+interpolation with weights 1 − 1e-15 and 1e-15.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import heapq
+import math
+import time
+from dataclasses import dataclass
+
+import control
+import numpy as np
+import scipy.signal
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components
+
+from delaycomp.errors import SimulationError, TopologyError
+from delaycomp.sim import kernel as _k
+from delaycomp.sim.diagram import (
+    DISCRETISATION_METHODS,
+    DelayElement,
+    Diagram,
+    LTIElement,
+    StaticElement,
+    Term,
+)
+
+__all__ = [
+    "STATIC_KINDS",
+    "CompiledLoop",
+    "DelayTables",
+    "LTITables",
+    "StaticTables",
+    "compile_diagram",
+]
+
+#: Static element kinds → kernel code and number of parameters.
+STATIC_KINDS = {"saturation": (_k.STATIC_SATURATION, 2)}
+
+#: Relative distance to an integer below which ``tau/dt`` is taken as a whole number of samples.
+_SNAP_RTOL = 1e-9
+#: Margin on |z| = 1 before a sampled system counts as unstable in a warning (round-off guard).
+_STABILITY_MARGIN = 1e-9
+#: Condition number above which ``I − D G`` of an algebraic loop counts as singular.
+_ILL_POSED_COND = 1e12
+
+
+# ------------------------------------------------------------------------------------------------
+# Compiled form
+# ------------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class LTITables:
+    """Flat storage of the LTI elements (merged algebraic loops count as one element).
+
+    Attributes
+    ----------
+    tab : ndarray of int64, shape (n_lti, kernel.LTI_NCOL)
+        Sizes, rate and offsets; columns ``kernel.LTI_*``.
+    mat : ndarray of float64
+        Per element ``[A B]`` then ``[C D]``, row-major, concatenated.
+    out : ndarray of uint64
+        Output signal indices; ``tab[:, LTI_OUT]`` is each element's first.
+    n_xu : int
+        Length of one block of the state-and-input vector (per element its nx states, then its
+        nu inputs); the kernel double-buffers it.
+    """
+
+    tab: np.ndarray
+    mat: np.ndarray
+    out: np.ndarray
+    n_xu: int
+
+
+@dataclass(frozen=True, eq=False)
+class DelayTables:
+    """Flat storage of the delay lines.
+
+    Attributes
+    ----------
+    tab : ndarray of int64, shape (n_delay, kernel.DELAY_NCOL)
+        Port, output, ring-buffer offset/length, schedule offset/stride, feedthrough flag.
+    samples : ndarray of float64
+        Per delay its schedule ``tau[k] / dt`` (samples, fractional): ``n_steps`` values, or one
+        for a constant delay (``DELAY_STRIDE`` 0); concatenated.
+    buffer_size : int
+        Total ring-buffer length (sum over delays of ``ceil(max tau/dt) + 2``).
+    """
+
+    tab: np.ndarray
+    samples: np.ndarray
+    buffer_size: int
+
+
+@dataclass(frozen=True, eq=False)
+class StaticTables:
+    """Flat storage of the memoryless elements.
+
+    Attributes
+    ----------
+    tab : ndarray of int64, shape (n_static, kernel.STATIC_NCOL)
+        Kind code, port, output, parameter offset.
+    par : ndarray of float64
+        Parameters (saturation: lower, upper), concatenated.
+    """
+
+    tab: np.ndarray
+    par: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class CompiledLoop:
+    """A diagram reduced to flat arrays; input of :func:`~delaycomp.sim.kernel.run_compiled`.
+
+    Immutable and picklable: one compiled loop can be run many times (each run allocates its
+    own state).
+
+    Attributes
+    ----------
+    dt : float
+        Loop step, s.
+    n_steps : int
+        Number of steps.
+    signal_names : tuple of str
+        Signal index → name (exogenous first).
+    record : dict[str, str]
+        Trace name → signal name, as in :attr:`Diagram.record`.
+    order : tuple of str
+        Element names in evaluation order; a merged algebraic loop appears as ``"a+b"``.
+    warnings : tuple of str
+        Discretisation warnings (an element or the delay-free loop destabilised by sampling).
+    compile_s : float
+        Wall time of :func:`compile_diagram`, s.
+    divergence_bound : float
+        An element output with ``not |v| <= bound`` stops the run (exogenous signals are open
+        loop and not tested); an infinite bound is stored as the largest float, so inf and
+        NaN still stop it.
+    exo : ndarray, shape (n_steps, n_exo)
+        Exogenous signals, one row per step.
+    order_kind, order_idx : ndarray of int64
+        Per evaluated element its kind code (``kernel.KIND_*``) and row in its family's table.
+    port_ptr, term_sig, term_gain : ndarray
+        Ports in CSR form: port ``p`` is ``sum(term_gain[t] * sig[term_sig[t]])`` over
+        ``t in range(port_ptr[p], port_ptr[p + 1])``.
+    lti, delay, static : LTITables, DelayTables, StaticTables
+        The element families.
+    record_idx : ndarray of int64
+        Signal index of each recorded trace (in ``record`` order).
+    """
+
+    dt: float
+    n_steps: int
+    signal_names: tuple[str, ...]
+    record: dict[str, str]
+    order: tuple[str, ...]
+    warnings: tuple[str, ...]
+    compile_s: float
+    divergence_bound: float
+    exo: np.ndarray
+    order_kind: np.ndarray
+    order_idx: np.ndarray
+    port_ptr: np.ndarray
+    term_sig: np.ndarray
+    term_gain: np.ndarray
+    lti: LTITables
+    delay: DelayTables
+    static: StaticTables
+    record_idx: np.ndarray
+
+
+# ------------------------------------------------------------------------------------------------
+# Intermediate, per element
+# ------------------------------------------------------------------------------------------------
+
+_Port = list[tuple[int, float]]
+
+
+@dataclass
+class _Lti:
+    """A discrete state-space element: ``y = C x + D u``, ``x⁺ = A x + B u`` at ``every·dt``."""
+
+    name: str
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    ports: list[_Port]
+    outputs: list[int]
+    every: int = 1
+    # continuous model (A, B, C, D) when the element was given continuous; for the loop check
+    cont: tuple[np.ndarray, ...] | None = None
+
+    def feedthrough_inputs(self) -> list[int]:
+        return [j for j in range(self.D.shape[1]) if np.any(self.D[:, j] != 0.0)]
+
+
+@dataclass
+class _Delay:
+    name: str
+    port: _Port
+    output: int
+    samples: np.ndarray  # tau[k] / dt, snapped
+
+    @property
+    def feedthrough(self) -> bool:
+        # reads the current sample iff some tau < dt
+        return bool(self.samples.min() < 1.0)
+
+
+@dataclass
+class _Static:
+    name: str
+    kind: str
+    port: _Port
+    output: int
+    params: tuple[float, ...]
+
+
+# ------------------------------------------------------------------------------------------------
+# Public entry point
+# ------------------------------------------------------------------------------------------------
+
+
+def compile_diagram(diagram: Diagram) -> CompiledLoop:
+    """Compile a block diagram into the flat form the kernel runs.
+
+    Parameters
+    ----------
+    diagram : Diagram
+        Elements, exogenous signals (length ``n_steps`` each), loop step ``dt`` (s).
+
+    Returns
+    -------
+    CompiledLoop
+
+    Raises
+    ------
+    TopologyError
+        Unknown signal, duplicate signal or element name, wrong port count, a discrete element
+        at the wrong rate, an algebraic loop through a delay with ``tau < dt`` or a static
+        element, an ill-posed (singular) algebraic loop, or one spanning different rates.
+    SimulationError
+        Invalid ``dt``, ``n_steps`` or exogenous arrays (wrong length, non-finite).
+    """
+    t0 = time.perf_counter()
+    dt, n_steps = _check_grid(diagram)
+    warnings: list[str] = []
+
+    names = _signal_table(diagram)
+    index = {n: i for i, n in enumerate(names)}
+    exo = _exogenous(diagram, n_steps)
+
+    elements: list[_Lti | _Delay | _Static] = []
+    seen: set[str] = set()
+    for el in diagram.elements:
+        if el.name in seen:
+            raise TopologyError(f"duplicate element name {el.name!r}")
+        seen.add(el.name)
+        if isinstance(el, LTIElement):
+            elements.append(_lti_element(el, index, dt, warnings))
+        elif isinstance(el, DelayElement):
+            elements.append(_delay_element(el, index, dt, n_steps))
+        elif isinstance(el, StaticElement):
+            elements.append(_static_element(el, index))
+        else:
+            raise TopologyError(f"unknown element type {type(el).__name__} "
+                                f"(expected LTIElement, DelayElement or StaticElement)")
+
+    _loop_stability_warning(elements, dt, warnings)
+    ordered = _order(elements, exo.shape[1])
+
+    record_idx = []
+    for trace, sig in diagram.record.items():
+        if sig not in index:
+            raise TopologyError(f"record {trace!r} names unknown signal {sig!r}"
+                                f"{_did_you_mean(sig, names)}")
+        record_idx.append(index[sig])
+
+    compiled = _flatten(ordered, diagram, names, exo, np.asarray(record_idx, np.uint64),
+                        tuple(warnings), dt, n_steps)
+    return dataclasses.replace(compiled, compile_s=time.perf_counter() - t0)
+
+
+# ------------------------------------------------------------------------------------------------
+# Signals and validation
+# ------------------------------------------------------------------------------------------------
+
+
+def _check_grid(diagram: Diagram) -> tuple[float, int]:
+    dt = float(diagram.dt)
+    if not (math.isfinite(dt) and dt > 0):
+        raise SimulationError(f"dt must be a finite step > 0 s, got {diagram.dt!r}")
+    n_steps = diagram.n_steps
+    if isinstance(n_steps, bool) or not isinstance(n_steps, (int, np.integer)) or n_steps < 1:
+        raise SimulationError(f"n_steps must be an integer >= 1, got {n_steps!r}")
+    bound = diagram.divergence_bound
+    if not bound > 0:
+        raise SimulationError(f"divergence_bound must be > 0, got {bound!r}")
+    return dt, int(n_steps)
+
+
+def _signal_table(diagram: Diagram) -> list[str]:
+    names: list[str] = []
+    owner: dict[str, str] = {}
+    for name in diagram.exogenous:
+        names.append(name)
+        owner[name] = "the exogenous signals"
+    for el in diagram.elements:
+        outs = el.outputs if isinstance(el, LTIElement) else (el.output,)
+        if isinstance(outs, str):
+            raise TopologyError(f"element {el.name!r}: outputs must be a tuple of signal names, "
+                                f"got the string {outs!r}")
+        for sig in outs:
+            if sig in owner:
+                raise TopologyError(f"element {el.name!r}: output signal {sig!r} is already "
+                                    f"produced by {owner[sig]}")
+            owner[sig] = f"element {el.name!r}"
+            names.append(sig)
+    return names
+
+
+def _exogenous(diagram: Diagram, n_steps: int) -> np.ndarray:
+    exo = np.zeros((n_steps, len(diagram.exogenous)))
+    for i, (name, values) in enumerate(diagram.exogenous.items()):
+        arr = np.asarray(values, dtype=float)
+        if arr.shape != (n_steps,):
+            raise SimulationError(f"exogenous signal {name!r} has shape {arr.shape}, "
+                                  f"expected ({n_steps},) (one value per step)")
+        if not np.all(np.isfinite(arr)):
+            raise SimulationError(f"exogenous signal {name!r} is not finite at "
+                                  f"step {int(np.argmin(np.isfinite(arr)))}")
+        exo[:, i] = arr
+    return exo
+
+
+def _did_you_mean(name: str, names: list[str]) -> str:
+    close = difflib.get_close_matches(name, names, n=1)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def _port(terms: tuple[Term, ...], index: dict[str, int], where: str) -> _Port:
+    if isinstance(terms, (Term, str)):
+        raise TopologyError(f"{where}: expected a tuple of Term (use signal_sum), got {terms!r}")
+    port = []
+    for term in terms:
+        if not isinstance(term, Term):
+            raise TopologyError(f"{where}: expected Term, got {term!r} (use signal_sum)")
+        if term.signal not in index:
+            raise TopologyError(f"{where} reads unknown signal {term.signal!r}"
+                                f"{_did_you_mean(term.signal, list(index))}")
+        gain = float(term.gain)
+        if not math.isfinite(gain):
+            raise TopologyError(f"{where}: gain of {term.signal!r} is {gain}, expected finite")
+        port.append((index[term.signal], gain))
+    return port
+
+
+# ------------------------------------------------------------------------------------------------
+# Element conversion
+# ------------------------------------------------------------------------------------------------
+
+
+def _as_ss(sys: control.LTI, name: str) -> control.StateSpace:
+    if isinstance(sys, control.StateSpace):
+        return sys
+    if isinstance(sys, control.TransferFunction):
+        try:
+            if sys.ninputs == 1 and sys.noutputs == 1:
+                # companion form, as delaycomp.blocks.lti.tf_to_ss: python-control's minimal
+                # realisation leaves 1e-15 where the coefficients have exact zeros (an
+                # integrator would drift off z = 1)
+                num = np.trim_zeros(np.asarray(sys.num[0][0], float), "f")
+                den = np.trim_zeros(np.asarray(sys.den[0][0], float), "f")
+                if den.size == 1 and num.size <= 1:  # a gain: no state (tf2ss adds a dummy one)
+                    gain = num[0] / den[0] if num.size else 0.0
+                    return control.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)),
+                                      [[gain]], sys.dt)
+                A, B, C, D = scipy.signal.tf2ss(num, den)
+                return control.ss(A, B, C, D, sys.dt)
+            return control.ss(sys)
+        except ValueError as exc:  # improper transfer function
+            raise TopologyError(f"element {name!r}: cannot realise {sys!r}: {exc}") from exc
+    raise TopologyError(f"element {name!r}: system must be a control.StateSpace or "
+                        f"TransferFunction, got {type(sys).__name__}")
+
+
+def _matrices(ss: control.StateSpace) -> tuple[np.ndarray, ...]:
+    return tuple(np.array(m, dtype=float).reshape(shape) for m, shape in (
+        (ss.A, (ss.nstates, ss.nstates)), (ss.B, (ss.nstates, ss.ninputs)),
+        (ss.C, (ss.noutputs, ss.nstates)), (ss.D, (ss.noutputs, ss.ninputs))))
+
+
+def _discretise(el: LTIElement, Ts: float) -> tuple[tuple[np.ndarray, ...], tuple | None]:
+    """Discrete (A, B, C, D) at ``Ts`` and the continuous model (None if given discrete)."""
+    sys = el.system
+    # dt=None (python-control's "either", e.g. a constant gain) is sampled like a continuous one
+    if sys.isdtime(strict=True):
+        if sys.dt is not True and not math.isclose(float(sys.dt), Ts, rel_tol=1e-9):
+            raise TopologyError(
+                f"element {el.name!r} is discrete with dt = {sys.dt} s but runs every "
+                f"{el.every} × loop step = {Ts} s; give it at {Ts} s, or continuous")
+        return _matrices(_as_ss(sys, el.name)), None
+    if el.method not in DISCRETISATION_METHODS:
+        raise TopologyError(f"element {el.name!r}: unknown discretisation method {el.method!r}, "
+                            f"expected one of {', '.join(DISCRETISATION_METHODS)}")
+    cont = _matrices(_as_ss(sys, el.name))
+    A, B, C, D = cont
+    if A.shape[0] == 0:  # a static gain samples to itself by every method
+        return cont, cont
+    if el.method == "matched":
+        if sys.ninputs != 1 or sys.noutputs != 1:
+            raise TopologyError(f"element {el.name!r}: 'matched' needs a SISO system, got "
+                                f"{sys.noutputs}×{sys.ninputs}")
+        tf = sys if isinstance(sys, control.TransferFunction) else control.tf(sys)
+        return _matrices(_as_ss(control.sample_system(tf, Ts, method="matched"), el.name)), cont
+    method = "bilinear" if el.method == "tustin" else el.method
+    Ad, Bd, Cd, Dd, _ = scipy.signal.cont2discrete((A, B, C, D), Ts, method=method)
+    return (Ad, Bd, Cd, Dd), cont
+
+
+def _lti_element(el: LTIElement, index: dict[str, int], dt: float,
+                 warnings: list[str]) -> _Lti:
+    every = el.every
+    if isinstance(every, bool) or not isinstance(every, (int, np.integer)) or every < 1:
+        raise TopologyError(f"element {el.name!r}: every must be an integer >= 1, got {every!r}")
+    every = int(every)
+    sys = el.system
+    if not isinstance(sys, (control.StateSpace, control.TransferFunction)):
+        raise TopologyError(f"element {el.name!r}: system must be a control.StateSpace or "
+                            f"TransferFunction, got {type(sys).__name__}")
+    if len(el.inputs) != sys.ninputs or len(el.outputs) != sys.noutputs:
+        raise TopologyError(f"element {el.name!r}: the system has {sys.ninputs} input(s) and "
+                            f"{sys.noutputs} output(s), but {len(el.inputs)} input sum(s) and "
+                            f"{len(el.outputs)} output name(s) are wired")
+    Ts = every * dt
+    (A, B, C, D), cont = _discretise(el, Ts)
+    if cont is not None and A.shape[0]:
+        re_max = float(np.max(np.linalg.eigvals(cont[0]).real))
+        z_max = float(np.max(np.abs(np.linalg.eigvals(A))))
+        if re_max < 0.0 and z_max > 1.0 + _STABILITY_MARGIN:
+            warnings.append(
+                f"element {el.name!r}: discretised by {el.method!r} at {Ts:g} s it is unstable "
+                f"(max |z| = {z_max:.6g}) although its continuous model is stable "
+                f"(max Re s = {re_max:.6g} rad/s)")
+    ports = [_port(terms, index, f"element {el.name!r} input {j}")
+             for j, terms in enumerate(el.inputs)]
+    return _Lti(el.name, A, B, C, D, ports, [index[s] for s in el.outputs], every, cont)
+
+
+def _delay_element(el: DelayElement, index: dict[str, int], dt: float, n_steps: int) -> _Delay:
+    tau = np.asarray(el.tau, dtype=float)
+    if tau.ndim == 0:
+        tau = np.full(n_steps, float(tau))
+    if tau.shape != (n_steps,):
+        raise TopologyError(f"delay {el.name!r}: tau has shape {tau.shape}, expected a constant "
+                            f"or ({n_steps},) (one value per step, s)")
+    if not np.all(np.isfinite(tau)) or np.any(tau < 0):
+        bad = int(np.argmax(~np.isfinite(tau) | (tau < 0)))
+        raise TopologyError(f"delay {el.name!r}: tau[{bad}] = {tau[bad]} s, expected finite >= 0")
+    samples = tau / dt
+    whole = np.round(samples)
+    snap = np.abs(samples - whole) <= _SNAP_RTOL * np.maximum(1.0, whole)
+    samples = np.where(snap, whole, samples)
+    port = _port(el.input, index, f"delay {el.name!r} input")
+    return _Delay(el.name, port, index[el.output], np.ascontiguousarray(samples))
+
+
+def _static_element(el: StaticElement, index: dict[str, int]) -> _Static:
+    if el.kind not in STATIC_KINDS:
+        raise TopologyError(f"static element {el.name!r}: unknown kind {el.kind!r}, expected "
+                            f"one of {', '.join(STATIC_KINDS)}")
+    _, n_par = STATIC_KINDS[el.kind]
+    params = tuple(float(p) for p in el.params)
+    if len(params) != n_par:
+        raise TopologyError(f"static element {el.name!r}: {el.kind} takes {n_par} parameters, "
+                            f"got {len(params)}")
+    if el.kind == "saturation" and not params[0] <= params[1]:
+        raise TopologyError(f"static element {el.name!r}: saturation needs lower <= upper, "
+                            f"got {params}")
+    port = _port(el.input, index, f"static element {el.name!r} input")
+    return _Static(el.name, el.kind, port, index[el.output], params)
+
+
+# ------------------------------------------------------------------------------------------------
+# Algebraic loops
+# ------------------------------------------------------------------------------------------------
+
+
+def _merge_lti(members: list[_Lti], name: str, which: str = "discrete") -> _Lti:
+    """Merge LTI elements whose outputs feed each other through ``D`` into one element.
+
+    With stacked states ``x``, stacked member outputs ``s`` (the internal signals), stacked
+    member inputs ``u = G s + H e`` (``e``: the external signals read) and block-diagonal
+    ``A, B, C, D``::
+
+        s  = C x + D u        →  s  = M (C x + D H e),   M = (I − D G)⁻¹
+        x⁺ = A x + B u        →  x⁺ = (A + B G M C) x + B (H + G M D H) e
+
+    ``which="continuous"`` merges the continuous models instead (for the loop check). The merged
+    element has one port per external signal, gain 1 (the gains live in ``H``).
+
+    Raises
+    ------
+    TopologyError
+        ``I − D G`` is singular: the loop is ill-posed (no unique solution).
+    """
+    mats = [m.cont if which == "continuous" else (m.A, m.B, m.C, m.D) for m in members]
+    out_pos: dict[int, int] = {}
+    for m in members:
+        for sig in m.outputs:
+            out_pos[sig] = len(out_pos)
+    ext: list[int] = []
+    for m in members:
+        for port in m.ports:
+            for sig, _ in port:
+                if sig not in out_pos and sig not in ext:
+                    ext.append(sig)
+    ext_pos = {sig: i for i, sig in enumerate(ext)}
+    n_u = sum(len(m.ports) for m in members)
+    G = np.zeros((n_u, len(out_pos)))
+    H = np.zeros((n_u, len(ext)))
+    row = 0
+    for m in members:
+        for port in m.ports:
+            for sig, gain in port:
+                if sig in out_pos:
+                    G[row, out_pos[sig]] += gain
+                else:
+                    H[row, ext_pos[sig]] += gain
+            row += 1
+    A, B, C, D = (_block_diag([mat[i] for mat in mats]) for i in range(4))
+    M = np.eye(len(out_pos)) - D @ G
+    if len(out_pos) and np.linalg.cond(M) > _ILL_POSED_COND:
+        raise TopologyError(f"ill-posed algebraic loop through {name}: I − D·G is singular "
+                            f"(the feedthrough gains around the loop sum to 1)")
+    MC = np.linalg.solve(M, C)
+    MDH = np.linalg.solve(M, D @ H)
+    merged = _Lti(name, A + B @ G @ MC, B @ (H + G @ MDH), MC, MDH,
+                  [[(sig, 1.0)] for sig in ext], list(out_pos), members[0].every)
+    return merged
+
+
+def _block_diag(blocks: list[np.ndarray]) -> np.ndarray:
+    rows = sum(b.shape[0] for b in blocks)
+    cols = sum(b.shape[1] for b in blocks)
+    out = np.zeros((rows, cols))
+    r = c = 0
+    for b in blocks:
+        out[r:r + b.shape[0], c:c + b.shape[1]] = b
+        r += b.shape[0]
+        c += b.shape[1]
+    return out
+
+
+def _dependencies(elements: list, n_exo: int) -> list[set[int]]:
+    producer: dict[int, int] = {}
+    for i, el in enumerate(elements):
+        for sig in (el.outputs if isinstance(el, _Lti) else [el.output]):
+            producer[sig] = i
+    deps: list[set[int]] = []
+    for el in elements:
+        if isinstance(el, _Lti):
+            ports = [el.ports[j] for j in el.feedthrough_inputs()]
+        elif isinstance(el, _Delay):
+            ports = [el.port] if el.feedthrough else []
+        else:
+            ports = [el.port]
+        deps.append({producer[sig] for port in ports for sig, _ in port if sig >= n_exo})
+    return deps
+
+
+def _cycle_path(start: int, members: set[int], deps: list[set[int]]) -> list[int]:
+    """A shortest data-flow cycle through ``start`` inside one strongly connected component."""
+    # BFS along "feeds" edges (producer → consumer) from start back to start
+    feeds = {i: [j for j in members if i in deps[j]] for i in members}
+    parent = {start: -1}
+    queue = [start]
+    while queue:
+        nxt = []
+        for i in queue:
+            for j in sorted(feeds[i]):
+                if j == start:
+                    path = [i]
+                    while parent[path[-1]] != -1:
+                        path.append(parent[path[-1]])
+                    return [*path[::-1], start]
+                if j not in parent:
+                    parent[j] = i
+                    nxt.append(j)
+        queue = nxt
+    return [start, start]  # unreachable for a true SCC member
+
+
+def _describe(el: _Lti | _Delay | _Static) -> str:
+    if isinstance(el, _Delay):
+        return f"delay {el.name!r} (tau < dt)"
+    if isinstance(el, _Static):
+        return f"static {el.kind} {el.name!r}"
+    return f"LTI {el.name!r}"
+
+
+def _order(elements: list, n_exo: int) -> list:
+    """Evaluation order; algebraic loops of LTI elements merged, any other one refused."""
+    n = len(elements)
+    deps = _dependencies(elements, n_exo)
+    if n == 0:
+        return []
+    rows = [i for i in range(n) for _ in deps[i]]
+    cols = [j for i in range(n) for j in deps[i]]
+    graph = csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
+    n_comp, labels = connected_components(graph, directed=True, connection="strong")
+    comps: list[list[int]] = [[] for _ in range(n_comp)]
+    for i in range(n):
+        comps[labels[i]].append(i)
+
+    nodes: list = []  # one per component, a merged element for an algebraic loop
+    for members in comps:
+        if len(members) == 1 and members[0] not in deps[members[0]]:
+            nodes.append(elements[members[0]])
+            continue
+        bad = [i for i in members if not isinstance(elements[i], _Lti)]
+        if bad:
+            path = _cycle_path(bad[0], set(members), deps)
+            cycle = " → ".join(elements[i].name for i in path)
+            raise TopologyError(
+                f"algebraic loop {cycle}: it passes through "
+                f"{', '.join(_describe(elements[i]) for i in bad)}, which cannot be solved at "
+                f"build time; break it with a delay of at least dt or a strictly proper block")
+        rates = {elements[i].every for i in members}
+        if len(rates) > 1:
+            raise TopologyError(
+                "algebraic loop between elements of different rates: "
+                + ", ".join(f"{elements[i].name!r} (every {elements[i].every})" for i in members))
+        group = [elements[i] for i in members]
+        nodes.append(_merge_lti(group, "+".join(g.name for g in group)))
+
+    # Kahn on the condensation; ties go to the earliest element of the diagram (stable order)
+    comp_deps = [{labels[j] for i in members for j in deps[i]} - {c}
+                 for c, members in enumerate(comps)]
+    users: list[list[int]] = [[] for _ in range(n_comp)]
+    for c, ds in enumerate(comp_deps):
+        for d in ds:
+            users[d].append(c)
+    missing = [len(ds) for ds in comp_deps]
+    ready = [(min(comps[c]), c) for c in range(n_comp) if missing[c] == 0]
+    heapq.heapify(ready)
+    ordered = []
+    while ready:
+        _, c = heapq.heappop(ready)
+        ordered.append(nodes[c])
+        for u in users[c]:
+            missing[u] -= 1
+            if missing[u] == 0:
+                heapq.heappush(ready, (min(comps[u]), u))
+    return ordered
+
+
+# ------------------------------------------------------------------------------------------------
+# Loop stability check (delay-free diagrams)
+# ------------------------------------------------------------------------------------------------
+
+
+def _loop_stability_warning(elements: list, dt: float, warnings: list[str]) -> None:
+    """Warn when sampling destabilises a delay-free loop that is stable in continuous time.
+
+    Runs only when every delay is zero, every LTI element was given continuous and all run at
+    the loop rate (otherwise there is no single continuous/discrete pair to compare). Zero
+    delays and static elements enter as unit gains (small-signal: a saturation inside its
+    limits).
+    """
+    lti = [el for el in elements if isinstance(el, _Lti)]
+    if not lti or any(el.cont is None or el.every != 1 for el in lti):
+        return
+    if any(isinstance(el, _Delay) and np.any(el.samples != 0) for el in elements):
+        return
+    one = np.ones((1, 1))
+    e0, e1 = np.zeros((0, 0)), np.zeros((0, 1))
+    members = []
+    for el in elements:
+        if isinstance(el, _Lti):
+            members.append(el)
+        else:
+            unit = (e0, e1, e1.T, one)
+            members.append(_Lti(el.name, *unit, [el.port], [el.output], 1, unit))
+    try:
+        cont = _merge_lti(members, "loop", which="continuous")
+        disc = _merge_lti(members, "loop")
+    except TopologyError:
+        return  # an ill-posed loop is reported by the ordering, with its elements' names
+    if cont.A.shape[0] == 0:
+        return
+    re_max = float(np.max(np.linalg.eigvals(cont.A).real))
+    z_max = float(np.max(np.abs(np.linalg.eigvals(disc.A))))
+    if re_max < 0.0 and z_max > 1.0 + _STABILITY_MARGIN:
+        warnings.append(
+            f"discretisation at dt = {dt:g} s destabilises the loop: the continuous closed loop "
+            f"is stable (max Re s = {re_max:.6g} rad/s) but the sampled one is not "
+            f"(max |z| = {z_max:.6g})")
+
+
+# ------------------------------------------------------------------------------------------------
+# Flattening
+# ------------------------------------------------------------------------------------------------
+
+
+def _fold_stateless(ordered: list) -> list:
+    """Replace each stateless LTI element (a gain or summing junction, nx = 0) by static sums.
+
+    ``y_r = Σ_m D[r, m] Σ_t g_t s_t`` becomes one port ``Σ_m Σ_t (D[r, m] g_t) s_t`` per output,
+    evaluated by the kernel's cheapest branch and skipped by the state update. Done after the
+    ordering, so an algebraic loop through such a gain is still merged, not refused.
+    """
+    out = []
+    for el in ordered:
+        if not isinstance(el, _Lti) or el.A.shape[0] or el.every != 1:
+            out.append(el)
+            continue
+        for r, sig in enumerate(el.outputs):
+            port = [(s, g * float(el.D[r, m]))
+                    for m, terms in enumerate(el.ports) if el.D[r, m] != 0.0
+                    for s, g in terms]
+            out.append(_Static(el.name, "sum", port, sig, ()))
+    return out
+
+
+def _flatten(ordered: list, diagram: Diagram, names: list[str], exo: np.ndarray,
+             record_idx: np.ndarray, warnings: tuple[str, ...], dt: float,
+             n_steps: int) -> CompiledLoop:
+    port_ptr = [0]
+    term_sig: list[int] = []
+    term_gain: list[float] = []
+
+    def add_port(port: _Port) -> int:
+        for sig, gain in port:
+            term_sig.append(sig)
+            term_gain.append(gain)
+        port_ptr.append(len(term_sig))
+        return len(port_ptr) - 2
+
+    order_kind, order_idx = [], []
+    lti_rows, lti_mat, lti_out = [], [], []
+    n_xu = n_mat = 0
+    dl_rows, dl_samples = [], []
+    n_buf = n_samples = 0
+    st_rows, st_par = [], []
+
+    for el in _fold_stateless(ordered):
+        if isinstance(el, _Lti):
+            nx, nu, ny = el.A.shape[0], el.B.shape[1], el.C.shape[0]
+            ft_cols = el.feedthrough_inputs()
+            row = np.zeros(_k.LTI_NCOL, np.int64)
+            row[_k.LTI_EVERY] = el.every
+            row[_k.LTI_NX], row[_k.LTI_NU], row[_k.LTI_NY] = nx, nu, ny
+            row[_k.LTI_XU] = n_xu
+            row[_k.LTI_AB] = n_mat
+            row[_k.LTI_CD] = n_mat + nx * (nx + nu)
+            for m in (np.hstack([el.A, el.B]), np.hstack([el.C, el.D])):
+                lti_mat.append(np.ascontiguousarray(m, dtype=float).ravel())
+                n_mat += m.size
+            ports = [add_port(p) for p in el.ports]
+            row[_k.LTI_PORT] = ports[0] if ports else len(port_ptr) - 1
+            row[_k.LTI_OUT] = len(lti_out)
+            row[_k.LTI_FT] = bool(ft_cols)
+            # inputs gathered for D u are final (their producers ran first) only on D's nonzero
+            # columns; any other input is gathered again after all outputs, for the update
+            row[_k.LTI_LATE] = len(ft_cols) < nu
+            lti_out.extend(el.outputs)
+            n_xu += nx + nu
+            order_kind.append(_k.KIND_LTI)
+            order_idx.append(len(lti_rows))
+            lti_rows.append(row)
+        elif isinstance(el, _Delay):
+            row = np.zeros(_k.DELAY_NCOL, np.int64)
+            length = math.ceil(float(el.samples.max())) + 2
+            row[_k.DELAY_PORT] = add_port(el.port)
+            row[_k.DELAY_OUT] = el.output
+            row[_k.DELAY_BUF], row[_k.DELAY_LEN] = n_buf, length
+            # a constant delay stores one value (stride 0): no per-step schedule to stream
+            const = bool(np.all(el.samples == el.samples[0]))
+            row[_k.DELAY_S] = n_samples
+            row[_k.DELAY_STRIDE] = 0 if const else 1
+            row[_k.DELAY_FT] = el.feedthrough
+            n_buf += length
+            dl_samples.append(el.samples[:1] if const else el.samples)
+            n_samples += dl_samples[-1].size
+            order_kind.append(_k.KIND_DELAY)
+            order_idx.append(len(dl_rows))
+            dl_rows.append(row)
+        else:
+            row = np.zeros(_k.STATIC_NCOL, np.int64)
+            row[_k.STATIC_KIND] = (_k.STATIC_SUM if el.kind == "sum"
+                                   else STATIC_KINDS[el.kind][0])
+            row[_k.STATIC_PORT] = add_port(el.port)
+            row[_k.STATIC_OUT] = el.output
+            row[_k.STATIC_PAR] = len(st_par)
+            st_par.extend(el.params)
+            order_kind.append(_k.KIND_STATIC)
+            order_idx.append(len(st_rows))
+            st_rows.append(row)
+
+    def table(rows: list, ncol: int) -> np.ndarray:
+        return np.ascontiguousarray(np.array(rows, np.int64).reshape(len(rows), ncol))
+
+    def floats(parts: list) -> np.ndarray:
+        return np.ascontiguousarray(np.concatenate(parts) if parts else np.zeros(0))
+
+    return CompiledLoop(
+        dt=dt,
+        n_steps=n_steps,
+        signal_names=tuple(names),
+        record=dict(diagram.record),
+        order=tuple(el.name for el in ordered),
+        warnings=warnings,
+        compile_s=0.0,
+        # an infinite bound still stops on inf/NaN: |inf| <= max float is false
+        divergence_bound=min(float(diagram.divergence_bound), float(np.finfo(float).max)),
+        exo=np.ascontiguousarray(exo),
+        order_kind=np.asarray(order_kind, np.int64),
+        order_idx=np.asarray(order_idx, np.int64),
+        # index-only arrays are unsigned: numba then skips its negative-index wraparound
+        port_ptr=np.asarray(port_ptr, np.uint64),
+        term_sig=np.asarray(term_sig, np.uint64),
+        term_gain=np.asarray(term_gain, np.float64),
+        lti=LTITables(table(lti_rows, _k.LTI_NCOL), floats(lti_mat),
+                      np.asarray(lti_out, np.uint64), n_xu),
+        delay=DelayTables(table(dl_rows, _k.DELAY_NCOL), floats(dl_samples), n_buf),
+        static=StaticTables(table(st_rows, _k.STATIC_NCOL), np.asarray(st_par, np.float64)),
+        record_idx=record_idx,
+    )

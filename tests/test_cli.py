@@ -1,0 +1,91 @@
+"""The command line: exit codes and messages through Typer's CliRunner."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import h5py
+import pytest
+from typer.testing import CliRunner
+
+from delaycomp.cli import app
+
+ROOT = Path(__file__).resolve().parents[1]
+BAD = sorted((ROOT / "tests" / "data" / "bad").glob("*.yaml"))
+
+SMALL = """
+name: small
+time: {dt: 0.01, t_end: 2.0}
+plant: {type: tf, num: [1], den: [1, 1]}
+controller: {type: tf, num: [2, 1], den: [1, 0]}
+reference: {type: step}
+delay: {type: constant, tau: 0.05}
+metrics: {reference_case: fast}
+cases:
+  fast: {delay: {tau: 0}}
+  slow: {}
+"""
+
+
+@pytest.fixture
+def runner():
+    return CliRunner()
+
+
+@pytest.mark.parametrize("path", BAD, ids=[p.stem for p in BAD])
+def test_broken_corpus_exits_2_naming_the_file(runner, path):
+    res = runner.invoke(app, ["validate", str(path)])
+    assert res.exit_code == 2, res.output
+    assert path.name in res.output
+    assert "Traceback" not in res.output
+
+
+def test_run_writes_traces_and_table(runner, tmp_path):
+    cfg = tmp_path / "small.yaml"
+    cfg.write_text(SMALL)
+    res = runner.invoke(app, ["run", str(cfg), "--out", str(tmp_path / "out"), "--no-plot"])
+    assert res.exit_code == 0, res.output
+    assert "fast" in res.output and "slow" in res.output
+    with h5py.File(tmp_path / "out" / "traces.h5") as f:
+        assert set(f["cases"]) == {"fast", "slow"}
+        assert f["cases/slow"].attrs["status"] == "ok"
+
+
+def test_set_override_reaches_the_case(runner, tmp_path):
+    cfg = tmp_path / "small.yaml"
+    cfg.write_text(SMALL)
+    res = runner.invoke(app, ["run", str(cfg), "--out", str(tmp_path / "o"), "--no-plot",
+                              "--set", "cases.slow.delay.tau=0.2"])
+    assert res.exit_code == 0, res.output
+    with h5py.File(tmp_path / "o" / "traces.h5") as f:
+        assert f["cases/slow/tau"][0] == pytest.approx(0.2)
+
+
+def test_bad_set_exits_2(runner, tmp_path):
+    cfg = tmp_path / "small.yaml"
+    cfg.write_text(SMALL)
+    res = runner.invoke(app, ["validate", str(cfg), "--set", "time.dtt=0.1"])
+    assert res.exit_code == 2
+    assert "did you mean 'dt'" in res.output
+
+
+def test_missing_file_exits_2(runner, tmp_path):
+    res = runner.invoke(app, ["validate", str(tmp_path / "nope.yaml")])
+    assert res.exit_code == 2
+    assert "nope.yaml" in res.output
+
+
+def test_inspect_a_non_trace_exits_2(runner, tmp_path):
+    f = tmp_path / "x.h5"
+    f.write_text("not hdf5")
+    res = runner.invoke(app, ["inspect", str(f)])
+    assert res.exit_code == 2
+    assert "x.h5" in res.output
+
+
+def test_blocks_lists_every_family(runner):
+    res = runner.invoke(app, ["blocks"])
+    assert res.exit_code == 0
+    for word in ("[signal]", "[lti]", "[delay]", "[noise]", "tower_trainer_60", "hinf_mixsyn",
+                 "sinusoidal", "[s]"):
+        assert word in res.output

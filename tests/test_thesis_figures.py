@@ -1,0 +1,57 @@
+"""The foundation's thesis figures, checked on the data behind them (the trace files).
+
+fig 5.3: GM/PM of the nominal H∞ loop within 1 dB / 0.5° of the thesis's 38.5 dB / 76.1°.
+figs 6.6/6.7: the delayed loop's peak within 1 % (τ = 0.1 s) and below 1.25× (τ = 1 s) of the
+undelayed loop's. fig 6.8: the undelayed case `ok`, τ = 10 s `diverged`, without a crash.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from delaycomp.simulate import run_scenario
+from delaycomp.traces import read_traces
+
+CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+
+
+def _run(name, tmp_path, **kw):
+    _, trace, figures = run_scenario(CONFIGS / f"{name}.yaml", out_dir=tmp_path / name, **kw)
+    return read_traces(trace), figures
+
+
+def test_fig5_3_margins_match_thesis(tmp_path):
+    tr, figures = _run("fig5_3", tmp_path)
+    m = tr.cases["nominal"].margins
+    assert m["gm_db"] == pytest.approx(38.5, abs=1.0)
+    assert m["pm_deg"] == pytest.approx(76.1, abs=0.5)
+    assert m["stable"]
+    assert any(str(f).endswith(".png") for f in figures)
+
+
+@pytest.mark.parametrize(("name", "case", "limit"), [("fig6_6", "tau0_1", 1.01),
+                                                     ("fig6_7", "tau1", 1.25)])
+def test_delayed_peak_against_undelayed(tmp_path, name, case, limit):
+    tr, _ = _run(name, tmp_path, fast=True)
+    base = tr.cases["no_delay"]
+    delayed = tr.cases[case]
+    assert base.status == "ok" and delayed.status == "ok"
+    ratio = np.max(delayed.signals["y"]) / np.max(base.signals["y"])
+    assert ratio <= limit
+    # and the delay really is there: the delayed response starts later
+    tau = float(delayed.signals["tau"][0])
+    t = delayed.t
+    assert np.all(np.abs(delayed.signals["y"][t < tau - 1e-9]) < 1e-12)
+
+
+def test_fig6_8_undelayed_ok_delayed_diverges(tmp_path):
+    tr, _ = _run("fig6_8", tmp_path, fast=True)
+    assert tr.cases["no_delay"].status == "ok"
+    c = tr.cases["tau10"]
+    assert c.status == "diverged"
+    assert 10.0 < c.diverged_at < 150.0
+    assert np.all(np.isfinite(c.signals["y"]))
+    assert c.t[-1] <= c.diverged_at + 1e-9
