@@ -32,8 +32,8 @@ def __getattr__(name):
         from .scenario import load_scenario
         return load_scenario
     if name in ("simulate", "run_scenario"):
-        from . import simulate as _sim
-        return getattr(_sim, name)
+        from . import runner
+        return getattr(runner, name)
     if name in ("write_traces", "read_traces"):
         from . import traces
         return getattr(traces, name)

@@ -73,7 +73,7 @@ def run(scenario: ScenarioArg, set_: SetOpt = None, fast: FastOpt = False,
                                                  "(default results/<scenario>/)")] = None,
         no_plot: Annotated[bool, typer.Option("--no-plot", help="Skip the figure")] = False):
     """Simulate every case of SCENARIO, write traces.h5 and render the figure."""
-    from .simulate import run_scenario
+    from .runner import run_scenario
 
     def progress(name, res):
         extra = f" at t = {res.diverged_at:.3f} s" if res.diverged_at is not None else ""

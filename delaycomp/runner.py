@@ -63,12 +63,12 @@ def simulate_case(case, *, cache_dir: str | None = None, band: float = 0.02) -> 
     metrics = step_metrics(kr.t, signals["y"], signals["r"], band=band)
     y = signals["y"]
     metrics["peak"] = float(np.max(y)) if y.size else float("nan")
-    warnings = tuple(built.warnings) + tuple(compiled.warnings) + tuple(kr.warnings)
+    warnings = tuple(built.warnings) + tuple(kr.warnings)
     return CaseResult(
         name=case.name, t=kr.t, signals=signals, units=dict(built.diagram.units),
         status=kr.status, diverged_at=kr.diverged_at, margins=margins, frequency=frequency,
         metrics=metrics, warnings=warnings,
-        timing={"build_s": t1 - t0, "compile_s": t2 - t1 + kr.compile_s, "run_s": kr.run_s,
+        timing={"build_s": t1 - t0, "compile_s": t2 - t1, "jit_s": kr.jit_s, "run_s": kr.run_s,
                 "wall_s": t3 - t0},
         attrs={"dt": case.time.dt, "t_end": case.time.t_end, "n_steps": case.time.n_steps},
     )
