@@ -30,14 +30,18 @@ test: setup
 	$(BIN)/python -m pytest
 
 bench: setup
+	@echo "== kernel on the fig 6.8 loop, diagram built by hand =="
 	$(BIN)/python bench/bench_kernel.py
+	@echo "== kernel on configs/fig6_8.yaml (case tau10), built through the scenario path =="
+	$(BIN)/python bench/bench_kernel.py --builder scenario_builder:fig6_8
 
 $(FIGURES): setup
 	$(DC) run configs/$@.yaml $(FASTFLAG)
 
 figures: $(FIGURES)
 
-report: setup
+# regenerates docs/reproduction.md (and docs/figures/) from fresh traces of every figure
+report: figures
 	$(DC) report
 
 lint: setup

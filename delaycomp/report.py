@@ -18,6 +18,7 @@ import contextlib
 import math
 import os
 import re
+import shutil
 import tempfile
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
@@ -96,13 +97,15 @@ class Row:
 #: computed from the trace. Keyed by :attr:`Row.rule`.
 WhyRule = str | Callable[[TraceFile, Row], str]
 
+_FIG5_3_WHY = ("the thesis's W_T has a pole at +0.001 which no controller stabilises; we use "
+               "s²/(5(s+0.001)). γ_opt = 1.00554 is degenerate (GM 43.3 dB at the optimum, the "
+               "controller is not unique) and the thesis does not give its γ; backed off 0.13 % "
+               "we get the thesis's margins to 0.11 dB / 0.16°, and a 5e-4 relative change of γ "
+               "moves GM by ≈ 1.3 dB, so the last digit cannot be pinned without the thesis's γ")
+
 WHY: dict[str, WhyRule] = {
-    "fig5_3.gm": ("the thesis's W_T has a pole at +0.001 which no controller stabilises; we use "
-                  "s²/(5(s+0.001)); γ backed off 0.13 % from the degenerate optimum "
-                  "γ_opt = 1.00553"),
-    "fig5_3.pm": ("the thesis's W_T has a pole at +0.001 which no controller stabilises; we use "
-                  "s²/(5(s+0.001)); γ backed off 0.13 % from the degenerate optimum "
-                  "γ_opt = 1.00553"),
+    "fig5_3.gm": _FIG5_3_WHY,
+    "fig5_3.pm": _FIG5_3_WHY,
 }
 
 RowBuilder = Callable[[TraceFile], list[Row]]
@@ -418,7 +421,12 @@ def _section(tf: TraceFile, base: Path) -> list[str]:
     lines.append("")
     png = tf.path.parent / f"{re.sub(r'[^A-Za-z0-9_.-]', '_', tf.scenario) or 'figure'}.png"
     if png.exists():
-        lines.append(f"![{tf.scenario}]({_rel(png, base)})")
+        # results/ is not committed; the report keeps its own copy of each figure beside it
+        # (figures are rendered with fixed metadata, so the copy is byte-stable)
+        dest = base / "figures" / png.name
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(png, dest)
+        lines.append(f"![{tf.scenario}]({_rel(dest, base)})")
     else:
         lines.append(f"*Figure not rendered: run `delaycomp plot {_rel(tf.path, base)}`.*")
     return lines

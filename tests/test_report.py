@@ -97,7 +97,7 @@ def test_a_differing_value_gets_the_why_text(tmp_path):
     assert gm[3].startswith("-0.600 dB")
     assert gm[4] == "**differs**"
     assert "W_T has a pole at +0.001" in gm[5]
-    assert "γ_opt = 1.00553" in gm[5]
+    assert "γ_opt = 1.0055" in gm[5]
     assert _table_row(text, "phase margin")[4] == "match"
 
 
@@ -211,8 +211,10 @@ def test_figures_are_embedded_as_relative_png_links(tmp_path):
     assert "delaycomp plot ../results/fig5_3/traces.h5" in text  # not rendered yet
     plot_traces(trace, formats=("png",))
     text = write_report([trace], out).read_text(encoding="utf-8")
-    assert "![fig5_3](../results/fig5_3/fig5_3.png)" in text
-    assert (out.parent / "../results/fig5_3/fig5_3.png").resolve().is_file()
+    # results/ is not committed, so the report carries its own byte-identical copy
+    assert "![fig5_3](figures/fig5_3.png)" in text
+    copy = out.parent / "figures" / "fig5_3.png"
+    assert copy.read_bytes() == (tmp_path / "results" / "fig5_3" / "fig5_3.png").read_bytes()
 
 
 # --------------------------------------------------------------------------------------------

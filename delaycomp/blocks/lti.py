@@ -274,11 +274,16 @@ class HinfMixsyn(LTIBlock):
         design = self.design(ctx)
         controller = design.controller
         if self.params.reduce_above is not None:
-            from ..design.reduction import residualize_fast_poles
+            from ..design.reduction import compare_margins, residualize_fast_poles
 
             red = residualize_fast_poles(controller, self.params.reduce_above)
+            # never reduce silently: say what went and how the loop's margins moved
+            cmp = compare_margins(ctx.plant, controller, red.reduced)
             ctx.warn(f"controller reduced from order {controller.nstates} to "
                      f"{red.reduced.nstates} by residualising {len(red.removed)} poles faster "
-                     f"than {self.params.reduce_above:g} rad/s")
+                     f"than {self.params.reduce_above:g} rad/s (matchdc); GM "
+                     f"{cmp.full.gm_db:.2f} → {cmp.reduced.gm_db:.2f} dB, PM "
+                     f"{cmp.full.pm_deg:.2f} → {cmp.reduced.pm_deg:.2f} deg, reduced loop "
+                     f"{'stable' if cmp.reduced.stable else 'UNSTABLE'}")
             controller = red.reduced
         return controller
