@@ -77,7 +77,10 @@ def run(scenario: ScenarioArg, set_: SetOpt = None, fast: FastOpt = False,
 
     def progress(name, res):
         extra = f" at t = {res.diverged_at:.3f} s" if res.diverged_at is not None else ""
-        typer.echo(f"  {name}: {res.status}{extra} ({res.timing['wall_s']:.2f} s)", err=True)
+        tm = res.timing
+        typer.echo(f"  {name}: {res.status}{extra} (build {tm['build_s']:.2f} s, compile "
+                   f"{tm['compile_s']:.3f} s + jit {tm['jit_s']:.2f} s, run {tm['run_s']:.3f} s)",
+                   err=True)
         for w in res.warnings:
             typer.echo(f"  warning [{name}]: {w}", err=True)
 

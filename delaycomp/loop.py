@@ -135,7 +135,7 @@ class LoopBuilder:
 
         # controller: e → u (the feedback slot decides what e is)
         self.add(LTIElement("controller", controller, (tuple(self.slots["feedback"]),), ("u",),
-                            method=case.controller.method))
+                            method=case.controller.method, every=case.controller.every(self.dt)))
         u_out = "u"
         if case.saturation is not None:
             self.add(case.saturation.element("saturation", signal_sum("u"), "u_sat"))
@@ -145,7 +145,7 @@ class LoopBuilder:
         else:
             self.add(DelayElement("input_delay", signal_sum(u_out), "u_delayed", tau_i))
         self.add(LTIElement("plant", plant, (tuple(self.slots["plant_input"]),), ("y_plant",),
-                            method=case.plant.method))
+                            method=case.plant.method, every=case.plant.every(self.dt)))
         if case.output_delay.is_zero():
             y_after = "y_plant"
         else:

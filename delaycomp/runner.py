@@ -19,6 +19,7 @@ import numpy as np
 from .analysis.frequency import frequency_response
 from .analysis.margins import loop_margins
 from .analysis.metrics import rms, step_metrics
+from .errors import DesignError, SimulationError, TopologyError
 from .loop import build_case
 from .results import CaseResult, SimResult
 from .sim import compile_diagram, run_compiled
@@ -98,7 +99,11 @@ def simulate(scenario, *, cache_dir: str | None = None, progress=None) -> SimRes
     """
     results: dict[str, CaseResult] = {}
     for name, case in scenario.cases.items():
-        res = simulate_case(case, cache_dir=cache_dir, band=scenario.metrics.band)
+        try:
+            res = simulate_case(case, cache_dir=cache_dir, band=scenario.metrics.band)
+        except (TopologyError, DesignError, SimulationError) as err:
+            # a build-time error knows its block, not its file or case: add both
+            raise type(err)(f"{scenario.file or scenario.name}: case '{name}': {err}") from None
         results[name] = res
         if progress is not None:
             progress(name, res)

@@ -145,6 +145,19 @@ class LTIBlock(Block):
     def method(self) -> str:
         return getattr(self.params, "discretization", None) or self.default_method
 
+    def every(self, dt: float) -> int:
+        """Loop steps per sample of this block (its ``sample_time`` / dt, a whole number)."""
+        ts = getattr(self.params, "sample_time", None)
+        if ts is None:
+            return 1
+        k = round(ts / dt)
+        if k < 1 or abs(k * dt - ts) > 1e-9 * max(ts, 1.0):
+            from ..errors import TopologyError
+
+            raise TopologyError(f"{self.registry_name}: sample_time {ts:g} s is not a whole "
+                                f"multiple of the loop's dt = {dt:g} s")
+        return k
+
 
 class DelayBlock(Block):
     """A transport delay with a schedule tau(t) in seconds (constant or time-varying)."""

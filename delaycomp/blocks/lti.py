@@ -35,6 +35,9 @@ TOWER_TRAINER_60_DEN = (1.0, 13.18, 95.93, 14.61, 31.94, 0.0)
 
 _METHOD = Field(None, description="discretisation method: " + ", ".join(DISCRETISATION_METHODS)
                 + " (default: the block's own)")
+_SAMPLE_TIME = Field(None, gt=0, description="run this block at its own, slower sample time (a "
+                     "whole multiple of the loop's dt; input sampled, output held); default: dt",
+                     json_schema_extra={"unit": "s"})
 
 
 def check_polynomial(v: Any, what: str) -> tuple[float, ...]:
@@ -81,6 +84,7 @@ class _TFParams(Params):
     num: tuple[float, ...] = Field(..., description="numerator, descending powers of s")
     den: tuple[float, ...] = Field(..., description="denominator, descending powers of s")
     discretization: str | None = _METHOD
+    sample_time: float | None = _SAMPLE_TIME
 
     @field_validator("num", "den", mode="before")
     @classmethod
@@ -119,6 +123,7 @@ class ZerosPolesGain(LTIBlock):
         poles: tuple[Any, ...] = Field(..., description="poles, rad/s; complex as [re, im]")
         gain: float = Field(..., description="gain k in k·Π(s − z)/Π(s − p)", allow_inf_nan=False)
         discretization: str | None = _METHOD
+        sample_time: float | None = _SAMPLE_TIME
 
         @field_validator("zeros", "poles", mode="before")
         @classmethod
@@ -174,6 +179,7 @@ class StateSpaceBlock(LTIBlock):
         C: tuple[tuple[float, ...], ...] = Field(..., description="1×n output matrix")
         D: tuple[tuple[float, ...], ...] = Field(((0.0,),), description="1×1 feedthrough")
         discretization: str | None = _METHOD
+        sample_time: float | None = _SAMPLE_TIME
 
         _method = field_validator("discretization")(_check_method)
 
@@ -208,6 +214,7 @@ class TowerTrainer60(LTIBlock):
 
     class Params(Params):
         discretization: str | None = _METHOD
+        sample_time: float | None = _SAMPLE_TIME
         _method = field_validator("discretization")(_check_method)
 
     num: ClassVar = TOWER_TRAINER_60_NUM
@@ -251,6 +258,7 @@ class HinfMixsyn(LTIBlock):
                                     "margins before and after are reported",
             json_schema_extra={"unit": "rad/s"})
         discretization: str | None = _METHOD
+        sample_time: float | None = _SAMPLE_TIME
 
         @field_validator("ws_num", "ws_den", mode="before")
         @classmethod

@@ -775,7 +775,6 @@ def _solve(params: Mapping[str, Any]) -> dict[str, Any]:
         full[free_idx] = x
         return full[: nd + 1], np.concatenate(([1.0], full[nd + 1:]))
 
-    # scale: typical coefficient magnitudes of a DC-matched start, so the optimiser works on O(1)
     def fun(x: np.ndarray) -> tuple[float, np.ndarray]:
         num, den = split(x)
         val, gn, gd = _cost_and_grad(n_p, num, den, w, xa, xp, cost, True)
@@ -807,9 +806,6 @@ def _solve(params: Mapping[str, Any]) -> dict[str, Any]:
     results = []
     for _ in range(params["starts"]):
         x0 = _start(rng, n_p, nd, dd, params["omega_max"], min_lead, min_damp)[free_idx]
-        full0 = base.copy()
-        full0[free_idx] = x0
-        x0 = full0[free_idx]
         if x0.size == 0:
             num, den = split(x0)
             results.append((num, den, True))
