@@ -29,7 +29,7 @@ from .blocks.base import BuildContext
 from .errors import TopologyError
 from .sim.diagram import DelayElement, Diagram, LTIElement, Term, signal_sum
 
-__all__ = ["SLOTS", "STANDARD_RECORD", "BuiltLoop", "LoopBuilder", "build_case"]
+__all__ = ["SLOTS", "STANDARD_RECORD", "BuiltLoop", "LoopBuilder", "LoopSpec", "build_case"]
 
 #: Slots a compensator can fill, see the module docstring.
 SLOTS = ("plant_input", "feedback")
@@ -53,6 +53,15 @@ def _gain(name: str, inputs: tuple[tuple[Term, ...], ...], output: str) -> LTIEl
 
 
 @dataclass(frozen=True)
+class LoopSpec:
+    """An open loop to analyse: ``system`` (continuous LTI) times e^(−s·delay)."""
+
+    system: control.LTI
+    delay: float
+    description: str
+
+
+@dataclass(frozen=True)
 class BuiltLoop:
     """A case turned into elements, plus what the loop analysis needs.
 
@@ -65,6 +74,8 @@ class BuiltLoop:
     controller: control.StateSpace
     loop_delay: float
     warnings: tuple[str, ...]
+    #: analysed loops by name; ``main`` is L = P·K·e^(−sτ) unless a compensator replaces it
+    loops: dict[str, LoopSpec]
 
 
 class LoopBuilder:
@@ -86,6 +97,8 @@ class LoopBuilder:
             "feedback": [Term("r"), Term("y_meas", -1.0)],
         }
         self._used_names: set[str] = set()
+        #: loops to analyse (see :class:`LoopSpec`); compensators may add or replace ``main``
+        self.loops: dict[str, LoopSpec] = {}
 
     # -- what compensators use ------------------------------------------------------------------
     def add(self, element) -> None:
@@ -130,6 +143,10 @@ class LoopBuilder:
             if sys.ninputs != 1 or sys.noutputs != 1:
                 raise TopologyError(f"the {what} must be SISO, found {sys.noutputs}×{sys.ninputs}")
 
+        loop_delay = float(np.max(tau_i) + np.max(tau_o))
+        self.plant_model, self.controller_model, self.loop_delay = plant, controller, loop_delay
+        self.loops["main"] = LoopSpec(control.series(controller, plant), loop_delay,
+                                      "L = P·K·e^(−sτ), τ = τ_i + τ_o at their maximum")
         for comp in case.compensators:
             comp.build(self)
 
@@ -169,8 +186,8 @@ class LoopBuilder:
                           elements=self.elements, record=record,
                           units={k: self.units[k] for k in record},
                           divergence_bound=case.divergence.bound)
-        loop_delay = float(np.max(tau_i) + np.max(tau_o))
-        return BuiltLoop(diagram, plant, controller, loop_delay, tuple(self.ctx.warnings))
+        return BuiltLoop(diagram, plant, controller, loop_delay, tuple(self.ctx.warnings),
+                         dict(self.loops))
 
 
 def build_case(case, *, cache_dir: str | None = None) -> BuiltLoop:

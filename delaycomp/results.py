@@ -72,6 +72,9 @@ class CaseResult:
     warnings: tuple[str, ...] = ()
     timing: dict[str, float] = field(default_factory=dict)
     attrs: dict[str, Any] = field(default_factory=dict)
+    #: Every analysed loop, name → {"margins", "frequency", "description"} (``margins`` and
+    #: ``frequency`` above repeat the one the scenario's ``analysis.loop`` selects).
+    loops: dict[str, dict[str, Any]] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,6 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-import control
 import numpy as np
 
 from .analysis.frequency import frequency_response
@@ -27,12 +26,11 @@ from .sim import compile_diagram, run_compiled
 __all__ = ["loop_analysis", "run_scenario", "simulate", "simulate_case"]
 
 
-def loop_analysis(plant, controller, delay: float, analysis) -> tuple[dict, dict]:
-    """Margins and frequency response of L(s) = P(s)·K(s)·e^(−sτ) (continuous models).
+def loop_analysis(L, delay: float, analysis) -> tuple[dict, dict]:
+    """Margins and frequency response of the open loop L(s)·e^(−sτ) (continuous model).
 
     Returns ``(margins, frequency)`` as plain dicts (dB, degrees, rad/s, seconds).
     """
-    L = control.series(controller, plant)
     omega = np.logspace(np.log10(analysis.omega_min), np.log10(analysis.omega_max),
                         analysis.n_omega)
     m = loop_margins(L, delay=delay)
@@ -57,9 +55,16 @@ def simulate_case(case, *, cache_dir: str | None = None, band: float = 0.02) -> 
     kr = run_compiled(compiled)
     t3 = time.perf_counter()
     margins = frequency = None
+    loops: dict = {}
     if case.analysis.margins:
-        margins, frequency = loop_analysis(built.plant, built.controller, built.loop_delay,
-                                           case.analysis)
+        if case.analysis.loop not in built.loops:
+            raise TopologyError(f"analysis.loop: no loop named {case.analysis.loop!r} in this "
+                                f"case; analysed loops: {', '.join(built.loops)}")
+        for name, spec in built.loops.items():
+            m, fr = loop_analysis(spec.system, spec.delay, case.analysis)
+            loops[name] = {"margins": m, "frequency": fr, "description": spec.description}
+        margins = loops[case.analysis.loop]["margins"]
+        frequency = loops[case.analysis.loop]["frequency"]
     signals = dict(kr.signals)
     metrics = step_metrics(kr.t, signals["y"], signals["r"], band=band)
     y = signals["y"]
@@ -71,7 +76,9 @@ def simulate_case(case, *, cache_dir: str | None = None, band: float = 0.02) -> 
         metrics=metrics, warnings=warnings,
         timing={"build_s": t1 - t0, "compile_s": t2 - t1, "jit_s": kr.jit_s, "run_s": kr.run_s,
                 "wall_s": t3 - t0},
-        attrs={"dt": case.time.dt, "t_end": case.time.t_end, "n_steps": case.time.n_steps},
+        attrs={"dt": case.time.dt, "t_end": case.time.t_end, "n_steps": case.time.n_steps,
+               "analysed_loop": case.analysis.loop},
+        loops=loops if len(loops) > 1 else {},
     )
 
 

@@ -209,6 +209,10 @@ class AnalysisConfig(_Section):
                              description="highest frequency; must exceed omega_min",
                              json_schema_extra={"unit": "rad/s"})
     n_omega: int = Field(2000, ge=2, strict=True, description="number of grid frequencies")
+    loop: str = Field("main", strict=True, pattern=r"^[A-Za-z_][A-Za-z0-9_]*$",
+                      description="which analysed loop the case's `margins`/`frequency` hold: "
+                                  "`main` (the loop the controller closes) or one a compensator "
+                                  "adds (e.g. `dob_inner`); every loop is stored under `loops/`")
 
     @model_validator(mode="after")
     def _order(self):

@@ -12,6 +12,7 @@ and documented in ``docs/traces.md`` (a test checks the two agree)::
     cases/<case>/metrics               attributes: one per metric
     cases/<case>/margins               attributes gm_db, pm_deg, ...; datasets *_crossings
     cases/<case>/frequency             datasets omega, L_re, L_im
+    cases/<case>/loops/<loop>/...      the same margins/frequency for every analysed loop
 
 The file is written to a temporary file next to the target and renamed over it with
 :func:`os.replace`, so a crash leaves either the old file or the new one, never half a file.
@@ -56,7 +57,7 @@ FORMAT_VERSION = 1
 #: Distributions whose versions are recorded in the root attribute ``dependency_versions``.
 DEPENDENCIES = ("numpy", "scipy", "control", "slycot", "numba", "h5py", "matplotlib")
 #: Sub-groups of a case group that are not signals (a signal may not be named like them).
-RESERVED_GROUPS = ("metrics", "margins", "frequency")
+RESERVED_GROUPS = ("metrics", "margins", "frequency", "loops")
 
 # Arrays at least this long are chunked and gzip-compressed; shorter ones stay contiguous, where
 # the chunk index would cost more than compression saves.
@@ -111,6 +112,9 @@ class CaseTrace:
         The case's extra attributes (``CaseResult.attrs``).
     raw_attrs : dict
         Every HDF5 attribute of the case group, as stored.
+    loops : dict
+        Further analysed loops (e.g. a DOB's inner loop), name → ``{"margins", "frequency",
+        "description"}``; ``margins``/``frequency`` above are those of the case's chosen loop.
     """
 
     name: str
@@ -126,6 +130,7 @@ class CaseTrace:
     timing: dict[str, float] = field(default_factory=dict)
     attrs: dict[str, Any] = field(default_factory=dict)
     raw_attrs: dict[str, Any] = field(default_factory=dict)
+    loops: dict[str, dict[str, Any]] = field(default_factory=dict)
 
     @property
     def n_samples(self) -> int:
@@ -303,9 +308,21 @@ def _write_case(cases: h5py.Group, name: str, case) -> None:
     for key, value in case.metrics.items():
         m.attrs[str(key)] = _scalar_attr(value)
 
-    if case.margins is not None:
+    _write_loop(g, case.margins, case.frequency)
+    loops = getattr(case, "loops", None) or {}
+    if loops:
+        lg = g.create_group("loops")
+        for loop_name, loop in loops.items():
+            sub = lg.create_group(loop_name)
+            sub.attrs["description"] = str(loop.get("description", ""))
+            _write_loop(sub, loop.get("margins"), loop.get("frequency"))
+
+
+def _write_loop(g: h5py.Group, margins, frequency) -> None:
+    """``margins`` (attributes + crossing datasets) and ``frequency`` (omega, L_re, L_im)."""
+    if margins is not None:
         mg = g.create_group("margins")
-        for key, value in case.margins.items():
+        for key, value in margins.items():
             arr = np.asarray(value) if value is not None else None
             if arr is not None and arr.ndim >= 1:
                 # Crossings are (n, 2): keep the shape even when there are none.
@@ -318,9 +335,9 @@ def _write_case(cases: h5py.Group, name: str, case) -> None:
             else:
                 mg.attrs[str(key)] = _scalar_attr(value)
 
-    if case.frequency is not None:
+    if frequency is not None:
         fg = g.create_group("frequency")
-        for key, value in case.frequency.items():
+        for key, value in frequency.items():
             arr = np.asarray(value).reshape(-1)
             if np.iscomplexobj(arr):
                 # HDF5 has no portable complex type; re/im pairs read anywhere.
@@ -523,6 +540,34 @@ def _read_case(g: h5py.Group) -> CaseTrace:
         signals[sig] = ds[()]
         units[sig] = _attr(ds.attrs.get("units", ""))
 
+    margins, frequency = _read_loop(g)
+    loops = {}
+    if "loops" in g:
+        for loop_name, sub in g["loops"].items():
+            m, fr = _read_loop(sub)
+            loops[loop_name] = {"margins": m, "frequency": fr,
+                                "description": _attr(sub.attrs.get("description", ""))}
+
+    diverged = float(raw.get("diverged_at", math.nan))
+    return CaseTrace(
+        name=name,
+        t=t,
+        signals=signals,
+        units=units,
+        status=str(raw.get("status", "ok")),
+        diverged_at=None if math.isnan(diverged) else diverged,
+        margins=margins,
+        frequency=frequency,
+        metrics=json.loads(raw.get("metrics_json", "{}")),
+        warnings=tuple(json.loads(raw.get("warnings", "[]"))),
+        timing=json.loads(raw.get("timing_json", "{}")),
+        attrs=json.loads(raw.get("attrs_json", "{}")),
+        raw_attrs=raw,
+        loops=loops,
+    )
+
+
+def _read_loop(g: h5py.Group):
     margins = None
     if "margins" in g:
         mg = g["margins"]
@@ -541,23 +586,7 @@ def _read_case(g: h5py.Group) -> CaseTrace:
                 continue
             else:
                 frequency[k] = arr
-
-    diverged = float(raw.get("diverged_at", math.nan))
-    return CaseTrace(
-        name=name,
-        t=t,
-        signals=signals,
-        units=units,
-        status=str(raw.get("status", "ok")),
-        diverged_at=None if math.isnan(diverged) else diverged,
-        margins=margins,
-        frequency=frequency,
-        metrics=json.loads(raw.get("metrics_json", "{}")),
-        warnings=tuple(json.loads(raw.get("warnings", "[]"))),
-        timing=json.loads(raw.get("timing_json", "{}")),
-        attrs=json.loads(raw.get("attrs_json", "{}")),
-        raw_attrs=raw,
-    )
+    return margins, frequency
 
 
 def _attr(v: Any) -> Any:

@@ -27,7 +27,8 @@ def test_step_sine_ramp_square_closed_forms():
     np.testing.assert_allclose(sig({"type": "ramp", "slope": 0.5, "t0": 2, "max": 3}, t),
                                np.clip(np.where(t >= 2, 0.5 * (t - 2), 0), -3, 3))
     sq = sig({"type": "square", "period": 4, "amplitude": 1}, t)
-    assert np.all(sq[(t % 4) < 1.99] == 1) and np.all(sq[((t % 4) > 2.01)] == -1)
+    assert np.all(sq[(t % 4) < 1.99] == 1)
+    assert np.all(sq[((t % 4) > 2.01)] == -1)
     total = sig({"type": "sum", "terms": [{"type": "step"}, {"type": "sine", "amplitude": 0.1}]}, t)
     np.testing.assert_allclose(total, 1 + 0.1 * np.sin(t), atol=1e-15)
 

@@ -45,7 +45,8 @@ def test_run_writes_traces_and_table(runner, tmp_path):
     cfg.write_text(SMALL)
     res = runner.invoke(app, ["run", str(cfg), "--out", str(tmp_path / "out"), "--no-plot"])
     assert res.exit_code == 0, res.output
-    assert "fast" in res.output and "slow" in res.output
+    assert "fast" in res.output
+    assert "slow" in res.output
     with h5py.File(tmp_path / "out" / "traces.h5") as f:
         assert set(f["cases"]) == {"fast", "slow"}
         assert f["cases/slow"].attrs["status"] == "ok"

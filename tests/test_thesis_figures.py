@@ -38,7 +38,8 @@ def test_delayed_peak_against_undelayed(tmp_path, name, case, limit):
     tr, _ = _run(name, tmp_path, fast=True)
     base = tr.cases["no_delay"]
     delayed = tr.cases[case]
-    assert base.status == "ok" and delayed.status == "ok"
+    assert base.status == "ok"
+    assert delayed.status == "ok"
     ratio = np.max(delayed.signals["y"]) / np.max(base.signals["y"])
     assert ratio <= limit
     # and the delay really is there: the delayed response starts later

@@ -48,6 +48,12 @@ def synthetic_result(scenario: str = "synthetic") -> SimResult:
         metrics={"iae": 1.25, "settling_time": 11.7, "overshoot": 0.0, "sse": float("nan")},
         warnings=(), timing={"build_s": 0.5, "compile_s": 1.5, "run_s": 0.01},
         attrs={"dt": 0.01, "t_end": 50.0},
+        loops={"dob_inner": {
+            "description": "L_inner = P·Q/(Pm·(1−Q)) (eq. 5-10)",
+            "margins": {"gm_db": 8.1, "pm_deg": 68.0, "wgc": 3.0, "wpc": 9.0, "dm_s": 0.4,
+                        "stable": True, "phase_crossings": np.array([[9.0, 8.1]]),
+                        "gain_crossings": np.array([[3.0, 68.0]]), "delay_s": 0.0},
+            "frequency": {"omega": w, "L": 2.0 / (1j * w + 1.0)}}},
     )
     keep = t <= T_DIV
     td = t[keep]
@@ -130,6 +136,14 @@ def test_round_trip_equal_to_1e_15(written, result):
         _close(got.frequency["omega"], case.frequency["omega"])
         _close(got.frequency["L"].real, case.frequency["L"].real)
         _close(got.frequency["L"].imag, case.frequency["L"].imag)
+        assert got.loops.keys() == case.loops.keys()
+        for loop_name, loop in case.loops.items():
+            g = got.loops[loop_name]
+            assert g["description"] == loop["description"]
+            assert g["margins"]["gm_db"] == loop["margins"]["gm_db"]
+            _close(g["margins"]["phase_crossings"], loop["margins"]["phase_crossings"])
+            _close(g["frequency"]["L"].real, loop["frequency"]["L"].real)
+            _close(g["frequency"]["L"].imag, loop["frequency"]["L"].imag)
     assert tf.cases["tau10"].n_samples == int(np.sum(np.linspace(0, 50, N) <= T_DIV))
     assert tf.cases["no_delay"].duration == pytest.approx(50.0)
 
@@ -204,7 +218,7 @@ def test_every_documented_name_is_in_a_written_file(written):
     with h5py.File(written, "r") as f:
         for doc in _doc_paths():
             path = (doc.replace("<case>", "no_delay").replace("<block>/<signal>", "dob/d_hat")
-                    .replace("<metric>", "iae"))
+                    .replace("<metric>", "iae").replace("<loop>", "dob_inner"))
             obj, attr = _split(path)
             node = f[obj] if obj else f
             if attr is None:
@@ -223,6 +237,10 @@ def test_everything_written_is_documented(written, result):
         if len(parts) >= 2 and parts[0] == "cases":
             parts[1] = "<case>"
         rest = "/".join(parts[2:])
+        if len(parts) >= 4 and parts[2] == "loops":
+            # cases/<case>/loops/<loop>/margins… is documented once, as cases/<case>/margins…
+            inner = "/".join(parts[4:])
+            return "cases/<case>/loops/<loop>" if not inner else f"cases/<case>/{inner}"
         if rest == "dob/d_hat":
             return "cases/<case>/<block>/<signal>"
         return "/".join(parts)

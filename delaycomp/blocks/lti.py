@@ -160,7 +160,6 @@ class ZerosPolesGain(LTIBlock):
             return out
 
     def system(self, ctx):
-        p = self.params
         return tf_to_ss(*self.coefficients(ctx))
 
     def coefficients(self, ctx):
