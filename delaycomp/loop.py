@@ -54,11 +54,16 @@ def _gain(name: str, inputs: tuple[tuple[Term, ...], ...], output: str) -> LTIEl
 
 @dataclass(frozen=True)
 class LoopSpec:
-    """An open loop to analyse: ``system`` (continuous LTI) times e^(−s·delay)."""
+    """An open loop to analyse: ``system`` (continuous LTI) times e^(−s·delay).
+
+    ``margins=False`` stores its frequency response only (e.g. the improper polynomials of
+    Fig 5.5, which have no loop to close).
+    """
 
     system: control.LTI
     delay: float
     description: str
+    margins: bool = True
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+import control
 import numpy as np
 
 from .analysis.frequency import frequency_response
@@ -26,13 +27,22 @@ from .sim import compile_diagram, run_compiled
 __all__ = ["loop_analysis", "run_scenario", "simulate", "simulate_case"]
 
 
-def loop_analysis(L, delay: float, analysis) -> tuple[dict, dict]:
+def loop_analysis(L, delay: float, analysis, *, margins: bool = True) -> tuple[dict, dict]:
     """Margins and frequency response of the open loop L(s)·e^(−sτ) (continuous model).
 
-    Returns ``(margins, frequency)`` as plain dicts (dB, degrees, rad/s, seconds).
+    Returns ``(margins, frequency)`` as plain dicts (dB, degrees, rad/s, seconds); ``margins``
+    is None when not asked for.
     """
     omega = np.logspace(np.log10(analysis.omega_min), np.log10(analysis.omega_max),
                         analysis.n_omega)
+    if not margins:
+        # not a loop (e.g. Fig 5.5's improper polynomials): evaluate num/den directly
+        tf = control.tf(L)
+        s = 1j * omega
+        resp = (np.polyval(np.ravel(tf.num[0][0]), s) / np.polyval(np.ravel(tf.den[0][0]), s)
+                * np.exp(-s * delay))
+        return None, {"omega": omega, "L": resp}
+    frequency = {"omega": omega, "L": frequency_response(L, omega, delay=delay)}
     m = loop_margins(L, delay=delay)
     margins = {
         "gm_db": float(m.gm_db), "pm_deg": float(m.pm_deg), "wgc": float(m.wgc),
@@ -41,7 +51,6 @@ def loop_analysis(L, delay: float, analysis) -> tuple[dict, dict]:
         "gain_crossings": np.asarray(m.gain_crossings, float).reshape(-1, 2),
         "delay_s": float(delay),
     }
-    frequency = {"omega": omega, "L": frequency_response(L, omega, delay=delay)}
     return margins, frequency
 
 
@@ -61,7 +70,7 @@ def simulate_case(case, *, cache_dir: str | None = None, band: float = 0.02) -> 
             raise TopologyError(f"analysis.loop: no loop named {case.analysis.loop!r} in this "
                                 f"case; analysed loops: {', '.join(built.loops)}")
         for name, spec in built.loops.items():
-            m, fr = loop_analysis(spec.system, spec.delay, case.analysis)
+            m, fr = loop_analysis(spec.system, spec.delay, case.analysis, margins=spec.margins)
             loops[name] = {"margins": m, "frequency": fr, "description": spec.description}
         margins = loops[case.analysis.loop]["margins"]
         frequency = loops[case.analysis.loop]["frequency"]

@@ -260,6 +260,13 @@ class FigureConfig(_Section):
         default_factory=dict,
         description="case → matplotlib colour, as the thesis captions say "
                     "(e.g. {no_delay: green, tau10: red}); must name cases")
+    labels: dict[str, str] = Field(default_factory=dict,
+                                   description="case → legend label (default: the case name)")
+    xlim: tuple[float, float] | None = Field(None, description="x-axis limits")
+    ylim: tuple[float, float] | None = Field(None, description="y-axis limits (first axis)")
+    legend_loc: str | None = Field(None, strict=True, description="matplotlib legend location")
+    view_radius: float | None = Field(None, gt=0, description="Nyquist: fit the view to the "
+                                                             "part of the curve with |L| ≤ this")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -1084,10 +1091,11 @@ def _build(raw: Any, origins: Origins, *, file: str, overrides: Sequence[str],
     if ref is not None and ref not in cases:
         raise _fail(f"no case named {ref!r}{suggest(ref, names)} (cases: {', '.join(names)})",
                     ("metrics", "reference_case"), origins)
-    for case_name in figure.colors:
-        if case_name not in cases:
-            raise _fail(f"no case named {case_name!r}{suggest(case_name, names)} (cases: "
-                        f"{', '.join(names)})", ("figure", "colors", case_name), origins)
+    for section in ("colors", "labels"):
+        for case_name in getattr(figure, section):
+            if case_name not in cases:
+                raise _fail(f"no case named {case_name!r}{suggest(case_name, names)} (cases: "
+                            f"{', '.join(names)})", ("figure", section, case_name), origins)
 
     return Scenario(name=name, description=description, file=file, seed=seed, raw=raw,
                     cases=cases, figure=figure, metrics=metrics)

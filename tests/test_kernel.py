@@ -440,3 +440,45 @@ def test_large_exogenous_signal_is_not_a_divergence():
     result = simulate_diagram(diagram)
     assert result.status == "ok"
     np.testing.assert_allclose(result.signals["y"], 0.5)
+
+
+# ------------------------------------------------------------------------------------------------
+# RLS elements in the ordering (the estimator itself: tests/test_rls.py)
+# ------------------------------------------------------------------------------------------------
+
+
+def _adaptive_loop(first_lag: int, n: int = 300) -> Diagram:
+    """u = K (r − e), e = y − ŷ from an RLS on u; K has feedthrough (Tustin)."""
+    from delaycomp.sim import RLSElement
+
+    return Diagram(
+        dt=0.01, n_steps=n, exogenous={"r": np.ones(n)},
+        elements=[
+            RLSElement("rls", ((signal_sum("u"), 8),), signal_sum("y"), "y_hat", error="e",
+                       first_lag=first_lag, forgetting=0.99),
+            LTIElement("K", LEAD, (signal_sum("r", ("e", -1.0)),), ("u",), method="tustin"),
+            DelayElement("delay", signal_sum("u"), "u_delayed", 0.03),
+            LTIElement("plant", control.tf([1.0], [0.5, 1.0]), (signal_sum("u_delayed"),),
+                       ("y",)),
+        ],
+        record={"u": "u", "y": "y", "y_hat": "y_hat", "e": "e"})
+
+
+def test_algebraic_loop_through_rls_prediction_is_refused():
+    # tap 0 of the regressor is u(k), which K computes from e(k) = y(k) − ŷ(k): a cycle
+    with pytest.raises(TopologyError, match=r"algebraic loop .*RLS estimator 'rls' .*"
+                                            r"first_lag = 1 removes that"):
+        compile_diagram(_adaptive_loop(first_lag=0))
+
+
+def test_rls_with_first_lag_breaks_the_loop_and_orders_its_error_after_the_target():
+    compiled = compile_diagram(_adaptive_loop(first_lag=1))
+    order = compiled.order
+    # the estimator needs nothing of this step; its error waits for the plant output y
+    assert order.index("rls/error") > order.index("plant")
+    assert order.index("K") > order.index("rls/error")
+    result = run_compiled(compiled)
+    assert result.status == "ok"
+    s = result.signals
+    np.testing.assert_array_equal(s["e"], s["y"] - s["y_hat"])  # the same step's y
+    assert np.all(np.isfinite(s["u"]))

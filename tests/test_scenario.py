@@ -46,7 +46,7 @@ EXPECTED: dict[str, tuple[str | None, int | None, list[str]]] = {
     "case_unknown_key_dleay": ("cases.delayed.dleay", 7, ["did you mean 'delay'?"]),
     "cases_empty": ("cases", 4, ["at least one case"]),
     "cases_not_a_mapping": ("cases", 4, ["expected a mapping", "found ['a', 'b']"]),
-    "compensator_unknown": ("compensators.0.type", 5, ["unknown compensator block 'dob'"]),
+    "compensator_unknown": ("compensators.0.type", 5, ["unknown compensator block 'dobb'", "did you mean 'dob'"]),
     "delay_longer_than_run": ("delay.tau", 6, ["reaches 12 s", "t_end = 10 s"]),
     "delay_negative_tau": ("delay.tau", 4, ["expected a value >= 0", "found -0.5"]),
     "delay_null": ("delay", 4, ["cannot be null", "{type: constant, tau: 0}"]),

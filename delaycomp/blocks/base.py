@@ -67,8 +67,15 @@ class Block:
         return cls(cls.Params.model_validate(values))
 
     def spec(self) -> dict[str, Any]:
-        """The block as a scenario mapping (``type`` first), for the resolved scenario."""
-        return {"type": self.registry_name, **self.params.model_dump(mode="json")}
+        """The block as a scenario mapping (``type`` first), for the resolved scenario.
+
+        Nested blocks (a ``sum``'s terms, a DOB's nominal ``model``) are spelled out as their own
+        mappings, so the result loads back as the same block.
+        """
+        out: dict[str, Any] = {"type": self.registry_name}
+        for name in type(self.params).model_fields:
+            out[name] = _spec_value(getattr(self.params, name))
+        return out
 
     def __repr__(self) -> str:
         args = ", ".join(f"{k}={v!r}" for k, v in self.params.model_dump().items())
@@ -79,6 +86,18 @@ class Block:
 
     def __hash__(self) -> int:
         return hash((type(self), self.params))
+
+
+def _spec_value(v: Any) -> Any:
+    if isinstance(v, Block):
+        return v.spec()
+    if isinstance(v, BaseModel):
+        return {k: _spec_value(getattr(v, k)) for k in type(v).model_fields}
+    if isinstance(v, tuple | list):
+        return [_spec_value(x) for x in v]
+    if isinstance(v, dict):
+        return {k: _spec_value(x) for k, x in v.items()}
+    return v
 
 
 class BuildContext:

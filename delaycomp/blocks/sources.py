@@ -126,6 +126,3 @@ class Sum(Source):
 
     def sample(self, t, rng):
         return np.sum([term.sample(t, rng) for term in self.params.terms], axis=0)
-
-    def spec(self):
-        return {"type": "sum", "terms": [term.spec() for term in self.params.terms]}

@@ -39,12 +39,23 @@ Degenerate optima
 For a real zero ``z`` the causal ``A = −z²/(s + z)`` has *exactly* the phase of ``s − z`` on the
 whole axis (``e = s²/(s + z)``), so under both phase-difference readings, and with the steep
 amplitude weight ``exp(−10ω)``, the unconstrained optimum drives the ``s²`` and ``s``
-coefficients of ``N_approx`` to 0. A non-causal approximation (which the DOB needs, so that
-``Q·Pm⁻¹`` inverts the RHP zero's gain at high frequency) must therefore be *forced*:
-``min_leading`` (``|n_{num_degree}| ≥ min_leading``) or ``fixed={"n2": ...}``, usually with
-``min_damping`` on the numerator's complex roots. Eq. 5-9 itself scores worse than the
-unconstrained optimum under every reading, and has a 16 % DC error (``A(0) = −10.43`` against
-``N_P(0) = −12.45``).
+coefficients of ``N_approx`` to 0 (measured, 8 starts: ``(−1.3e-5 s² − 0.090 s − 153.3)/(s +
+12.31)``, cost 5.9e-6; ``−z²/(s + z)`` itself scores 1.2e-7). The literal reading is degenerate
+too (``s²`` coefficient → 0) but its optimum is *not* ``−z²/(s + z)`` (which it scores 73.1):
+``(−4e-5 s² − 0.26 s − 415.6)/(s + 18.46)``, cost 1.38, an 81 % DC error. Eq. 5-9 scores worse
+than these optima under every reading (1.2426 phase readings, 62.6 literal), and has a 16 % DC
+error (``A(0) = −10.43`` against ``N_P(0) = −12.45``).
+
+A non-causal approximation (which the DOB needs, so that ``Q·Pm⁻¹`` inverts the RHP zero's gain
+at high frequency) must therefore be *forced*: ``fixed={"n2": ...}`` or ``min_leading``
+(``|n_{num_degree}| ≥ min_leading``), **with** ``min_damping``: with ``min_leading = 0.183``
+alone the optimiser parks an undamped numerator pair just above the band (ζ = 4e-4 at
+±20.4j rad/s, cost 3e-7), i.e. the causal optimum times ``(1 + s²/ω_n²)``. With ``n2 = −0.183``
+(or ``min_leading = 0.183``) and ``min_damping = 0.75`` (eq. 5-9's numerator has ζ = 0.752):
+``(−0.183 s² − 5.9546 s − 86.113)/(s + 5.4896)``, cost 0.6217 against 1.2426 for eq. 5-9.
+``min_leading`` is not scale-invariant: on higher-order problems the optimiser can satisfy it
+while moving the other roots far out, so that the ``s^num_degree`` term is negligible in the
+band; :attr:`MPChecks.non_causal` therefore looks at the term's weight at the band edge.
 
 Constraints (E1, E2 of eq. 2-17)
 --------------------------------
@@ -91,6 +102,7 @@ __all__ = [
     "MPChecks",
     "RHPFactor",
     "ThesisApproximation",
+    "check_approximation",
     "mp_approximation",
     "rhp_factor",
     "score",
@@ -111,6 +123,13 @@ _DEFAULT_X_PHASE = 10.0
 #: A root is Hurwitz in the checks if Re(root) < 0; a requested constraint holds on the result
 #: if it is violated by at most this much (constraint units: rad/s, damping ratio, coefficient).
 _CHECK_TOL = 1e-6
+
+#: A result is non-causal when its s^num_degree term weighs at least this much at the band edge.
+_NONCAUSAL_RATIO = 1e-3
+
+#: trust-constr tolerances (on the scaled problem, module docstring).
+_GTOL = 1e-9
+_XTOL = 1e-10
 
 WeightSpec = float | str | Callable[[np.ndarray], Any]
 
@@ -308,15 +327,17 @@ def _grid(n_p: np.ndarray, omega_max: float | None, n_omega: int) -> tuple[np.nd
     return np.linspace(0.0, omega_max, int(n_omega)), omega_max  # eq. 2-17 E2
 
 
-def _cost_and_grad(n_p: np.ndarray, num: np.ndarray, den: np.ndarray, w: np.ndarray,
-                   xa: np.ndarray, xp: np.ndarray, cost: str, grad: bool
-                   ) -> tuple[float, np.ndarray | None, np.ndarray | None]:
-    """Mean cost on the grid and its gradient w.r.t. the full num and den coefficient vectors."""
+def _residuals(n_p: np.ndarray, num: np.ndarray, den: np.ndarray, w: np.ndarray,
+               xa: np.ndarray, xp: np.ndarray, cost: str, jac: bool
+               ) -> tuple[np.ndarray, np.ndarray | None]:
+    """Stacked residuals [√x_amp Re e, √x_amp Im e, √x_phase φ] (3n) on the grid, so that the
+    pointwise cost is their squared sum (eq. 5-7), and their Jacobian w.r.t. the full
+    coefficient vector [num, den] (descending powers)."""
     s = 1j * w
     NP = np.polyval(n_p, s)
     N = np.polyval(num, s)
     D = np.polyval(den, s)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         A = N / D
         e = NP - A  # eq. 2-16 / 5-8
         if cost == "literal":
@@ -325,27 +346,34 @@ def _cost_and_grad(n_p: np.ndarray, num: np.ndarray, den: np.ndarray, w: np.ndar
             ph = np.angle(NP / A)  # arg N_P − arg A, wrapped to (−π, π]
             if cost == "phase_difference":
                 ph = np.unwrap(ph)
-    terms = xa * np.abs(e) ** 2 + xp * ph ** 2  # eq. 5-7
-    value = float(np.mean(terms))
-    if not grad:
-        return value, None, None
-    n = w.size
-    # dA/dn_i = s^k/D (k the power of n_i), dA/dd_j = −A s^k/D
+    ra, rp = np.sqrt(xa), np.sqrt(xp)
+    r = np.concatenate((ra * e.real, ra * e.imag, rp * ph))
+    if not jac:
+        return r, None
+    # dA/dn_k = s^k/D, dA/dd_k = −A s^k/D; de = −dA; dφ = −Im(dA/ref), ref = e (literal:
+    # φ = arg e) or A (φ = arg N_P − arg A)
     pn = np.arange(num.size - 1, -1, -1)
     pd = np.arange(den.size - 1, -1, -1)
-    sn = s[None, :] ** pn[:, None]
-    sd = s[None, :] ** pd[:, None]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        dA_num = sn / D
-        dA_den = -A * sd / D
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        dA = np.concatenate((s[None, :] ** pn[:, None] / D,
+                             -A * s[None, :] ** pd[:, None] / D))
         ref = e if cost == "literal" else A
-        sign = -1.0  # dφ = −Im(dA/ref) for both readings (φ = arg e, or arg N_P − arg A)
-        g = []
-        for dA in (dA_num, dA_den):
-            d_amp = -2.0 * np.real(np.conj(e) * dA)
-            d_ph = sign * np.imag(dA / ref)
-            g.append(np.sum(xa * d_amp + xp * 2.0 * ph * d_ph, axis=1) / n)
-    return value, g[0], g[1]
+        d_ph = -np.imag(dA / ref)
+    J = np.concatenate((-ra * dA.real, -ra * dA.imag, rp * d_ph), axis=1).T
+    return r, J
+
+
+def _cost_and_grad(n_p: np.ndarray, num: np.ndarray, den: np.ndarray, w: np.ndarray,
+                   xa: np.ndarray, xp: np.ndarray, cost: str, grad: bool
+                   ) -> tuple[float, np.ndarray | None, np.ndarray | None]:
+    """Mean cost on the grid and its gradient w.r.t. the full num and den coefficient vectors."""
+    r, J = _residuals(n_p, num, den, w, xa, xp, cost, grad)
+    n = w.size
+    value = float(np.sum(r ** 2) / n)
+    if J is None:
+        return value, None, None
+    g = 2.0 / n * (J.T @ r)
+    return value, g[: num.size], g[num.size:]
 
 
 def score(n_p: Sequence[float], num: Sequence[float], den: Sequence[float], *,
@@ -403,8 +431,12 @@ class MPChecks:
         Every root has ``Re ≤ −min_root_real`` (within 1e-6).
     leading : float
         Leading numerator coefficient ``n_{num_degree}``.
+    leading_band_ratio : float
+        Weight of the leading term at the band edge: ``|n_nd| ω_max^nd / max_k |n_k| ω_max^k``
+        (0.39 for eq. 5-9; ~1e-5 at the degenerate causal optimum).
     non_causal : bool
-        ``num_degree > den_degree`` and ``|leading| > 1e-6·max|num|``.
+        ``num_degree > den_degree`` and ``leading_band_ratio ≥ 1e-3``: the improper term
+        matters in the band, not just on paper.
     leading_ok : bool
         ``|leading| ≥ min_leading`` (within 1e-6), or no ``min_leading`` requested.
     min_damping_num, min_damping_den : float
@@ -417,7 +449,7 @@ class MPChecks:
     dc_target : float
         ``N_P(0)``.
     dc_error : float
-        ``(A(0) − N_P(0))/|N_P(0)|`` (dimensionless; −0.162 for eq. 5-9).
+        ``(A(0) − N_P(0))/|N_P(0)|`` (dimensionless; +0.162 for eq. 5-9: −10.43 vs −12.45).
     satisfied : bool
         Hurwitz, margin, leading and damping constraints all hold.
     """
@@ -428,6 +460,7 @@ class MPChecks:
     max_real_den: float
     margin_ok: bool
     leading: float
+    leading_band_ratio: float
     non_causal: bool
     leading_ok: bool
     min_damping_num: float
@@ -640,9 +673,42 @@ class MPApproximation:
             lines.append("  thesis coefficient sets under the same cost:")
             for t in comparable:
                 val = self.score_of(t.num, t.den)
+                tc = check_approximation(self.n_p, t.num, t.den, omega_max=self.omega_max)
                 lines.append(f"    ({t.equation}) ({_poly_str(t.num)}) / ({_poly_str(t.den)}): "
-                             f"cost {val:.6g}  [ours {self.cost:.6g}]")
+                             f"cost {val:.6g} [ours {self.cost:.6g}], DC error "
+                             f"{100 * tc.dc_error:+.2f} %")
         return "\n".join(lines)
+
+
+def check_approximation(n_p: Sequence[float], num: Sequence[float], den: Sequence[float], *,
+                        omega_max: float | None = None, min_leading: float | None = None,
+                        min_damping: float | None = None,
+                        min_root_real: float | None = None) -> MPChecks:
+    """The checks of :class:`MPChecks` for any coefficient set (e.g. a thesis one).
+
+    Parameters
+    ----------
+    n_p, num, den : sequence of float
+        ``N_P``, ``N_approx``, ``D_approx``, descending powers of s (``den`` need not be monic).
+    omega_max : float, optional
+        Band edge for ``leading_band_ratio``, rad/s (default ``min Re`` of the roots of ``n_p``).
+    min_leading, min_damping, min_root_real : float, optional
+        Constraints to check, as in :func:`mp_approximation` (``min_root_real`` default 1e-6).
+
+    Returns
+    -------
+    MPChecks
+    """
+    n_p_a, num_a, den_a = _poly(n_p, "n_p"), _poly(num, "num"), _poly(den, "den")
+    _, w0 = _grid(n_p_a, omega_max, 2)
+    params = {
+        "n_p": n_p_a, "num_degree": num_a.size - 1, "den_degree": den_a.size - 1,
+        "omega_max": w0, "min_leading": _opt_nonneg(min_leading, "min_leading"),
+        "min_damping": _opt_nonneg(min_damping, "min_damping", 1.0),
+        "min_root_real": 1e-6 if min_root_real is None else _opt_nonneg(min_root_real,
+                                                                          "min_root_real"),
+    }
+    return _checks(params, num_a, den_a)
 
 
 # --------------------------------------------------------------------------------------------
@@ -666,7 +732,7 @@ def mp_approximation(
     fixed: Mapping[str, float] | None = None,
     starts: int = 8,
     seed: int = 0,
-    maxiter: int = 2000,
+    maxiter: int = 500,
     cache_dir: str | os.PathLike[str] | bool | None = None,
 ) -> MPApproximation:
     """MP approximation ``N_approx/D_approx`` of the RHP-zero polynomial ``n_p`` (eq. 2-17, 5-7).
@@ -770,42 +836,71 @@ def _solve(params: Mapping[str, Any]) -> dict[str, Any]:
     min_lead = params["min_leading"]
     min_damp = params["min_damping"]
 
-    def split(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    # Frequency scaling s = w0·σ: the optimiser works on x̃ = x/scale, O(1) for a good fit
+    # (n_k ≈ M·w0^(dd−k)·ñ_k, d_k = w0^(dd−k)·d̃_k, M the largest |N_P(jω)| on the grid).
+    w0 = params["omega_max"]
+    big_m = float(np.max(np.abs(np.polyval(n_p, 1j * w))))
+    scale_full = np.concatenate([[big_m * w0 ** (dd - k) for k in range(nd, -1, -1)],
+                                 [w0 ** (dd - k) for k in range(dd - 1, -1, -1)]])
+    scale = scale_full[free_idx]
+
+    def split(xs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         full = base.copy()
-        full[free_idx] = x
+        full[free_idx] = xs * scale
         return full[: nd + 1], np.concatenate(([1.0], full[nd + 1:]))
 
-    def fun(x: np.ndarray) -> tuple[float, np.ndarray]:
-        num, den = split(x)
-        val, gn, gd = _cost_and_grad(n_p, num, den, w, xa, xp, cost, True)
-        g = np.concatenate((gn, gd[1:]))[free_idx]
-        if not (math.isfinite(val) and np.all(np.isfinite(g))):
-            return 1e30, np.zeros_like(x)
+    n_w = w.size
+    memo: dict[str, Any] = {}
+
+    def evaluate(xs: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+        if memo.get("x") is not None and np.array_equal(memo["x"], xs):
+            return memo["val"]
+        num, den = split(xs)
+        r, J = _residuals(n_p, num, den, w, xa, xp, cost, True)
+        assert J is not None
+        Jf = np.concatenate((J[:, : nd + 1], J[:, nd + 2:]), axis=1)[:, free_idx] * scale
+        val = float(np.sum(r ** 2) / n_w)
+        g = 2.0 / n_w * (Jf.T @ r)
+        H = 2.0 / n_w * (Jf.T @ Jf)  # Gauss-Newton: the cost is a sum of squares
+        if not (math.isfinite(val) and np.all(np.isfinite(g)) and np.all(np.isfinite(H))):
+            val, g, H = 1e30, np.zeros_like(xs), np.eye(xs.size)
+        memo["x"], memo["val"] = xs.copy(), (val, g, H)
+        return val, g, H
+
+    def fun(xs: np.ndarray) -> tuple[float, np.ndarray]:
+        val, g, _ = evaluate(xs)
         return val, g
+
+    def hess(xs: np.ndarray) -> np.ndarray:
+        return evaluate(xs)[2]
 
     cons = []
 
-    def hurwitz(x: np.ndarray) -> np.ndarray:  # E1
-        num, den = split(x)
-        return np.concatenate((_root_margin(num, nd, margin), _root_margin(den, dd, margin)))
+    def hurwitz(xs: np.ndarray) -> np.ndarray:  # E1
+        num, den = split(xs)
+        return np.concatenate((_root_margin(num, nd, margin, w0),
+                               _root_margin(den, dd, margin, w0)))
 
     if nd + dd > 0:
         cons.append(NonlinearConstraint(hurwitz, 0.0, np.inf))
-    if min_damp is not None:
-        def damping(x: np.ndarray) -> np.ndarray:
-            num, den = split(x)
-            return np.concatenate((_damping(num, nd), _damping(den, dd))) - min_damp
+    if min_damp is not None and nd + dd > 0:
+        def damping(xs: np.ndarray) -> np.ndarray:
+            num, den = split(xs)
+            return np.concatenate((_damping_margin(num, nd, min_damp, w0),
+                                   _damping_margin(den, dd, min_damp, w0)))
         cons.append(NonlinearConstraint(damping, 0.0, np.inf))
     if min_lead is not None and f"n{nd}" not in fixed:
         j = free.index(f"n{nd}")
-        cons.append(NonlinearConstraint(lambda x: np.array([x[j] ** 2 - min_lead ** 2]),
+        sj = float(scale[j])
+        lead_s = min_lead / sj
+        cons.append(NonlinearConstraint(lambda xs: np.array([xs[j] ** 2 - lead_s ** 2]),
                                         0.0, np.inf,
-                                        jac=lambda x: np.eye(1, x.size, j) * 2.0 * x[j]))
+                                        jac=lambda xs: np.eye(1, xs.size, j) * 2.0 * xs[j]))
 
     rng = np.random.default_rng(params["seed"])
     results = []
     for _ in range(params["starts"]):
-        x0 = _start(rng, n_p, nd, dd, params["omega_max"], min_lead, min_damp)[free_idx]
+        x0 = _start(rng, n_p, nd, dd, w0, min_lead, min_damp)[free_idx] / scale
         if x0.size == 0:
             num, den = split(x0)
             results.append((num, den, True))
@@ -815,13 +910,17 @@ def _solve(params: Mapping[str, Any]) -> dict[str, Any]:
             # Jacobians; they are internal to the optimiser, the result is checked below.
             warnings.simplefilter("ignore")
             try:
-                res = minimize(fun, x0, jac=True, method="trust-constr", constraints=cons,
-                               options={"maxiter": params["maxiter"], "gtol": 1e-10,
-                                        "xtol": 1e-12, "verbose": 0})
+                res = minimize(fun, x0, jac=True, hess=hess, method="trust-constr",
+                               constraints=cons,
+                               options={"maxiter": params["maxiter"], "gtol": _GTOL,
+                                        "xtol": _XTOL, "verbose": 0})
             except (ValueError, np.linalg.LinAlgError) as exc:  # pragma: no cover - defensive
                 _log.debug("trust-constr failed from %s: %s", x0, exc)
                 continue
         num, den = split(np.asarray(res.x, dtype=float))
+        _log.debug("trust-constr: nit %d, status %d, cost %.6g", res.nit, res.status, res.fun)
+        if not _checks(params, num, den).satisfied and min_lead is None:
+            num = _project_leading(params, num, den, fixed)
         results.append((num, den, bool(res.success)))
     start_costs = []
     best = None
@@ -848,6 +947,33 @@ def _solve(params: Mapping[str, Any]) -> dict[str, Any]:
             "start_costs": start_costs}
 
 
+def _project_leading(params: Mapping[str, Any], num: np.ndarray, den: np.ndarray,
+                     fixed: Mapping[str, float]) -> np.ndarray:
+    """Project a result whose only violation is a root "at infinity" on the wrong side onto
+    the boundary of E1.
+
+    At a degenerate (causal) optimum the leading numerator coefficients tend to 0 and the
+    interior-point iterate may end a hair on the wrong side (|ρ̃| = |w0/r| < 1e-6 with
+    Re ρ̃ > 0, a root beyond +1e6·w0). Such leading coefficients are set to exactly 0 (the
+    cost changes by ~|ρ̃|). Anything else is left for the check to reject.
+    """
+    nd = params["num_degree"]
+    w0 = params["omega_max"]
+    out = num.copy()
+    for i in range(nd):
+        if f"n{nd - i}" in fixed:
+            break
+        rho = _reversed_roots(out, nd) * w0
+        bad = np.isfinite(rho) & (-rho.real - (params["min_root_real"] / w0) * np.abs(rho) ** 2
+                                  < 0)
+        if not np.any(bad) or np.max(np.abs(rho[bad])) > 1e-6:
+            break
+        out[i] = 0.0
+        if _checks(params, out, den).satisfied:
+            return out
+    return num
+
+
 def _start(rng: np.random.Generator, n_p: np.ndarray, nd: int, dd: int, scale: float,
            min_lead: float | None, min_damp: float | None) -> np.ndarray:
     """A Hurwitz, DC-matched starting point (full coefficient vector without the monic d)."""
@@ -871,25 +997,44 @@ def _start(rng: np.random.Generator, n_p: np.ndarray, nd: int, dd: int, scale: f
     return np.concatenate((gain * num_monic, den[1:]))
 
 
-def _root_margin(p: np.ndarray, degree: int, margin: float) -> np.ndarray:
-    """−(Re r + margin)/(1 + |r|) for each root, sorted; missing roots (a vanished leading
-    coefficient: roots at infinity on the Hurwitz side) count as 1."""
-    out = np.ones(degree)
+def _reversed_roots(p: np.ndarray, degree: int) -> np.ndarray:
+    """Roots ρ = 1/r of the reversed polynomial, ``degree`` of them.
+
+    A root r escaping to ∞ as the leading coefficient passes through 0 is a ρ passing smoothly
+    through 0, so constraints written on ρ stay continuous across that degree drop (on r they
+    would jump from −∞ to +∞). A vanished constant coefficient (r = 0) has no ρ: it is
+    reported as ``nan`` and mapped to a violated constraint by the callers.
+    """
+    out = np.full(degree, np.nan + 0j)
     if degree == 0:
         return out
-    r = _roots(p)
-    vals = np.sort(-(r.real + margin) / (1.0 + np.abs(r)))
-    out[: vals.size] = vals
+    q = np.asarray(p[::-1], dtype=float)
+    if not np.all(np.isfinite(q)):
+        return out
+    nz = np.flatnonzero(q)
+    if nz.size == 0:
+        return out
+    rho = np.roots(q[nz[0]:]) if q.size - nz[0] > 1 else np.zeros(0, dtype=complex)
+    out[: rho.size] = rho
     return out
 
 
-def _damping(p: np.ndarray, degree: int) -> np.ndarray:
-    out = np.ones(degree)
-    r = _roots(p)
-    if r.size:
-        vals = np.sort(-r.real / np.maximum(np.abs(r), 1e-300))
-        out[: vals.size] = vals
-    return out
+def _root_margin(p: np.ndarray, degree: int, margin: float, w0: float) -> np.ndarray:
+    """E1 as smooth inequalities ≥ 0: Re r ≤ −margin for every root r of ``p``.
+
+    Written on ρ̃ = w0/r (dimensionless) as −Re ρ̃ − (margin/w0)|ρ̃|² ≥ 0, which is equivalent
+    (Re r = Re ρ/|ρ|²) and smooth where the leading coefficient vanishes. Sorted.
+    """
+    rho = _reversed_roots(p, degree) * w0
+    val = -rho.real - (margin / w0) * np.abs(rho) ** 2
+    return np.sort(np.where(np.isfinite(val), val, -1e6))
+
+
+def _damping_margin(p: np.ndarray, degree: int, zeta: float, w0: float) -> np.ndarray:
+    """ζ = −Re r/|r| ≥ zeta for every root, as −Re ρ̃ − zeta·|ρ̃| ≥ 0 (same ζ in ρ). Sorted."""
+    rho = _reversed_roots(p, degree) * w0
+    val = -rho.real - zeta * np.abs(rho)
+    return np.sort(np.where(np.isfinite(val), val, -1e6))
 
 
 def _roots(p: np.ndarray) -> np.ndarray:
@@ -916,7 +1061,11 @@ def _checks(params: Mapping[str, Any], num: np.ndarray, den: np.ndarray) -> MPCh
     hur_d = bool(rd.size == 0 or max_d < 0)
     margin_ok = bool(max(max_n, max_d) <= -margin + _CHECK_TOL)
     lead = float(num[0])
-    non_causal = bool(nd > dd and abs(lead) > 1e-6 * float(np.max(np.abs(num))))
+    # weight of the s^nd term at the band edge against the largest term there
+    w0 = params["omega_max"]
+    terms = np.abs(num) * w0 ** np.arange(nd, -1, -1, dtype=float)
+    band_ratio = float(terms[0] / np.max(terms)) if np.max(terms) > 0 else 0.0
+    non_causal = bool(nd > dd and band_ratio >= _NONCAUSAL_RATIO)
     ml = params["min_leading"]
     leading_ok = bool(ml is None or abs(lead) >= ml - _CHECK_TOL)
     zn, zd = _min_damping(rn), _min_damping(rd)
@@ -928,7 +1077,8 @@ def _checks(params: Mapping[str, Any], num: np.ndarray, den: np.ndarray) -> MPCh
     dc_error = (dc_value - dc_target) / abs(dc_target) if dc_target != 0 else math.nan
     return MPChecks(
         hurwitz_num=hur_n, hurwitz_den=hur_d, max_real_num=max_n, max_real_den=max_d,
-        margin_ok=margin_ok, leading=lead, non_causal=non_causal, leading_ok=leading_ok,
+        margin_ok=margin_ok, leading=lead, leading_band_ratio=band_ratio,
+        non_causal=non_causal, leading_ok=leading_ok,
         min_damping_num=zn, min_damping_den=zd, damping_ok=damping_ok, dc_value=dc_value,
         dc_target=dc_target, dc_error=float(dc_error),
         satisfied=bool(hur_n and hur_d and margin_ok and leading_ok and damping_ok

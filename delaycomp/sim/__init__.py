@@ -3,6 +3,7 @@
 >>> compiled = compile_diagram(diagram)      # discretise, order, solve algebraic loops
 >>> result = run_compiled(compiled)          # one kernel call per case
 >>> result = simulate_diagram(diagram)       # both
+>>> result.estimates["rls"]["theta_final"]   # an RLSElement's final estimate
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from delaycomp.sim.diagram import (
     DelayElement,
     Diagram,
     LTIElement,
+    RLSElement,
     StaticElement,
     Term,
     signal_sum,
@@ -24,6 +26,7 @@ __all__ = [
     "Diagram",
     "KernelResult",
     "LTIElement",
+    "RLSElement",
     "StaticElement",
     "Term",
     "compile_diagram",

@@ -20,6 +20,15 @@ Everything that needs python-control, scipy or a decision is done here, once per
    are flat arrays indexed by offsets. A stateless LTI element (a gain or summing junction of
    the loop builder) becomes a static weighted sum: same value, no state update.
 
+An :class:`~delaycomp.sim.diagram.RLSElement` enters the ordering as two nodes: the estimator
+(its delay lines, ``y_hat`` and ``tau_hat``; it depends on its regressor inputs iff
+``first_lag == 0``) and, when its ``error`` output is wired, the error ``target − y_hat``
+(depending on the target's producers and on the estimator). Its update reads the target after
+every output of the step, so the target adds no ordering constraint on the prediction. Any cycle
+through either node is an algebraic loop that is refused. Flattened, it is one row of
+:attr:`RLSTables.tab`, its delay lines (the regressors, then the ARX taps of the negated
+target) rows of :attr:`RLSTables.reg`, and offsets into the flat θ, covariance and work arrays.
+
 Delay schedules are converted to samples, ``s[k] = tau[k] / dt``; a value within 1e-9 (relative)
 of an integer is snapped to it so that a whole-sample delay is an exact shift rather than an
 interpolation with weights 1 − 1e-15 and 1e-15.
@@ -41,21 +50,30 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
 from delaycomp.errors import SimulationError, TopologyError
+from delaycomp.estimation.rls import (
+    MAX_PARAMETERS,
+    TooManyParametersError,
+    check_rls_settings,
+    max_parameters_message,
+)
 from delaycomp.sim import kernel as _k
 from delaycomp.sim.diagram import (
     DISCRETISATION_METHODS,
     DelayElement,
     Diagram,
     LTIElement,
+    RLSElement,
     StaticElement,
     Term,
 )
 
 __all__ = [
+    "RLS_HISTORY_LIMIT",
     "STATIC_KINDS",
     "CompiledLoop",
     "DelayTables",
     "LTITables",
+    "RLSTables",
     "StaticTables",
     "compile_diagram",
 ]
@@ -69,6 +87,9 @@ _SNAP_RTOL = 1e-9
 _STABILITY_MARGIN = 1e-9
 #: Condition number above which ``I − D G`` of an algebraic loop counts as singular.
 _ILL_POSED_COND = 1e12
+#: Most θ-history values (records × parameters) one RLS element may keep: 2·10⁷ doubles,
+#: 160 MB. Beyond it ``theta_every`` must grow.
+RLS_HISTORY_LIMIT = 20_000_000
 
 
 # ------------------------------------------------------------------------------------------------
@@ -136,6 +157,45 @@ class StaticTables:
 
 
 @dataclass(frozen=True, eq=False)
+class RLSTables:
+    """Flat storage of the RLS estimators.
+
+    Attributes
+    ----------
+    tab : ndarray of int64, shape (n_rls, kernel.RLS_NCOL)
+        Per element rate, size, ports, outputs and offsets; columns ``kernel.RLS_*``.
+    reg : ndarray of int64, shape (n_reg, kernel.REG_NCOL)
+        Delay lines: per element its regressors in order, then its ARX taps (a line on the
+        negated target, lag 1); columns ``kernel.REG_*``.
+    par : ndarray of float64, shape (n_rls * kernel.RLS_PAR_NCOL,)
+        λ, trace cap, dead zone, freeze threshold, period ``T`` (s) per element.
+    theta0 : ndarray of float64
+        Initial θ of every element, each zero-padded to a multiple of 8 values, concatenated
+        (offsets ``tab[:, RLS_W]``).
+    p0 : ndarray of float64, shape (n_rls,)
+        Initial covariance scale per element (``P(0) = p0 · I``).
+    names : tuple of str
+        Element names, in table order (the keys of ``KernelResult.estimates``).
+    p_size, w_size, buf_size, hist_size, hist_rows : int
+        Lengths of the covariance store (Σ n·ld, ``ld`` = n rounded up to a multiple of 8), of
+        θ and the work vectors (Σ ld), of the delay lines (Σ 2·len), of the θ history
+        (Σ records·n) and of its per-record arrays.
+    """
+
+    tab: np.ndarray
+    reg: np.ndarray
+    par: np.ndarray
+    theta0: np.ndarray
+    p0: np.ndarray
+    names: tuple[str, ...]
+    p_size: int
+    w_size: int
+    buf_size: int
+    hist_size: int
+    hist_rows: int
+
+
+@dataclass(frozen=True, eq=False)
 class CompiledLoop:
     """A diagram reduced to flat arrays; input of :func:`~delaycomp.sim.kernel.run_compiled`.
 
@@ -169,7 +229,7 @@ class CompiledLoop:
     port_ptr, term_sig, term_gain : ndarray
         Ports in CSR form: port ``p`` is ``sum(term_gain[t] * sig[term_sig[t]])`` over
         ``t in range(port_ptr[p], port_ptr[p + 1])``.
-    lti, delay, static : LTITables, DelayTables, StaticTables
+    lti, delay, static, rls : LTITables, DelayTables, StaticTables, RLSTables
         The element families.
     record_idx : ndarray of int64
         Signal index of each recorded trace (in ``record`` order).
@@ -193,6 +253,7 @@ class CompiledLoop:
     delay: DelayTables
     static: StaticTables
     record_idx: np.ndarray
+    rls: RLSTables
 
 
 # ------------------------------------------------------------------------------------------------
@@ -243,6 +304,49 @@ class _Static:
     params: tuple[float, ...]
 
 
+@dataclass
+class _Rls:
+    """An RLS estimator's ordering node: delay lines, ``y_hat`` and ``tau_hat``."""
+
+    name: str
+    ports: list[_Port]  # one per regressor
+    n_taps: list[int]
+    target: _Port
+    outputs: list[int]  # produced by this node: y_hat, then tau_hat if wired
+    y_hat: int
+    tau_hat: int | None
+    every: int
+    first_lag: int
+    ar_taps: int
+    forgetting: float
+    p0: float
+    theta0: np.ndarray
+    trace_cap: float
+    dead_zone: float
+    freeze_above: float
+    theta_every: int
+    hist_rows: int
+
+    @property
+    def n(self) -> int:
+        return sum(self.n_taps) + self.ar_taps
+
+    @property
+    def feedthrough(self) -> bool:
+        # tap 0 is the current sample of every regressor iff first_lag == 0
+        return self.first_lag == 0
+
+
+@dataclass
+class _RlsError:
+    """The ``error`` output of an RLS element: ``target − y_hat`` (one port, ends in y_hat)."""
+
+    name: str
+    owner: str
+    port: _Port
+    output: int
+
+
 # ------------------------------------------------------------------------------------------------
 # Public entry point
 # ------------------------------------------------------------------------------------------------
@@ -277,7 +381,7 @@ def compile_diagram(diagram: Diagram) -> CompiledLoop:
     index = {n: i for i, n in enumerate(names)}
     exo = _exogenous(diagram, n_steps)
 
-    elements: list[_Lti | _Delay | _Static] = []
+    elements: list[_Lti | _Delay | _Static | _Rls | _RlsError] = []
     seen: set[str] = set()
     for el in diagram.elements:
         if el.name in seen:
@@ -289,9 +393,11 @@ def compile_diagram(diagram: Diagram) -> CompiledLoop:
             elements.append(_delay_element(el, index, dt, n_steps))
         elif isinstance(el, StaticElement):
             elements.append(_static_element(el, index))
+        elif isinstance(el, RLSElement):
+            elements.extend(_rls_element(el, index, dt, n_steps))
         else:
-            raise TopologyError(f"unknown element type {type(el).__name__} "
-                                f"(expected LTIElement, DelayElement or StaticElement)")
+            raise TopologyError(f"unknown element type {type(el).__name__} (expected "
+                                f"LTIElement, DelayElement, StaticElement or RLSElement)")
 
     _loop_stability_warning(elements, dt, warnings)
     ordered = _order(elements, exo.shape[1])
@@ -333,7 +439,14 @@ def _signal_table(diagram: Diagram) -> list[str]:
         names.append(name)
         owner[name] = "the exogenous signals"
     for el in diagram.elements:
-        outs = el.outputs if isinstance(el, LTIElement) else (el.output,)
+        if isinstance(el, RLSElement):
+            for field_name in ("y_hat", "error", "tau_hat"):
+                value = getattr(el, field_name)
+                if not (isinstance(value, str) or (value is None and field_name != "y_hat")):
+                    raise TopologyError(f"RLS element {el.name!r}: {field_name} must be a "
+                                        f"signal name{'' if field_name == 'y_hat' else ' or None'}"
+                                        f", got {value!r}")
+        outs = el.outputs if isinstance(el, (LTIElement, RLSElement)) else (el.output,)
         if isinstance(outs, str):
             raise TopologyError(f"element {el.name!r}: outputs must be a tuple of signal names, "
                                 f"got the string {outs!r}")
@@ -508,6 +621,72 @@ def _static_element(el: StaticElement, index: dict[str, int]) -> _Static:
     return _Static(el.name, el.kind, port, index[el.output], params)
 
 
+def _whole(value, what: str, minimum: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
+        raise TopologyError(f"{what} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def _rls_element(el: RLSElement, index: dict[str, int], dt: float,
+                 n_steps: int) -> list[_Rls | _RlsError]:
+    where = f"RLS element {el.name!r}"
+    every = _whole(el.every, f"{where}: every", 1)
+    first_lag = _whole(el.first_lag, f"{where}: first_lag", 0)
+    ar_taps = _whole(el.ar_taps, f"{where}: ar_taps", 0)
+    theta_every = _whole(el.theta_every, f"{where}: theta_every", 0)
+    regs = el.regressors
+    if not isinstance(regs, (tuple, list)) or not regs:
+        raise TopologyError(f"{where}: regressors must be a non-empty tuple of "
+                            f"(signal sum, n_taps) pairs, got {regs!r}")
+    ports, n_taps = [], []
+    for r, reg in enumerate(regs):
+        if not (isinstance(reg, (tuple, list)) and len(reg) == 2):
+            raise TopologyError(f"{where}: regressor {r} must be a (signal sum, n_taps) pair, "
+                                f"got {reg!r}")
+        ports.append(_port(reg[0], index, f"{where} regressor {r}"))
+        n_taps.append(_whole(reg[1], f"{where}: regressor {r} n_taps", 1))
+    target = _port(el.target, index, f"{where} target")
+    if not target:
+        raise TopologyError(f"{where}: the target is an empty signal sum")
+    n = sum(n_taps) + ar_taps
+    T = every * dt
+    if n > MAX_PARAMETERS:
+        raise TooManyParametersError(max_parameters_message(
+            n, T, what=f"{where} ({' + '.join(map(str, n_taps))} taps"
+                       f"{f' + {ar_taps} ARX taps' if ar_taps else ''})", every=every))
+    try:
+        check_rls_settings(n, forgetting=el.forgetting, p0=el.p0, theta0=el.theta0,
+                           trace_cap=el.trace_cap, dead_zone=el.dead_zone,
+                           freeze_above=el.freeze_above, what=where)
+    except (TypeError, ValueError) as exc:
+        if isinstance(exc, TopologyError):
+            raise
+        raise TopologyError(str(exc)) from exc
+    n_samples = -(-n_steps // every)  # estimator samples in the run
+    hist_rows = -(-n_samples // theta_every) if theta_every else 0
+    if hist_rows * n > RLS_HISTORY_LIMIT:
+        least = -(-n_samples * n // RLS_HISTORY_LIMIT)
+        raise TopologyError(f"{where}: theta_every = {theta_every} keeps {hist_rows} records of "
+                            f"{n} parameters ({hist_rows * n * 8 / 1e6:.0f} MB), more than "
+                            f"{RLS_HISTORY_LIMIT} values; use theta_every >= {least} (or 0: "
+                            f"final θ only)")
+    theta0 = (np.zeros(n) if el.theta0 is None
+              else np.array(el.theta0, dtype=float).reshape(n))
+    y_hat = index[el.y_hat]
+    tau_hat = index[el.tau_hat] if el.tau_hat is not None else None
+    node = _Rls(el.name, ports, n_taps, target,
+                [y_hat] + ([tau_hat] if tau_hat is not None else []), y_hat, tau_hat, every,
+                first_lag, ar_taps, float(el.forgetting), float(el.p0), theta0,
+                math.inf if el.trace_cap is None else float(el.trace_cap), float(el.dead_zone),
+                math.inf if el.freeze_above is None else float(el.freeze_above), theta_every,
+                hist_rows)
+    if el.error is None:
+        return [node]
+    # error = target − y_hat, as one sum: the kernel's update computes the same sum
+    return [node, _RlsError(f"{el.name}/error", el.name, [*target, (y_hat, -1.0)],
+                            index[el.error])]
+
+
 # ------------------------------------------------------------------------------------------------
 # Algebraic loops
 # ------------------------------------------------------------------------------------------------
@@ -582,7 +761,7 @@ def _block_diag(blocks: list[np.ndarray]) -> np.ndarray:
 def _dependencies(elements: list, n_exo: int) -> list[set[int]]:
     producer: dict[int, int] = {}
     for i, el in enumerate(elements):
-        for sig in (el.outputs if isinstance(el, _Lti) else [el.output]):
+        for sig in (el.outputs if isinstance(el, (_Lti, _Rls)) else [el.output]):
             producer[sig] = i
     deps: list[set[int]] = []
     for el in elements:
@@ -590,6 +769,10 @@ def _dependencies(elements: list, n_exo: int) -> list[set[int]]:
             ports = [el.ports[j] for j in el.feedthrough_inputs()]
         elif isinstance(el, _Delay):
             ports = [el.port] if el.feedthrough else []
+        elif isinstance(el, _Rls):
+            # the prediction reads tap 0 (the current sample) iff first_lag == 0; never the
+            # target (the update reads it after all outputs)
+            ports = el.ports if el.feedthrough else []
         else:
             ports = [el.port]
         deps.append({producer[sig] for port in ports for sig, _ in port if sig >= n_exo})
@@ -618,11 +801,16 @@ def _cycle_path(start: int, members: set[int], deps: list[set[int]]) -> list[int
     return [start, start]  # unreachable for a true SCC member
 
 
-def _describe(el: _Lti | _Delay | _Static) -> str:
+def _describe(el: _Lti | _Delay | _Static | _Rls | _RlsError) -> str:
     if isinstance(el, _Delay):
         return f"delay {el.name!r} (tau < dt)"
     if isinstance(el, _Static):
         return f"static {el.kind} {el.name!r}"
+    if isinstance(el, _Rls):
+        return (f"RLS estimator {el.name!r} (its prediction reads the regressors' current "
+                f"sample; first_lag = 1 removes that)")
+    if isinstance(el, _RlsError):
+        return f"the error output of RLS estimator {el.owner!r} (target − y_hat)"
     return f"LTI {el.name!r}"
 
 
@@ -695,6 +883,8 @@ def _loop_stability_warning(elements: list, dt: float, warnings: list[str]) -> N
     delays and static elements enter as unit gains (small-signal: a saturation inside its
     limits).
     """
+    if any(isinstance(el, (_Rls, _RlsError)) for el in elements):
+        return  # an adaptive element has no fixed linearisation to compare
     lti = [el for el in elements if isinstance(el, _Lti)]
     if not lti or any(el.cont is None or el.every != 1 for el in lti):
         return
@@ -770,6 +960,9 @@ def _flatten(ordered: list, diagram: Diagram, names: list[str], exo: np.ndarray,
     dl_rows, dl_samples = [], []
     n_buf = n_samples = 0
     st_rows, st_par = [], []
+    rl_rows, rl_reg, rl_par, rl_theta0, rl_p0, rl_names = [], [], [], [], [], []
+    rl_row_of: dict[str, int] = {}
+    n_p = n_w = n_rbuf = n_hist = n_hrows = 0
 
     for el in _fold_stateless(ordered):
         if isinstance(el, _Lti):
@@ -813,6 +1006,62 @@ def _flatten(ordered: list, diagram: Diagram, names: list[str], exo: np.ndarray,
             order_kind.append(_k.KIND_DELAY)
             order_idx.append(len(dl_rows))
             dl_rows.append(row)
+        elif isinstance(el, _Rls):
+            n = el.n
+            row = np.zeros(_k.RLS_NCOL, np.int64)
+            row[_k.RLS_EVERY], row[_k.RLS_N] = el.every, n
+            row[_k.RLS_TARGET] = add_port(el.target)
+            row[_k.RLS_YHAT] = el.y_hat
+            if el.tau_hat is not None:
+                row[_k.RLS_TAU], row[_k.RLS_TAU_N] = el.tau_hat, el.n_taps[0]
+            row[_k.RLS_LAG0] = el.first_lag
+            # blocks and the row stride padded to 8 doubles: with a 64-byte aligned store every
+            # row of P starts on a cache line
+            n_pad = -(-n // 8) * 8
+            row[_k.RLS_P], row[_k.RLS_LD], row[_k.RLS_W] = n_p, n_pad, n_w
+            row[_k.RLS_REG] = len(rl_reg)
+            # delay lines: the regressors at lags first_lag …, then −target at lags 1 … ar_taps
+            lines = [(p, nt, el.first_lag) for p, nt in zip(el.ports, el.n_taps, strict=True)]
+            if el.ar_taps:
+                lines.append(([(sig, -gain) for sig, gain in el.target], el.ar_taps, 1))
+            phi_at = 0
+            for port, taps, lag in lines:
+                reg = np.zeros(_k.REG_NCOL, np.int64)
+                reg[_k.REG_PORT] = add_port(port)
+                reg[_k.REG_N] = taps
+                # lag 0: sample k is pushed before the read, window[0] = x(m);
+                # lag >= 1: pushed after the update, window[0] = x(m−1) at the read
+                length = taps if lag == 0 else taps + lag - 1
+                reg[_k.REG_LEN], reg[_k.REG_BUF] = length, n_rbuf
+                reg[_k.REG_READ] = 0 if lag == 0 else lag - 1
+                reg[_k.REG_LATE] = lag > 0
+                reg[_k.REG_PHI] = phi_at
+                phi_at += taps
+                n_rbuf += 2 * length
+                rl_reg.append(reg)
+            row[_k.RLS_NREG] = len(lines)
+            row[_k.RLS_PAR] = len(rl_par)
+            rl_par.extend((el.forgetting, el.trace_cap, el.dead_zone, el.freeze_above,
+                           el.every * dt))
+            row[_k.RLS_HIST], row[_k.RLS_HROW] = n_hist, n_hrows
+            row[_k.RLS_HEVERY], row[_k.RLS_HMAX] = el.theta_every, el.hist_rows
+            n_p += n * n_pad
+            n_w += n_pad
+            n_hist += el.hist_rows * n
+            n_hrows += el.hist_rows
+            rl_theta0.append(np.concatenate([el.theta0, np.zeros(n_pad - n)]))
+            rl_p0.append(el.p0)
+            rl_names.append(el.name)
+            rl_row_of[el.name] = len(rl_rows)
+            order_kind.append(_k.KIND_RLS)
+            order_idx.append(len(rl_rows))
+            rl_rows.append(row)
+        elif isinstance(el, _RlsError):
+            j = rl_row_of[el.owner]  # ordered after its estimator (it reads y_hat)
+            rl_rows[j][_k.RLS_ERR_PORT] = add_port(el.port)
+            rl_rows[j][_k.RLS_ERR] = el.output
+            order_kind.append(_k.KIND_RLS_ERROR)
+            order_idx.append(j)
         else:
             row = np.zeros(_k.STATIC_NCOL, np.int64)
             row[_k.STATIC_KIND] = (_k.STATIC_SUM if el.kind == "sum"
@@ -853,4 +1102,8 @@ def _flatten(ordered: list, diagram: Diagram, names: list[str], exo: np.ndarray,
         delay=DelayTables(table(dl_rows, _k.DELAY_NCOL), floats(dl_samples), n_buf),
         static=StaticTables(table(st_rows, _k.STATIC_NCOL), np.asarray(st_par, np.float64)),
         record_idx=record_idx,
+        rls=RLSTables(table(rl_rows, _k.RLS_NCOL), table(rl_reg, _k.REG_NCOL),
+                      np.asarray(rl_par, np.float64), floats(rl_theta0),
+                      np.asarray(rl_p0, np.float64), tuple(rl_names), n_p, n_w, n_rbuf, n_hist,
+                      n_hrows),
     )

@@ -2,12 +2,14 @@
 
 A :class:`Diagram` is a flat list of *elements* wired by named *signals*. It is what the blocks of a
 scenario (plant, controller, delays, compensators) turn into; the simulator knows elements, never
-blocks. There are three element families:
+blocks. There are four element families:
 
 * :class:`LTIElement` — any linear time-invariant system (continuous: discretised at build time by
   its own method; or already discrete). Plants, controllers, Q-filters, models, sums and gains.
 * :class:`DelayElement` — a transport delay with a per-step schedule tau[k] (seconds).
 * :class:`StaticElement` — a memoryless nonlinearity (saturation).
+* :class:`RLSElement` — an online recursive-least-squares estimator (thesis ch. 4.3) over tapped
+  delay lines of its inputs, with its prediction, error and delay estimate as output signals.
 
 Exogenous signals (reference, disturbances, noise) are open-loop: they are sampled into arrays
 before the kernel runs. Every element input is a weighted sum of signals (:class:`Term`), so
@@ -29,6 +31,7 @@ __all__ = [
     "DelayElement",
     "Diagram",
     "LTIElement",
+    "RLSElement",
     "StaticElement",
     "Term",
     "signal_sum",
@@ -117,7 +120,115 @@ class StaticElement:
     params: tuple[float, ...] = ()
 
 
-Element = LTIElement | DelayElement | StaticElement
+@dataclass(frozen=True)
+class RLSElement:
+    """An online RLS estimator (with forgetting factor, thesis eq. 4-12, 4-14, 4-15) in the loop.
+
+    The estimator runs every ``every`` loop steps (period ``T = every · dt``); its regressor
+    ``φ`` is the tapped delay lines of its inputs, sampled at those steps, followed by the
+    target's own past when ``ar_taps > 0`` (ARX)::
+
+        φ(m) = [x_0(m−L) … x_0(m−L−n_0+1), x_1(m−L) …, −y(m−1) … −y(m−ar_taps)]
+
+    with ``L = first_lag``, ``x_r`` the input sums of :attr:`regressors` and ``y`` the
+    :attr:`target`; ``θ`` follows the same layout. Samples before ``t = 0`` are 0.
+
+    Order on an estimator step ``k`` (sample ``m``), and on no other step:
+
+    1. *output phase*, at the element's place in the feedthrough order: the inputs' samples
+       ``x_r(k)`` are pushed into the delay lines (when ``first_lag = 0``), then
+       ``y_hat = φ(m)ᵀ θ(m−1)`` — the **prior** prediction, made before ``y(k)`` is used — and
+       ``tau_hat = delay_from_taps(θ(m−1)[regressor 0's taps], T, first_lag)``;
+       ``error = y(k) − y_hat`` is evaluated right after the target's producers;
+    2. *update phase*, after every output of step ``k`` (and the divergence test and the
+       recording): ``e = y(k) − y_hat``; unless skipped (dead zone, freeze, a non-positive
+       denominator) ``θ(m), P(m)`` from ``(φ(m), y(k))`` by eq. 4-15, 4-12, 4-14, with
+       ``trace_cap`` applied; then the delay lines read with a lag (``first_lag >= 1``, and the
+       target's for ``ar_taps``) push their step-``k`` samples.
+
+    Between estimator steps all outputs hold, so the held prediction is that of the last
+    estimator sample, made with the θ before it: the output never uses θ fitted to the very
+    sample it predicts (a posterior "prediction" would read zero error as soon as θ fits).
+
+    Same-step dependencies (for the ordering and algebraic loops): ``y_hat`` and ``tau_hat``
+    depend on the regressor inputs iff ``first_lag == 0`` (tap 0 is the current sample), never
+    on the target; ``error`` depends on the target and on ``y_hat``. A regressor that is a
+    strictly proper output (the undelayed nominal model ``y_n``) or ``first_lag >= 1`` therefore
+    never forms an algebraic loop; one that is the output of a controller with feedthrough
+    which reads ``error`` does, and is refused.
+
+    Parameters
+    ----------
+    name : str
+        Unique element name.
+    regressors : tuple of (tuple of Term, int)
+        Per input its signal sum and number of taps ``n_r`` (lags ``first_lag …
+        first_lag + n_r − 1`` estimator samples). At least one.
+    target : tuple of Term
+        The measured signal to predict, ``y``.
+    y_hat : str
+        Output signal: the prior prediction ``φᵀθ(m−1)``, held between estimator samples.
+    error : str, optional
+        Output signal: ``target − y_hat`` at the estimator sample, held.
+    tau_hat : str, optional
+        Output signal: the delay estimate from regressor 0's taps (s,
+        :func:`~delaycomp.estimation.rls.delay_from_taps`), held.
+    every : int
+        Estimator period in loop steps (e.g. 5: 50 ms in a 10 ms loop).
+    forgetting : float
+        Forgetting factor ``λ`` in (0, 1]; 1 is plain RLS.
+    p0 : float
+        Initial covariance ``P(0) = p0 · I``.
+    theta0 : tuple of float, optional
+        Prior ``θ(0)`` (e.g. a unit tap at the nominal delay); default zeros.
+    trace_cap : float, optional
+        Wind-up protection: ``P`` is scaled down to this trace whenever an update leaves it
+        above (see :class:`~delaycomp.estimation.rls.RLS`).
+    dead_zone : float
+        No update while ``|error| <= dead_zone``; 0 disables it.
+    freeze_above : float, optional
+        No update while ``|error| > freeze_above`` (the model is not to be trusted, e.g. while
+        a disturbance acts).
+    ar_taps : int
+        ARX: also regress on the target's own past ``−y(m−1) … −y(m−ar_taps)``.
+    theta_every : int
+        Record θ (and trace P) after every this many estimator samples, from sample 0; 0 keeps
+        only the final θ. Bounds the memory of ``KernelResult.estimates``.
+    first_lag : int
+        Lag of tap 0 of every regressor, estimator samples. 0 uses the current sample (the
+        element then reads its regressor inputs at the same step); 1 or more removes that
+        dependency (e.g. regressing on a controller output ``u`` that reads ``error``).
+    """
+
+    name: str
+    regressors: tuple[tuple[tuple[Term, ...], int], ...]
+    target: tuple[Term, ...]
+    y_hat: str
+    error: str | None = None
+    tau_hat: str | None = None
+    every: int = 1
+    forgetting: float = 1.0
+    p0: float = 1e4
+    theta0: tuple[float, ...] | None = None
+    trace_cap: float | None = None
+    dead_zone: float = 0.0
+    freeze_above: float | None = None
+    ar_taps: int = 0
+    theta_every: int = 0
+    first_lag: int = 0
+
+    @property
+    def outputs(self) -> tuple[str, ...]:
+        """Output signal names: ``y_hat``, then ``error`` and ``tau_hat`` when wired."""
+        return tuple(s for s in (self.y_hat, self.error, self.tau_hat) if s is not None)
+
+    @property
+    def n_parameters(self) -> int:
+        """Length of θ: all regressor taps plus ``ar_taps``."""
+        return sum(int(n) for _, n in self.regressors) + int(self.ar_taps)
+
+
+Element = LTIElement | DelayElement | StaticElement | RLSElement
 
 
 @dataclass
@@ -133,7 +244,7 @@ class Diagram:
     exogenous : dict[str, ndarray]
         Open-loop signals, each of length ``n_steps`` (reference ``r``, disturbance ``d``, ...).
     elements : list
-        LTI, delay and static elements.
+        LTI, delay, static and RLS elements.
     record : dict[str, str]
         Trace name → signal name for every signal to store (e.g. ``{"y": "y", "dob/d_hat": ...}``).
     units : dict[str, str]
@@ -159,5 +270,6 @@ class Diagram:
         """All signal names: exogenous first, then element outputs in element order."""
         names = list(self.exogenous)
         for el in self.elements:
-            names.extend(el.outputs if isinstance(el, LTIElement) else (el.output,))
+            names.extend(el.outputs if isinstance(el, (LTIElement, RLSElement))
+                         else (el.output,))
         return names

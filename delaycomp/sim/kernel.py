@@ -13,6 +13,15 @@
      the read never reaches past sample ``k``;
    * STATIC: ``out = f(in)`` (saturation; or the weighted sum itself, which is what a
      stateless LTI element such as a summing gain compiles to);
+   * RLS (:func:`_rls_output`; on its rate, otherwise its outputs hold): delay lines read at
+     lag 0 push their input sample ``k``; the regressor ``φ`` is copied out of the delay lines;
+     ``y_hat = φᵀθ`` with the prior θ; ``tau_hat`` from regressor 0's taps
+     (:func:`_taps_delay`);
+   * RLS_ERROR (the same element's ``error`` output, placed after the target's producers):
+     ``error = target − y_hat``;
+
+   (the RLS branch sits before the static one, which stays the final ``else`` as it was: with
+   it after, the LTI and delay paths measured ≈ 8 % slower — code layout, not work);
 
 3. divergence: if any element output has ``not |v| <= bound`` (catches inf and NaN), stop with
    status 1 at ``k`` — the recorded prefix is steps ``0 .. k-1``. Exogenous signals are not
@@ -20,24 +29,36 @@
    nor is a recorded delay schedule) and the compiler has checked them finite;
 4. the recorded signals are stored in column ``k`` of ``out``;
 5. **updates**: delays without feedthrough push their input sample ``k``; LTI elements on their
-   rate gather the inputs not yet final (D's zero columns) and step ``x⁺ = A x + B u``.
+   rate gather the inputs not yet final (D's zero columns) and step ``x⁺ = A x + B u``; RLS
+   elements on their rate (:func:`_rls_after_step`) read the target, ``e = y − y_hat``, and
+   unless skipped (dead zone, freeze) run :func:`_rls_update` (eq. 4-15, 4-12, 4-14); then
+   their lagged delay lines (``first_lag >= 1``, the ARX taps of the target) push sample ``k``
+   and θ is recorded on its ``theta_every``.
+
+RLS covariance: one sweep over ``P`` per update (:func:`_rls_update`). The rank-1 downdate of
+eq. 4-14, ``P ← c (P − h hᵀ)`` (``h = Pφ/√d``; ``c = 1/λ`` or the trace-cap scale, folded
+in; exactly symmetric since ``h_i h_j = h_j h_i``), is left pending and applied by the next
+update in the same sweep that accumulates its ``g = Pφ``; :func:`run_compiled` applies the
+last one (:func:`_rls_flush`). Same values as an immediate update; measured 1.5× faster than
+the two-sweep form (``Pφ``, then the downdate) at n = 200.
 
 The sequence of branches is the same every step, so branch prediction is perfect, and the loop
 does only what a hand-fused loop does: one small dot product per row of each element's own
 ``[A B]`` / ``[C D]``, no allocation, no integer division (ring slots are counters). fastmath
 stays off: it lets LLVM assume finite values and fold the divergence test away.
 
-Adding an element family (e.g. the RLS estimator): give it a ``KIND_*`` code, an integer table
-with named columns and flat float stores for its parameters and state, one ``elif`` branch in
-the output phase and one loop in the update phase (on its own rate, like LTI ``every``); pass
-the arrays to :func:`step_loop` and allocate its state in :func:`run_compiled`. The other kinds
-stay as they are.
+Adding an element family: give it a ``KIND_*`` code, an integer table with named columns and
+flat float stores for its parameters and state, one ``elif`` branch in the output phase and one
+loop in the update phase (on its own rate, like LTI ``every``); pass the arrays to
+:func:`step_loop` and allocate its state in :func:`run_compiled`. The other kinds stay as they
+are (the RLS estimator was added this way: codes 3 and 4, tables ``RLS_*`` and ``REG_*``).
 """
 
 from __future__ import annotations
 
+import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numba
@@ -57,6 +78,8 @@ __all__ = [
     "DELAY_STRIDE",
     "KIND_DELAY",
     "KIND_LTI",
+    "KIND_RLS",
+    "KIND_RLS_ERROR",
     "KIND_STATIC",
     "LTI_AB",
     "LTI_CD",
@@ -70,6 +93,47 @@ __all__ = [
     "LTI_OUT",
     "LTI_PORT",
     "LTI_XU",
+    "REG_BUF",
+    "REG_LATE",
+    "REG_LEN",
+    "REG_N",
+    "REG_NCOL",
+    "REG_PHI",
+    "REG_PORT",
+    "REG_READ",
+    "RLS_CNT_M",
+    "RLS_CNT_NCOL",
+    "RLS_CNT_REC",
+    "RLS_CNT_UPD",
+    "RLS_ERR",
+    "RLS_ERR_PORT",
+    "RLS_EVERY",
+    "RLS_HEVERY",
+    "RLS_HIST",
+    "RLS_HMAX",
+    "RLS_HROW",
+    "RLS_LAG0",
+    "RLS_LD",
+    "RLS_N",
+    "RLS_NCOL",
+    "RLS_NREG",
+    "RLS_P",
+    "RLS_PAR",
+    "RLS_PAR_CAP",
+    "RLS_PAR_DEAD",
+    "RLS_PAR_FREEZE",
+    "RLS_PAR_LAMBDA",
+    "RLS_PAR_NCOL",
+    "RLS_PAR_T",
+    "RLS_REG",
+    "RLS_S_C",
+    "RLS_S_NCOL",
+    "RLS_S_TR",
+    "RLS_TARGET",
+    "RLS_TAU",
+    "RLS_TAU_N",
+    "RLS_W",
+    "RLS_YHAT",
     "STATIC_KIND",
     "STATIC_NCOL",
     "STATIC_OUT",
@@ -84,10 +148,12 @@ __all__ = [
     "step_loop",
 ]
 
-# Element kinds (order_kind). A new family takes the next code (the RLS estimator: 3).
+# Element kinds (order_kind). A new family takes the next code.
 KIND_LTI = 0
 KIND_DELAY = 1
 KIND_STATIC = 2
+KIND_RLS = 3        # an RLS estimator: delay lines, prediction y_hat, tau_hat (row of rls_tab)
+KIND_RLS_ERROR = 4  # its error output, ordered after the target's producers (same row)
 
 # Columns of the LTI table: rate, sizes, offsets into xu / mat / ports / outputs, flags.
 # Each element owns ``xu[LTI_XU : LTI_XU + nx + nu]`` = its state followed by its input, and
@@ -102,6 +168,28 @@ DELAY_PORT, DELAY_OUT, DELAY_BUF, DELAY_LEN, DELAY_S, DELAY_STRIDE, DELAY_FT, DE
 STATIC_KIND, STATIC_PORT, STATIC_OUT, STATIC_PAR, STATIC_NCOL = range(5)
 STATIC_SATURATION = 0
 STATIC_SUM = 1  # out = the port's weighted sum (a stateless LTI element, folded at compile time)
+
+# Columns of the RLS table: rate, number of parameters n, ports and output signals (target,
+# y_hat, error port = target − y_hat, error), taps of regressor 0 read by tau_hat (0: no tau_hat
+# output) and their lag, offsets (P: n rows of stride LD in rls_P; W: n values in
+# theta/phi/g/h; blocks and LD padded to 8 doubles, so every row starts 64-byte aligned), the
+# element's regressor rows, its parameters in rls_par, its θ-history block (values offset, first
+# row, every, rows).
+(RLS_EVERY, RLS_N, RLS_TARGET, RLS_YHAT, RLS_ERR_PORT, RLS_ERR, RLS_TAU, RLS_TAU_N, RLS_LAG0,
+ RLS_P, RLS_LD, RLS_W, RLS_REG, RLS_NREG, RLS_PAR, RLS_HIST, RLS_HROW, RLS_HEVERY, RLS_HMAX,
+ RLS_NCOL) = range(20)
+# Per-element parameters in rls_par: λ, trace cap (inf: none), dead zone, freeze threshold
+# (inf: none), estimator period T = every·dt (s).
+RLS_PAR_LAMBDA, RLS_PAR_CAP, RLS_PAR_DEAD, RLS_PAR_FREEZE, RLS_PAR_T, RLS_PAR_NCOL = range(6)
+# Float state per element (rls_state): the pending downdate's scale c (0: none) and trace P.
+RLS_S_C, RLS_S_TR, RLS_S_NCOL = range(3)
+# Integer state per element (rls_cnt): estimator samples done, θ records, updates applied.
+RLS_CNT_M, RLS_CNT_REC, RLS_CNT_UPD, RLS_CNT_NCOL = range(4)
+# Columns of the regressor (delay line) table: port, taps, ring length, ring offset (the ring is
+# stored twice, 2·len values, so that the newest len samples are always one contiguous window,
+# newest first), offset of tap 0 in that window, late flag (push in the update phase: lag >= 1),
+# offset of the taps in the element's φ.
+REG_PORT, REG_N, REG_LEN, REG_BUF, REG_READ, REG_LATE, REG_PHI, REG_NCOL = range(8)
 
 STATUS_OK = 0
 STATUS_DIVERGED = 1
@@ -122,12 +210,229 @@ def _gather(p, port_ptr, term_sig, term_gain, sig):  # pragma: no cover - compil
 
 
 @numba.njit(cache=True)
+def _push(rg_tab, rg_buf, rg_head, r, v):  # pragma: no cover - compiled
+    """Push sample ``v`` into delay line ``r``: written twice, the window start moves back."""
+    length = rg_tab[r, REG_LEN]
+    head = rg_head[r] - 1
+    if head < 0:
+        head = length - 1
+    bo = rg_tab[r, REG_BUF]
+    rg_buf[bo + head] = v
+    rg_buf[bo + head + length] = v
+    rg_head[r] = head
+
+
+@numba.njit(cache=True)
+def _taps_delay(theta, wo, n, lag0, T):  # pragma: no cover - compiled
+    """``delay_from_taps`` (:mod:`delaycomp.estimation.rls`) of ``theta[wo : wo+n]``, s."""
+    best = -1.0
+    i_star = 0
+    for i in range(n):
+        a = abs(theta[wo + i])
+        if a > best:  # the first maximum, as numpy.argmax
+            best = a
+            i_star = i
+    sign = 1.0 if theta[wo + i_star] >= 0.0 else -1.0
+    num = 0.0
+    den = 0.0
+    lo = i_star - 1 if i_star > 0 else 0
+    hi = i_star + 2 if i_star + 2 <= n else n
+    for i in range(lo, hi):
+        w = sign * theta[wo + i]
+        if w > 0.0:  # neighbours of the opposite sign do not count
+            num += w * i
+            den += w
+    centroid = num / den if den > 0.0 else float(i_star)
+    return (lag0 + centroid) * T
+
+
+@numba.njit(cache=True)
+def _rls_update(P, pb, ld, theta, phi, g, h, wo, n, lam, cap, e, state, j):  # pragma: no cover
+    """One RLS update of element ``j`` with regressor ``phi[wo:wo+n]`` and prior error ``e``.
+
+    ``P[pb + i·ld + q]`` (``i, q < n``; row-major, row stride ``ld >= n``, symmetric) holds the
+    covariance up to the downdate left pending by the previous update (scale
+    ``c = state[j, RLS_S_C]``, 0 when none; vector ``h[wo:wo+n]``). One sweep over ``P`` applies it, ``P ← c (P − h hᵀ)``, and accumulates
+    ``g = P φ`` (eq. 4-15) from the new rows, four rows per sweep of ``g``: row ``i`` of the
+    symmetric P is its column ``i``, so ``g += φ_i P[i, :]`` is a contiguous axpy that
+    vectorises (a dot-product reduction would not, without fastmath). Then ``d = λ + φᵀg``,
+    ``θ += (g/d) e`` (eq. 4-12), and the downdate of eq. 4-14 for this update,
+    ``P ← c (P − h hᵀ)`` with ``h = g/√d`` (``h hᵀ = g gᵀ/d = L gᵀ``) and ``c = 1/λ`` — or
+    ``trace_cap / trace`` when the new trace, known from the diagonal, would exceed the cap —
+    is left pending for the next sweep (or :func:`_rls_flush` after the run). ``h_i h_j =
+    h_j h_i`` exactly, so P stays bit-for-bit symmetric with no symmetrisation sweep. The
+    values are those of an immediate update; only the write of P is deferred.
+
+    Returns 1 when θ and P were updated, 0 when the denominator was not finite and positive
+    (the update is skipped; the covariance is unchanged, its pending downdate now applied).
+    """
+    nn = _u(n)
+    st = _u(ld)
+    for i in range(nn):
+        g[wo + i] = 0.0
+    c = state[j, RLS_S_C]
+    i = _u(0)
+    if c != 0.0:
+        # the previous update's eq. 4-14, P ← c (P − h hᵀ), and g += φ_i P[i, :] on the way
+        while i + _u(4) <= nn:
+            r0 = pb + i * st
+            r1 = r0 + st
+            r2 = r1 + st
+            r3 = r2 + st
+            a = wo + i
+            h0, h1, h2, h3 = h[a], h[a + _u(1)], h[a + _u(2)], h[a + _u(3)]
+            p0, p1, p2, p3 = phi[a], phi[a + _u(1)], phi[a + _u(2)], phi[a + _u(3)]
+            for q in range(nn):
+                hq = h[wo + q]
+                v0 = c * (P[r0 + q] - h0 * hq)
+                v1 = c * (P[r1 + q] - h1 * hq)
+                v2 = c * (P[r2 + q] - h2 * hq)
+                v3 = c * (P[r3 + q] - h3 * hq)
+                P[r0 + q] = v0
+                P[r1 + q] = v1
+                P[r2 + q] = v2
+                P[r3 + q] = v3
+                g[wo + q] += (p0 * v0 + p1 * v1) + (p2 * v2 + p3 * v3)
+            i += _u(4)
+        while i < nn:
+            r0 = pb + i * st
+            h0 = h[wo + i]
+            p0 = phi[wo + i]
+            for q in range(nn):
+                v0 = c * (P[r0 + q] - h0 * h[wo + q])
+                P[r0 + q] = v0
+                g[wo + q] += p0 * v0
+            i += _u(1)
+        state[j, RLS_S_C] = 0.0
+    else:
+        while i + _u(4) <= nn:  # g = P φ: the same sums as above
+            r0 = pb + i * st
+            r1 = r0 + st
+            r2 = r1 + st
+            r3 = r2 + st
+            a = wo + i
+            p0, p1, p2, p3 = phi[a], phi[a + _u(1)], phi[a + _u(2)], phi[a + _u(3)]
+            for q in range(nn):
+                g[wo + q] += (p0 * P[r0 + q] + p1 * P[r1 + q]) + (p2 * P[r2 + q] + p3 * P[r3 + q])
+            i += _u(4)
+        while i < nn:
+            r0 = pb + i * st
+            p0 = phi[wo + i]
+            for q in range(nn):
+                g[wo + q] += p0 * P[r0 + q]
+            i += _u(1)
+    d = lam  # eq. 4-15: λ + φᵀ P φ
+    for i in range(nn):
+        d += phi[wo + i] * g[wo + i]
+    if not (d > 0.0 and d < math.inf):
+        return 0
+    s = 1.0 / math.sqrt(d)
+    tr = 0.0
+    for i in range(nn):
+        gi = g[wo + i]
+        theta[wo + i] += gi / d * e  # eq. 4-15: gain with forgetting factor; eq. 4-12
+        hi = gi * s
+        h[wo + i] = hi
+        tr += P[pb + i * (st + _u(1))] - hi * hi
+    c = 1.0 / lam  # eq. 4-14
+    if tr * c > cap and tr > 0.0:
+        c = cap / tr  # wind-up: scale P down to the trace cap
+    state[j, RLS_S_C] = c  # pending: applied by the next update's sweep
+    state[j, RLS_S_TR] = c * tr
+    return 1
+
+
+@numba.njit(cache=True)
+def _rls_flush(P, pb, ld, h, wo, n, c):  # pragma: no cover - compiled
+    """Apply a pending downdate ``P ← c (P − h hᵀ)`` (after the last step of a run)."""
+    nn = _u(n)
+    st = _u(ld)
+    for i in range(nn):
+        r0 = pb + i * st
+        h0 = h[wo + i]
+        for q in range(nn):
+            P[r0 + q] = c * (P[r0 + q] - h0 * h[wo + q])
+
+
+@numba.njit(cache=True)
+def _rls_output(kind, j, k, port_ptr, term_sig, term_gain, sig, rls_tab, rls_par, rls_theta,
+                rls_phi, rg_tab, rg_buf, rg_head):  # pragma: no cover - compiled
+    """Output phase of RLS element ``j`` at step ``k``: its estimator node or its error node."""
+    every = rls_tab[j, RLS_EVERY]
+    if every != 1 and k % every != 0:
+        return  # between estimator samples the outputs hold
+    if kind != KIND_RLS:  # KIND_RLS_ERROR: error = target − y_hat, after the target's producers
+        sig[rls_tab[j, RLS_ERR]] = _gather(rls_tab[j, RLS_ERR_PORT], port_ptr, term_sig,
+                                           term_gain, sig)
+        return
+    wo = _u(rls_tab[j, RLS_W])
+    r0 = rls_tab[j, RLS_REG]
+    for r in range(r0, r0 + rls_tab[j, RLS_NREG]):
+        if rg_tab[r, REG_LATE] == 0:  # tap 0 is sample k: push it first
+            _push(rg_tab, rg_buf, rg_head, r,
+                  _gather(rg_tab[r, REG_PORT], port_ptr, term_sig, term_gain, sig))
+        src = _u(rg_tab[r, REG_BUF] + rg_head[r] + rg_tab[r, REG_READ])
+        dst = wo + _u(rg_tab[r, REG_PHI])
+        for i in range(_u(rg_tab[r, REG_N])):
+            rls_phi[dst + i] = rg_buf[src + i]
+    acc = 0.0  # prior prediction φ(m)ᵀ θ(m−1)
+    for i in range(_u(rls_tab[j, RLS_N])):
+        acc += rls_phi[wo + i] * rls_theta[wo + i]
+    sig[rls_tab[j, RLS_YHAT]] = acc
+    if rls_tab[j, RLS_TAU_N] > 0:
+        sig[rls_tab[j, RLS_TAU]] = _taps_delay(
+            rls_theta, rls_tab[j, RLS_W], rls_tab[j, RLS_TAU_N], rls_tab[j, RLS_LAG0],
+            rls_par[rls_tab[j, RLS_PAR] + RLS_PAR_T])
+
+
+@numba.njit(cache=True)
+def _rls_after_step(j, k, port_ptr, term_sig, term_gain, sig, rls_tab, rls_par, rls_theta,
+                    rls_P, rls_phi, rls_g, rls_h, rls_state, rls_cnt, rg_tab, rg_buf, rg_head,
+                    rls_hist, rls_hist_tr, rls_hist_k):  # pragma: no cover - compiled
+    """Update phase of RLS element ``j`` at step ``k`` (every output of the step is final)."""
+    every = rls_tab[j, RLS_EVERY]
+    if every != 1 and k % every != 0:
+        return
+    # the same sum as the error output: target terms, then − y_hat
+    e = _gather(rls_tab[j, RLS_TARGET], port_ptr, term_sig, term_gain, sig) \
+        - sig[rls_tab[j, RLS_YHAT]]
+    po = rls_tab[j, RLS_PAR]
+    dead = rls_par[po + RLS_PAR_DEAD]
+    ae = abs(e)
+    if not (dead > 0.0 and ae <= dead) and not ae > rls_par[po + RLS_PAR_FREEZE]:
+        rls_cnt[j, RLS_CNT_UPD] += _rls_update(
+            rls_P, _u(rls_tab[j, RLS_P]), rls_tab[j, RLS_LD], rls_theta, rls_phi, rls_g,
+            rls_h, _u(rls_tab[j, RLS_W]), rls_tab[j, RLS_N], rls_par[po + RLS_PAR_LAMBDA],
+            rls_par[po + RLS_PAR_CAP], e, rls_state, j)
+    r0 = rls_tab[j, RLS_REG]
+    for r in range(r0, r0 + rls_tab[j, RLS_NREG]):
+        if rg_tab[r, REG_LATE] != 0:  # lagged taps: sample k enters after the update
+            _push(rg_tab, rg_buf, rg_head, r,
+                  _gather(rg_tab[r, REG_PORT], port_ptr, term_sig, term_gain, sig))
+    m = rls_cnt[j, RLS_CNT_M]
+    every_rec = rls_tab[j, RLS_HEVERY]
+    if every_rec > 0 and m % every_rec == 0:  # record the posterior θ(m)
+        row = rls_cnt[j, RLS_CNT_REC]
+        n = rls_tab[j, RLS_N]
+        ho = rls_tab[j, RLS_HIST] + row * n
+        wo = rls_tab[j, RLS_W]
+        for i in range(n):
+            rls_hist[ho + i] = rls_theta[wo + i]
+        rls_hist_tr[rls_tab[j, RLS_HROW] + row] = rls_state[j, RLS_S_TR]
+        rls_hist_k[rls_tab[j, RLS_HROW] + row] = k
+        rls_cnt[j, RLS_CNT_REC] = row + 1
+    rls_cnt[j, RLS_CNT_M] = m + 1
+
+
+@numba.njit(cache=True)
 def step_loop(exo, order_kind, order_idx, port_ptr, term_sig, term_gain,
               lti_tab, lti_mat, lti_out, xu,
               dl_tab, dl_samples, dl_buf, dl_head,
               st_tab, st_par,
+              rls_tab, rls_par, rls_theta, rls_P, rls_phi, rls_g, rls_h, rls_state, rls_cnt,
+              rg_tab, rg_buf, rg_head, rls_hist, rls_hist_tr, rls_hist_k,
               sig, rec, out, bound):  # pragma: no cover - compiled
-    """Run all steps of a compiled loop; mutates ``xu``, ``dl_buf``, ``dl_head``, ``sig``, ``out``.
+    """Run all steps of a compiled loop; mutates the state arrays, ``sig`` and ``out``.
 
     Parameters
     ----------
@@ -149,6 +454,20 @@ def step_loop(exo, order_kind, order_idx, port_ptr, term_sig, term_gain,
         the current sample (zeros in).
     st_tab, st_par : int64[n_static, STATIC_NCOL], float64[:]
         Static tables and parameters.
+    rls_tab, rls_par : int64[n_rls, RLS_NCOL], float64[n_rls * RLS_PAR_NCOL]
+        RLS tables and parameters (see :class:`~delaycomp.sim.compile.RLSTables`).
+    rls_theta, rls_P : float64[:], float64[:]
+        θ (initial θ0 in) and covariances (``p0·I`` in; ``n`` rows of stride ``RLS_LD``).
+    rls_phi, rls_g, rls_h : float64[:]
+        Per element its regressor, ``P φ`` and pending downdate vector (same offsets as θ).
+    rls_state, rls_cnt : float64[n_rls, RLS_S_NCOL], int64[n_rls, RLS_CNT_NCOL]
+        Pending downdate scale and trace P (``[0, n·p0]`` in); estimator samples, θ records
+        and updates done (zeros in). A downdate may be pending on return: see
+        :func:`_rls_flush`.
+    rg_tab, rg_buf, rg_head : int64[n_reg, REG_NCOL], float64[:], int64[n_reg]
+        Delay lines of the regressors (zeros in).
+    rls_hist, rls_hist_tr, rls_hist_k : float64[:], float64[:], int64[:]
+        θ history (rows of n), trace P and step index of each record.
     sig : float64[n_sig]
         Signal vector (zeros in).
     rec : uint64[n_rec]
@@ -170,6 +489,7 @@ def step_loop(exo, order_kind, order_idx, port_ptr, term_sig, term_gain,
     n_el = order_kind.shape[0]
     n_lti = lti_tab.shape[0]
     n_dl = dl_tab.shape[0]
+    n_rls = rls_tab.shape[0]
     n_sig = sig.shape[0]
     n_rec = rec.shape[0]
     half = _u(xu.shape[0] // 2)
@@ -232,6 +552,9 @@ def step_loop(exo, order_kind, order_idx, port_ptr, term_sig, term_gain,
                             slot = 0
                         v += frac * (dl_buf[bo + slot] - v)
                 sig[dl_tab[j, DELAY_OUT]] = v
+            elif kind >= KIND_RLS:  # KIND_RLS, KIND_RLS_ERROR
+                _rls_output(kind, j, k, port_ptr, term_sig, term_gain, sig, rls_tab, rls_par,
+                            rls_theta, rls_phi, rg_tab, rg_buf, rg_head)
             else:  # KIND_STATIC
                 v = _gather(st_tab[j, STATIC_PORT], port_ptr, term_sig, term_gain, sig)
                 if st_tab[j, STATIC_KIND] == STATIC_SATURATION:
@@ -281,6 +604,10 @@ def step_loop(exo, order_kind, order_idx, port_ptr, term_sig, term_gain,
                 for c in range(width):  # x⁺ = [A B] [x; u]
                     acc += lti_mat[row + c] * xu[xo + c]
                 xu[xn + r] = acc
+        for j in range(n_rls):
+            _rls_after_step(j, k, port_ptr, term_sig, term_gain, sig, rls_tab, rls_par,
+                            rls_theta, rls_P, rls_phi, rls_g, rls_h, rls_state, rls_cnt, rg_tab,
+                            rg_buf, rg_head, rls_hist, rls_hist_tr, rls_hist_k)
     return STATUS_OK, n_steps
 
 
@@ -308,6 +635,15 @@ class KernelResult:
         call, s; 0 once the process has it.
     warnings : tuple of str
         The compiler's warnings (discretisation destabilising an element or the loop).
+    estimates : dict[str, dict[str, ndarray or int]]
+        Per RLS element (by name): ``theta_final`` (n,) and ``P_final`` (n, n), the estimate
+        and covariance after the last update; ``theta_t`` (m,), the time of each record, s;
+        ``theta_history`` (m, n), the posterior θ after the update at that time;
+        ``P_trace_history`` (m,), trace P then (records every ``theta_every`` estimator
+        samples from t = 0; m = 0 when ``theta_every`` is 0); ``n_samples`` and ``n_updates``,
+        the estimator samples run and the updates applied (the others skipped by the dead
+        zone, the freeze or a non-positive denominator). On divergence: up to the last
+        finished step.
     """
 
     t: np.ndarray
@@ -318,6 +654,7 @@ class KernelResult:
     run_s: float
     jit_s: float
     warnings: tuple[str, ...]
+    estimates: dict[str, dict] = field(default_factory=dict)
 
     @property
     def n_steps(self) -> int:
@@ -341,18 +678,50 @@ def run_compiled(compiled: CompiledLoop) -> KernelResult:
     c = compiled
     n_rec = c.record_idx.shape[0]
     out = np.zeros((n_rec, c.n_steps))
+    r = c.rls
+    n_rls = r.tab.shape[0]
+    rls = {
+        "theta": _aligned_zeros(r.w_size),
+        "P": _aligned_zeros(r.p_size),
+        "phi": _aligned_zeros(r.w_size),
+        "g": _aligned_zeros(r.w_size),
+        "h": _aligned_zeros(r.w_size),  # pending downdate vectors
+        "state": np.zeros((n_rls, RLS_S_NCOL)),
+        "cnt": np.zeros((n_rls, RLS_CNT_NCOL), np.int64),
+        "hist": np.zeros(r.hist_size),
+        "hist_tr": np.zeros(r.hist_rows),
+        "hist_k": np.zeros(r.hist_rows, np.int64),
+    }
+    rls["theta"][:] = r.theta0
+    for j in range(n_rls):
+        n, pb, ld = int(r.tab[j, RLS_N]), int(r.tab[j, RLS_P]), int(r.tab[j, RLS_LD])
+        rls["P"][pb:pb + n * ld:ld + 1] = r.p0[j]  # P(0) = p0 · I
+        rls["state"][j, RLS_S_TR] = n * r.p0[j]
     args = (c.exo, c.order_kind, c.order_idx, c.port_ptr, c.term_sig, c.term_gain,
             c.lti.tab, c.lti.mat, c.lti.out, np.zeros(2 * c.lti.n_xu),
             c.delay.tab, c.delay.samples, np.zeros(c.delay.buffer_size),
             np.zeros(c.delay.tab.shape[0], np.int64),
             c.static.tab, c.static.par,
+            r.tab, r.par, rls["theta"], rls["P"], rls["phi"], rls["g"], rls["h"],
+            rls["state"], rls["cnt"],
+            r.reg, np.zeros(r.buf_size), np.zeros(r.reg.shape[0], np.int64),
+            rls["hist"], rls["hist_tr"], rls["hist_k"],
             np.zeros(len(c.signal_names)), c.record_idx, out, c.divergence_bound)
     t0 = time.perf_counter()
     if not step_loop.signatures:
         # compile (or load from cache) explicitly so run_s is the stepping alone
         step_loop.compile(tuple(numba.typeof(a) for a in args))
+    if n_rls and not _rls_flush.signatures:
+        _rls_flush.compile((numba.typeof(rls["P"]), numba.uint64, numba.int64,
+                            numba.typeof(rls["h"]), numba.uint64, numba.int64, numba.float64))
     t1 = time.perf_counter()
     status, k_done = step_loop(*args)
+    for j in range(n_rls):  # the last update's downdate of P is still pending
+        pending = rls["state"][j, RLS_S_C]
+        if pending != 0.0:
+            _rls_flush(rls["P"], _u(r.tab[j, RLS_P]), np.int64(r.tab[j, RLS_LD]), rls["h"],
+                       _u(r.tab[j, RLS_W]), np.int64(r.tab[j, RLS_N]), float(pending))
+            rls["state"][j, RLS_S_C] = 0.0
     t2 = time.perf_counter()
     diverged = status == STATUS_DIVERGED
     return KernelResult(
@@ -364,4 +733,34 @@ def run_compiled(compiled: CompiledLoop) -> KernelResult:
         run_s=t2 - t1,
         jit_s=t1 - t0,
         warnings=c.warnings,
+        estimates=_estimates(c, rls),
     )
+
+
+def _aligned_zeros(n: int) -> np.ndarray:
+    """``np.zeros(n)`` starting on a 64-byte boundary (the RLS sweeps' rows stay aligned: a
+    misaligned covariance measured ≈ 25 % slower)."""
+    buf = np.zeros(n + 8)
+    start = (-buf.ctypes.data % 64) // 8
+    return buf[start:start + n]
+
+
+def _estimates(c: CompiledLoop, rls: dict) -> dict[str, dict]:
+    """``KernelResult.estimates`` from the RLS state arrays after a run."""
+    r = c.rls
+    result = {}
+    for j, name in enumerate(r.names):
+        n, pb, wo = int(r.tab[j, RLS_N]), int(r.tab[j, RLS_P]), int(r.tab[j, RLS_W])
+        ld = int(r.tab[j, RLS_LD])
+        rows = int(rls["cnt"][j, RLS_CNT_REC])
+        ho, hr = int(r.tab[j, RLS_HIST]), int(r.tab[j, RLS_HROW])
+        result[name] = {
+            "theta_final": rls["theta"][wo:wo + n].copy(),
+            "P_final": rls["P"][pb:pb + n * ld].reshape(n, ld)[:, :n].copy(),
+            "theta_t": rls["hist_k"][hr:hr + rows] * c.dt,
+            "theta_history": rls["hist"][ho:ho + rows * n].reshape(rows, n).copy(),
+            "P_trace_history": rls["hist_tr"][hr:hr + rows].copy(),
+            "n_samples": int(rls["cnt"][j, RLS_CNT_M]),
+            "n_updates": int(rls["cnt"][j, RLS_CNT_UPD]),
+        }
+    return result

@@ -1,0 +1,248 @@
+"""Disturbance observers at the plant (thesis Fig 2.1, 5.6): classical DOB and NMP-DOB.
+
+The DOB sits in the ``plant_input`` slot, next to the plant. It estimates the input disturbance
+from the measured output and the command it gives the plant, and subtracts the estimate::
+
+    u_cmd = u_delayed − d̂                   (the plant's input is u_cmd + d)
+    d̂     = Q·Pm⁻¹ · y_meas − Q · u_cmd      (Fig 2.1)
+
+* ``inverse: exact`` — the classical DOB: ``Pm`` is the nominal plant itself. On a
+  non-minimum-phase plant ``Q·Pm⁻¹`` has the RHP zeros as poles and the inner loop is unstable
+  (eq. 2-6): allowed, with a warning, to show why the NMP-DOB exists.
+* ``inverse: mp_approx`` — the NMP-DOB (ch. 5.3): ``Pm`` is the nominal plant with its RHP-zero
+  factor N_P replaced by the minimum-phase, non-causal N_approx/D_approx (eq. 5-8), either the
+  thesis's coefficients (``approximation: "5-9"``), coefficients you give, or our optimum
+  (``approximation: optimise``).
+
+With a Tustin-discretised Q (the default) ``Q`` has feedthrough and the DOB's internal loop is
+algebraic; the compiler solves it exactly at build time.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+import numpy as np
+from pydantic import Field, field_validator, model_validator
+
+from ..errors import DesignError
+from ..registry import register
+from ..sim.diagram import LTIElement, Term
+from .base import Compensator, Params
+from .lti import check_polynomial, tf_to_ss
+
+__all__ = ["DisturbanceObserver"]
+
+
+class _Coefficients(Params):
+    num: tuple[float, ...] = Field(..., description="N_approx, descending powers of s")
+    den: tuple[float, ...] = Field(..., description="D_approx, descending powers of s")
+
+    @field_validator("num", "den", mode="before")
+    @classmethod
+    def _poly(cls, v, info):
+        return check_polynomial(v, info.field_name)
+
+
+@register("dob", kind="compensator")
+class DisturbanceObserver(Compensator):
+    summary = ("disturbance observer at the plant (Fig 2.1/5.6): classical (exact inverse) or "
+               "NMP-DOB (MP approximation of the RHP-zero factor, ch. 5.3); records dob/d_hat")
+    slot = "plant_input"
+
+    class Params(Params):
+        inverse: Literal["exact", "mp_approx"] = Field(
+            "mp_approx", description="exact: classical DOB, Pm = P_n (unstable on an NMP plant, "
+                                     "eq. 2-6); mp_approx: NMP-DOB")
+        approximation: Any = Field(
+            "5-9", description="N_approx/D_approx: a thesis equation (\"5-9\"), {num, den}, or "
+                               "\"optimise\" (our constrained optimum, see `optimise`)")
+        optimise: dict[str, Any] = Field(
+            default_factory=dict, description="options of the MP optimisation (cost, "
+                                              "num_degree, den_degree, min_leading, "
+                                              "min_damping, …) when approximation: optimise")
+        model: Any = Field(None, description="nominal model P_n as an lti block (default: the "
+                                             "case's plant)")
+        q_tau: float | Literal["auto"] = Field(
+            "auto", description="binomial Q = 1/(τs+1)^order time constant; auto: the smallest "
+                                "τ keeping min_gm_db of inner-loop gain margin with the real "
+                                "plant", json_schema_extra={"unit": "s"})
+        q_order: int = Field(2, ge=1, le=8, description="binomial order of Q (Q·Pm⁻¹ must be "
+                                                         "proper: order ≥ relative degree of Pm)")
+        q_num: tuple[float, ...] | None = Field(None, description="user Q numerator "
+                                                                 "(overrides the binomial Q)")
+        q_den: tuple[float, ...] | None = Field(None, description="user Q denominator")
+        min_gm_db: float = Field(6.0, ge=0, description="inner-loop gain margin q_tau: auto "
+                                                       "keeps", json_schema_extra={"unit": "dB"})
+        discretization: str = Field("tustin", description="discretisation of Q and Q·Pm⁻¹")
+
+        @field_validator("approximation", mode="before")
+        @classmethod
+        def _approx(cls, v):
+            if isinstance(v, dict):
+                return _Coefficients.model_validate(v)
+            if isinstance(v, str) and v in ("5-9", "5-13", "5-14", "optimise"):
+                return v
+            raise ValueError("expected a thesis equation (\"5-9\", \"5-13\", \"5-14\"), "
+                             f"\"optimise\" or {{num: [...], den: [...]}}, found {v!r}")
+
+        @field_validator("model", mode="before")
+        @classmethod
+        def _model(cls, v):
+            if v is None:
+                return None
+            from .spec import build_block
+
+            return build_block("lti", v, key="model")
+
+        @field_validator("q_num", "q_den", mode="before")
+        @classmethod
+        def _qpoly(cls, v, info):
+            return None if v is None else check_polynomial(v, info.field_name)
+
+        @model_validator(mode="after")
+        def _q_pair(self):
+            if (self.q_num is None) != (self.q_den is None):
+                raise ValueError("give both q_num and q_den, or neither")
+            return self
+
+    # -- design, before simulation -------------------------------------------------------------
+    def design(self, plant_num, plant_den, *, cache_dir=None):
+        """``(Pm (num, den), Q (num, den), description, warnings, (N_approx, D_approx) or None)``.
+        """
+        from ..design import mp_approx as mpa
+        from ..design import qfilter
+
+        p = self.params
+        warnings: list[str] = []
+        approx_nd = None
+        if p.inverse == "exact":
+            pm = (tuple(plant_num), tuple(plant_den))
+            z = np.roots(plant_num)
+            if z.size and np.max(z.real) >= 0:
+                warnings.append(f"classical DOB on a non-minimum-phase model (zeros "
+                                f"{np.round(z[z.real >= 0], 6)}): Q·Pm⁻¹ is unstable, so is the "
+                                "inner loop (eq. 2-6)")
+            what = "classical DOB, exact nominal inverse"
+        else:
+            if p.approximation == "optimise":
+                fac = mpa.rhp_factor(plant_num)
+                approx = mpa.mp_approximation(fac.n_p, cache_dir=cache_dir, **p.optimise)
+                what = f"NMP-DOB, our MP approximation ({approx.cost_name})"
+            elif isinstance(p.approximation, str):
+                approx = mpa.THESIS_APPROXIMATIONS[p.approximation]
+                what = f"NMP-DOB, MP approximation eq. {p.approximation}"
+            else:
+                approx = (p.approximation.num, p.approximation.den)
+                what = "NMP-DOB, MP approximation as given"
+            try:
+                nm = qfilter.modified_nominal_model(plant_num, plant_den, approx)
+            except ValueError as err:
+                raise DesignError(f"dob: {err}") from None
+            pm = (nm.num, nm.den)
+            approx_nd = (nm.approx_num, nm.approx_den)
+        if p.q_num is not None:
+            q = (p.q_num, p.q_den)
+            tau_txt = "user Q"
+        else:
+            tau = p.q_tau
+            if tau == "auto":
+                choice = qfilter.default_tau_q((plant_num, plant_den), pm, order=p.q_order,
+                                               min_gm_db=p.min_gm_db)
+                tau = choice.tau
+            qtf = qfilter.binomial_q(tau, p.q_order)
+            q = (tuple(np.ravel(qtf.num[0][0])), tuple(np.ravel(qtf.den[0][0])))
+            tau_txt = f"Q = 1/({tau:.4g}s + 1)^{p.q_order}"
+        return pm, q, f"{what}; {tau_txt}", warnings, approx_nd
+
+    @staticmethod
+    def _n_p(num):
+        from ..design import mp_approx as mpa
+
+        return mpa.rhp_factor(num).n_p
+
+    # -- the loop ------------------------------------------------------------------------------
+    def build(self, loop) -> None:
+        from ..design import qfilter
+        from ..loop import LoopSpec
+
+        p = self.params
+        ctx = loop.ctx
+        plant_num, plant_den = loop.case.plant.coefficients(ctx)
+        model_num, model_den = (p.model.coefficients(ctx) if p.model is not None
+                                else (plant_num, plant_den))
+        pm, q, description, warnings, approx_nd = self.design(model_num, model_den,
+                                                              cache_dir=ctx.cache_dir)
+        for w in warnings:
+            ctx.warn(w)
+        nq, dq = np.asarray(q[0], float), np.asarray(q[1], float)
+        n_pm, d_pm = np.asarray(pm[0], float), np.asarray(pm[1], float)
+        r_pm = len(np.trim_zeros(d_pm, "f")) - len(np.trim_zeros(n_pm, "f"))
+        r_q = len(np.trim_zeros(dq, "f")) - len(np.trim_zeros(nq, "f"))
+        if r_q < r_pm:
+            raise DesignError(f"dob: Q·Pm⁻¹ is improper: Pm has relative degree {r_pm}, so Q "
+                              f"needs relative degree ≥ {r_pm} (found {r_q})")
+        # Q·Pm⁻¹ formed by polynomial products: for the classical DOB on an NMP plant this
+        # keeps the unstable poles in (the point of that case), so no minimum-phase check here
+        q_inv = tf_to_ss(np.polymul(nq, d_pm), np.polymul(dq, n_pm))
+        q_sys = tf_to_ss(nq, dq)
+        u_cmd = (Term("u_delayed"), Term("dob/d_hat", -1.0))
+        loop.add(LTIElement("dob/q_inverse", q_inv, ((Term("y_meas"),),), ("dob/q_y",),
+                            method=p.discretization))
+        loop.add(LTIElement("dob/q_filter", q_sys, (u_cmd,), ("dob/q_u",),
+                            method=p.discretization))
+        loop.add(_sum("dob/d_hat", (Term("dob/q_y"), Term("dob/q_u", -1.0))))
+        slot = loop.slot("plant_input")
+        slot.append(Term("dob/d_hat", -1.0))
+        loop.record_signal("dob/d_hat", "dob/d_hat", "plant input units")
+
+        # loop analysis (eq. 5-10, 5-11): with the real plant, and with Pm as the plant
+        P = (plant_num, plant_den)
+        inner = qfilter.dob_inner_loop(P, pm, q)
+        inner_nom = qfilter.dob_inner_loop(pm, pm, q)
+        loop.loops["dob_inner"] = LoopSpec(inner.tf, 0.0,
+                                           f"L_inner = P·Q/(Pm·(1−Q)) with the real plant "
+                                           f"(eq. 5-10); {description}")
+        loop.loops["dob_inner_nominal"] = LoopSpec(inner_nom.tf, 0.0,
+                                                   "L_inner with the nominal model as the plant "
+                                                   "(P = Pm): Q/(1−Q)")
+        if p.inverse == "mp_approx":
+            # Fig 5.5: N_P, its MP approximation and the mirrored polynomial (−s − z), as
+            # frequency responses (improper: nothing to close, no margins)
+            import control
+
+            n_p = np.asarray(self._n_p(model_num), float)
+            loop.loops["dob_np"] = LoopSpec(control.tf(n_p, [1.0]), 0.0,
+                                            "N_P(s), the RHP-zero factor", margins=False)
+            loop.loops["dob_approx"] = LoopSpec(
+                control.tf(list(approx_nd[0]), list(approx_nd[1])), 0.0,
+                "N_approx/D_approx, the MP approximation of N_P", margins=False)
+            mirrored = n_p * (-1.0) ** np.arange(len(n_p) - 1, -1, -1)  # N_P(−s)
+            loop.loops["dob_mirrored"] = LoopSpec(
+                control.tf(mirrored, [1.0]), 0.0,
+                "the mirrored polynomial N_P(−s) (−s − z for one real zero): same magnitude as "
+                "N_P, minimum phase", margins=False)
+        outer = qfilter.dob_outer_loop(loop.controller_model, P, pm, q)
+        loop.loops["main"] = LoopSpec(outer.tf, loop.loop_delay,
+                                      "L_outer = C·P·Pm/(Pm(1−Q) + P·Q)·e^(−sτ) (eq. 5-11), DOB "
+                                      f"inside the delay; {description}")
+        # warn before simulating: an unstable or fragile inner loop (issue: < 3 dB)
+        try:
+            m = inner.margins()
+        except Exception as err:  # noqa: BLE001 - analysis must not stop the build
+            ctx.warn(f"dob: inner-loop margins could not be computed ({err})")
+            return
+        if not m.stable:
+            ctx.warn(f"dob: the inner loop (eq. 5-10) is UNSTABLE with the real plant; "
+                     f"{description}")
+        elif m.gm_db < 3.0:
+            ctx.warn(f"dob: the inner loop keeps only {m.gm_db:.2f} dB gain margin (PM "
+                     f"{m.pm_deg:.1f}°) with the real plant; ±10 % plant error may destabilise "
+                     f"it; {description}")
+
+
+def _sum(name, terms):
+    import control
+
+    sys = control.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.ones((1, 1)))
+    return LTIElement(name, sys, (tuple(terms),), (name,))

@@ -1,0 +1,85 @@
+"""Open-loop (feedforward) blocks: the inverse-system tests of thesis Fig 5.11.
+
+``mp_inverse`` is the approximate inverse Q·Pm⁻¹ of a non-minimum-phase plant built from an MP
+approximation of its RHP-zero factor (eq. 2-16, 5-13, 5-14); ``open_loop`` removes the feedback so
+the "controller" sees only r. Together: y = P·Q·Pm⁻¹·r, which is ≈ Q·r where the approximation is
+good.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from pydantic import Field, field_validator
+
+from ..errors import DesignError
+from ..registry import register
+from ..sim.diagram import Term
+from .base import Compensator, LTIBlock, Params
+from .dob import _Coefficients
+from .lti import tf_to_ss
+
+__all__ = ["MPInverse", "OpenLoop"]
+
+
+@register("mp_inverse", kind="lti")
+class MPInverse(LTIBlock):
+    summary = ("approximate inverse Q·Pm⁻¹ of an NMP plant, Pm = plant with N_P replaced by "
+               "an MP approximation (eq. 5-13/5-14 or given); for Fig 5.11")
+    default_method = "tustin"
+
+    class Params(Params):
+        plant: Any = Field(..., description="the NMP plant to invert (an lti block)")
+        approximation: Any = Field(..., description="a thesis equation (\"5-9\", \"5-13\", "
+                                                    "\"5-14\") or {num, den}")
+        q_tau: float = Field(0.05, gt=0, description="binomial Q time constant",
+                             json_schema_extra={"unit": "s"})
+        q_order: int = Field(2, ge=1, le=8, description="binomial Q order")
+        discretization: str | None = Field(None, description="discretisation (default tustin)")
+
+        @field_validator("plant", mode="before")
+        @classmethod
+        def _plant(cls, v):
+            from .spec import build_block
+
+            return build_block("lti", v, key="plant")
+
+        @field_validator("approximation", mode="before")
+        @classmethod
+        def _approx(cls, v):
+            if isinstance(v, dict):
+                return _Coefficients.model_validate(v)
+            if isinstance(v, str) and v in ("5-9", "5-13", "5-14"):
+                return v
+            raise ValueError("expected a thesis equation (\"5-9\", \"5-13\", \"5-14\") or "
+                             f"{{num: [...], den: [...]}}, found {v!r}")
+
+    def system(self, ctx):
+        from ..design import mp_approx as mpa
+        from ..design import qfilter
+
+        p = self.params
+        num, den = p.plant.coefficients(ctx)
+        approx = (mpa.THESIS_APPROXIMATIONS[p.approximation] if isinstance(p.approximation, str)
+                  else (p.approximation.num, p.approximation.den))
+        try:
+            nm = qfilter.modified_nominal_model(num, den, approx)
+            q = qfilter.binomial_q(p.q_tau, p.q_order)
+            qi = qfilter.q_times_inverse(q, nm.num, nm.den)
+        except ValueError as err:
+            raise DesignError(f"mp_inverse: {err}") from None
+        return tf_to_ss(np.ravel(qi.num[0][0]), np.ravel(qi.den[0][0]))
+
+
+@register("open_loop", kind="compensator")
+class OpenLoop(Compensator):
+    summary = "no feedback: the controller sees r only (feedforward tests, Fig 5.11)"
+    slot = "feedback"
+
+    class Params(Params):
+        pass
+
+    def build(self, loop) -> None:
+        slot = loop.slot("feedback")
+        slot[:] = [Term("r")]

@@ -1,0 +1,32 @@
+"""Online parameter estimation: recursive least squares (thesis ch. 4.3).
+
+:mod:`delaycomp.estimation.rls` is the pure-numpy reference (:class:`RLS`, regressor builders,
+sizing and the delay read-out); the simulation kernel's
+:class:`~delaycomp.sim.diagram.RLSElement` runs the same estimator inside a loop.
+"""
+
+from __future__ import annotations
+
+from delaycomp.estimation.rls import (
+    MAX_PARAMETERS,
+    RLS,
+    TooManyParametersError,
+    arx_regressor,
+    check_rls_settings,
+    delay_from_taps,
+    fir_regressor,
+    max_parameters_message,
+    taps_for,
+)
+
+__all__ = [
+    "MAX_PARAMETERS",
+    "RLS",
+    "TooManyParametersError",
+    "arx_regressor",
+    "check_rls_settings",
+    "delay_from_taps",
+    "fir_regressor",
+    "max_parameters_message",
+    "taps_for",
+]

@@ -1,0 +1,296 @@
+"""MP approximation of the RHP-zero polynomial (thesis ch. 2.2.2, eqs. 2-16, 2-17, 5-6 … 5-9).
+
+Optimisations use few starting points (``starts``) and a session cache to keep the runtime down;
+the seeds are deterministic, so the results are too.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+import yaml
+
+from delaycomp.design import mp_approx
+from delaycomp.design.mp_approx import (
+    COSTS,
+    THESIS_APPROXIMATIONS,
+    check_approximation,
+    mp_approximation,
+    rhp_factor,
+    score,
+)
+from delaycomp.errors import DesignError
+
+Z = 12.449088  # eq. 5-8
+N_P = (1.0, -Z)
+EQ59 = THESIS_APPROXIMATIONS["5-9"]
+EQ513 = THESIS_APPROXIMATIONS["5-13"]
+EQ514 = THESIS_APPROXIMATIONS["5-14"]
+PLANT_NUM = (-34.16, -144.4, 7047.0, 557.2)  # eq. 5-1
+#: The prototype's forced non-causal optimum, as printed (rounded: ζ = 0.7495 < 0.75).
+PROTO_FORCED = ((-0.183, -5.95, -86.1), (1.0, 5.49))
+
+
+@pytest.fixture(scope="module")
+def cache_dir(tmp_path_factory: pytest.TempPathFactory):
+    return tmp_path_factory.mktemp("mp_cache")
+
+
+@pytest.fixture(scope="module")
+def forced(cache_dir):
+    """n2 fixed at eq. 5-9's −0.183, numerator damping ≥ 0.75 (eq. 5-9's is 0.752)."""
+    return mp_approximation(N_P, fixed={"n2": -0.183}, min_damping=0.75, starts=1,
+                            cache_dir=cache_dir)
+
+
+@pytest.fixture(scope="module")
+def degenerate(cache_dir):
+    return mp_approximation(N_P, starts=2, cache_dir=cache_dir)
+
+
+# ------------------------------------------------------------------------------ rhp_factor
+
+
+def test_rhp_factor_of_the_tower_trainer_plant():
+    n_p, zeros, rest = rhp_factor(PLANT_NUM)
+    assert n_p[0] == 1.0
+    assert n_p[1] == pytest.approx(-Z, rel=1e-7)
+    assert len(zeros) == 1
+    assert zeros[0].real == pytest.approx(Z, rel=1e-7)
+    np.testing.assert_allclose(np.polymul(n_p, rest), PLANT_NUM, rtol=1e-12)
+    assert np.all(np.roots(rest).real < 0)
+
+
+def test_rhp_factor_two_zeros_complex_pair_and_none():
+    num = 3.0 * np.polymul(np.poly([2.0, 7.0, -1.0]), np.real(np.poly([1 + 4j, 1 - 4j])))
+    fac = rhp_factor(num)
+    # N_P = (s − 1 − 4j)(s − 1 + 4j)(s − 2)(s − 7), monic, real coefficients
+    np.testing.assert_allclose(fac.n_p, np.real(np.poly([1 + 4j, 1 - 4j, 2.0, 7.0])),
+                               rtol=1e-10)
+    np.testing.assert_allclose(fac.rest, [3.0, 3.0], rtol=1e-10)
+    np.testing.assert_allclose(sorted(z.real for z in fac.zeros), [1, 1, 2, 7], rtol=1e-10)
+    assert rhp_factor([1.0, 3.0, 2.0]) == ((1.0,), (), (1.0, 3.0, 2.0))
+
+
+# ---------------------------------------------------------------------------------- scores
+
+
+def test_cost_normalisation_reproduces_the_prototype_scores():
+    # mean over linspace(0, min Re z, 200), modified weights exp(-10w) and 10 (the defaults)
+    for cost in ("phase_difference", "wrapped_phase_difference"):
+        assert score(N_P, EQ59.num, EQ59.den, cost=cost) == pytest.approx(1.2426, abs=5e-4)
+        assert score(N_P, *PROTO_FORCED, cost=cost) == pytest.approx(0.6208, abs=5e-4)
+        assert score(EQ514.n_p, EQ514.num, EQ514.den, cost=cost) == pytest.approx(19.4585,
+                                                                                   abs=5e-4)
+        # the prototype printed 8.57; this grid gives 8.774 (the DC sample dominates it)
+        s13 = score(EQ513.n_p, EQ513.num, EQ513.den, cost=cost)
+        assert s13 == pytest.approx(8.7739, abs=5e-4)
+        assert s13 < score(EQ514.n_p, EQ514.num, EQ514.den, cost=cost)
+    assert score(N_P, EQ59.num, EQ59.den, cost="literal") == pytest.approx(62.625, abs=1e-2)
+
+
+def test_a_sum_is_n_omega_times_the_mean():
+    # a constant weight and a constant residual make the mean exactly the pointwise value
+    val = score((1.0, -1.0), (0.0, -1.0), (1.0,), x_amp=2.0, x_phase=0.0, n_omega=50)
+    w = np.linspace(0, 1, 50)
+    assert val == pytest.approx(np.mean(2.0 * w ** 2))
+
+
+def test_thesis_5_9_dc_error_and_checks():
+    c = check_approximation(N_P, EQ59.num, EQ59.den)
+    assert c.dc_value == pytest.approx(-10.4308, abs=1e-3)
+    assert c.dc_target == pytest.approx(-Z)
+    assert c.dc_error == pytest.approx(0.162, abs=1e-3)  # 16 % DC error
+    assert c.hurwitz_num
+    assert c.hurwitz_den
+    assert c.non_causal
+    assert c.satisfied
+    assert c.min_damping_num == pytest.approx(0.7524, abs=1e-4)
+
+
+def test_the_causal_phase_match_beats_5_9_under_the_phase_readings():
+    # A = −z²/(s + z) has exactly the phase of s − z: e = s²/(s + z)
+    for cost in ("phase_difference", "wrapped_phase_difference"):
+        assert score(N_P, (0.0, 0.0, -Z * Z), (1.0, Z), cost=cost) < 1e-6
+
+
+def test_weights_forms_agree():
+    ref = score(N_P, EQ59.num, EQ59.den)
+    assert score(N_P, EQ59.num, EQ59.den, x_amp="exp(-10*w)", x_phase="10") == ref
+    assert score(N_P, EQ59.num, EQ59.den, x_amp=lambda w: np.exp(-10 * w),
+                 x_phase=lambda w: 10.0) == pytest.approx(ref, rel=1e-14)
+    with pytest.raises(ValueError, match="unknown named weight"):
+        score(N_P, EQ59.num, EQ59.den, x_amp="gauss(w)")
+    with pytest.raises(ValueError, match="cost must be one of"):
+        score(N_P, EQ59.num, EQ59.den, cost="l2")
+
+
+# --------------------------------------------------------------------------- optimisation
+
+
+def _independent_hurwitz(p) -> bool:
+    p = np.trim_zeros(np.asarray(p, dtype=float), "f")
+    return p.size <= 1 or bool(np.all(np.roots(p).real < 0))
+
+
+def test_forced_non_causal_optimum(forced):
+    # prototype: (−0.183s² − 5.95s − 86.1)/(s + 5.49), cost 0.62 (vs 1.24 for eq. 5-9)
+    np.testing.assert_allclose(forced.num, (-0.183, -5.9546, -86.113), rtol=2e-4)
+    np.testing.assert_allclose(forced.den, (1.0, 5.4896), rtol=2e-4)
+    assert forced.cost == pytest.approx(0.6217, abs=1e-3)
+    assert forced.cost <= 0.6208 + 2e-3
+    assert forced.cost < forced.score_of(EQ59.num, EQ59.den) == pytest.approx(1.2426, abs=5e-4)
+    c = forced.checks
+    assert c.satisfied
+    assert c.hurwitz_num
+    assert c.hurwitz_den
+    assert c.non_causal
+    assert c.min_damping_num >= 0.75 - 1e-6
+    assert _independent_hurwitz(forced.num)
+    assert _independent_hurwitz(forced.den)
+    assert forced.fixed == (("n2", -0.183),)
+
+
+def test_non_causal_constraint_gives_a_hurwitz_non_causal_fit(cache_dir):
+    r = mp_approximation(N_P, min_leading=0.183, min_damping=0.75, starts=1,
+                         cache_dir=cache_dir)
+    assert _independent_hurwitz(r.num)
+    assert _independent_hurwitz(r.den)
+    assert r.checks.hurwitz_num
+    assert r.checks.hurwitz_den
+    assert r.checks.non_causal
+    assert abs(r.num[0]) >= 0.183 - 1e-6
+    np.testing.assert_allclose([z.real for z in r.num_roots], np.roots(r.num).real, rtol=1e-12)
+    assert r.cost <= 0.6208 + 2e-3  # no worse than the forced non-causal optimum
+
+
+def test_degenerate_optimum_without_the_non_causal_constraint(degenerate):
+    r = degenerate
+    # the s² and s coefficients collapse (eq. 5-9: −0.183, −5.486): A → −z²/(s + z), causal
+    assert abs(r.num[0]) < 1e-3
+    assert abs(r.num[1]) < 0.1 * 5.486
+    assert not r.checks.non_causal
+    assert r.checks.leading_band_ratio < 1e-3
+    assert r.cost < 1e-3
+    assert r.den[1] == pytest.approx(Z, rel=0.1)
+    assert abs(r.checks.dc_error) < 1e-2
+    assert r.checks.satisfied
+    assert _independent_hurwitz(r.den)
+
+
+def test_literal_reading_is_degenerate_too(cache_dir):
+    r = mp_approximation(N_P, cost="literal", starts=2, cache_dir=cache_dir)
+    assert abs(r.num[0]) < 1e-3
+    assert not r.checks.non_causal
+    assert r.cost < score(N_P, EQ59.num, EQ59.den, cost="literal")
+    # but its optimum is not −z²/(s + z): arg(e) asks e to be positive real, not small
+    assert r.cost < score(N_P, (0.0, 0.0, -Z * Z), (1.0, Z), cost="literal")
+    assert r.checks.dc_error < -0.5
+
+
+def test_two_rhp_zeros(cache_dir):
+    n_p = np.poly([5.0, 20.0])
+    r = mp_approximation(n_p, num_degree=3, den_degree=2, min_leading=1.0, min_damping=0.5,
+                         starts=2, seed=1, cache_dir=cache_dir)
+    assert r.omega_max == pytest.approx(5.0)
+    assert r.checks.satisfied
+    assert r.checks.non_causal
+    assert _independent_hurwitz(r.num)
+    assert _independent_hurwitz(r.den)
+    mirror = n_p * (-1.0) ** np.arange(2, -1, -1)  # N_P(−s)
+    assert r.cost < 0.01 * score(n_p, mirror, (1.0,))
+    assert abs(r.checks.dc_error) < 0.05
+
+
+def test_complex_pair(cache_dir):
+    n_p = np.real(np.poly([4 + 3j, 4 - 3j]))
+    r = mp_approximation(n_p, num_degree=3, den_degree=2, min_leading=0.1, min_damping=0.5,
+                         starts=2, seed=2, cache_dir=cache_dir)
+    assert r.omega_max == pytest.approx(4.0)
+    assert r.checks.satisfied
+    assert r.checks.non_causal
+    assert _independent_hurwitz(r.num)
+    assert _independent_hurwitz(r.den)
+    mirror = n_p * (-1.0) ** np.arange(2, -1, -1)
+    assert r.cost < 0.05 * score(n_p, mirror, (1.0,))
+
+
+def test_infeasible_constraints_raise():
+    with pytest.raises(DesignError, match="satisfied the constraints"):
+        mp_approximation(N_P, min_root_real=1e5, starts=1, maxiter=1, cache_dir=False)
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [
+    ({"fixed": {"d1": 2.0}}, "monic"),
+    ({"fixed": {"n3": 1.0}}, "unknown coefficient"),
+    ({"cost": "abs"}, "cost must be one of"),
+    ({"num_degree": 1, "min_leading": 0.1}, "num_degree > den_degree"),
+    ({"min_damping": 1.5}, "min_damping"),
+    ({"n_omega": 1}, "n_omega"),
+])
+def test_bad_arguments(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        mp_approximation(N_P, cache_dir=False, **kwargs)
+
+
+def test_n_p_must_be_rhp():
+    with pytest.raises(ValueError, match="right half plane"):
+        mp_approximation((1.0, 3.0), cache_dir=False)
+
+
+# ----------------------------------------------------------------------------- result API
+
+
+def test_cache_is_used_and_checks_are_recomputed(forced, cache_dir, monkeypatch):
+    def boom(params):
+        raise AssertionError("the cache was not used")
+
+    monkeypatch.setattr(mp_approx, "_solve", boom)
+    again = mp_approximation(N_P, fixed={"n2": -0.183}, min_damping=0.75, starts=1,
+                             cache_dir=cache_dir)
+    assert again == forced
+    path = cache_dir / f"mp_approx_{forced.cache_key}.json"
+    raw = json.loads(path.read_text())
+    raw["den"] = [1.0, -5.0]  # a tampered entry is re-checked, not trusted
+    path.write_text(json.dumps(raw))
+    bad = mp_approximation(N_P, fixed={"n2": -0.183}, min_damping=0.75, starts=1,
+                           cache_dir=cache_dir)
+    assert not bad.checks.hurwitz_den
+    assert not bad.checks.satisfied
+    raw["den"] = list(forced.den)
+    path.write_text(json.dumps(raw))
+
+
+def test_cache_key_depends_on_inputs():
+    base = mp_approx._validated(
+        n_p=N_P, num_degree=2, den_degree=1, cost="wrapped_phase_difference",
+        x_amp="exp(-10w)", x_phase=10.0, omega_max=None, n_omega=200, min_leading=None,
+        min_damping=None, min_root_real=None, fixed=None, starts=8, seed=0, maxiter=500)
+    key = mp_approx._cache_key(base)
+    for change in ({"seed": 1}, {"cost": "literal"}, {"min_damping": 0.5},
+                   {"fixed": (("n2", -0.183),)}, {"omega_max": 10.0}):
+        assert mp_approx._cache_key({**base, **change}) != key
+
+
+def test_evaluate_bode_yaml_and_report(forced):
+    w = np.array([0.0, 1.0, 12.449088])
+    bode = forced.bode_data(w)
+    np.testing.assert_allclose(bode.n_p, 1j * w - Z)
+    np.testing.assert_allclose(bode.mirrored, -1j * w - Z)
+    np.testing.assert_allclose(bode.approx, forced.evaluate(1j * w))
+    np.testing.assert_allclose(forced.tf(1j * w[1]), forced.evaluate(1j * w[1]))
+    assert bode.mag_db("n_p")[0] == pytest.approx(20 * np.log10(Z))
+    assert bode.phase_deg("n_p")[-1] == pytest.approx(135.0)
+    doc = yaml.safe_load(yaml.safe_dump(forced.to_yaml_dict()))
+    assert doc["num"] == list(forced.num)
+    assert doc["checks"]["non_causal"] is True
+    text = forced.report()
+    assert "(5-9)" in text
+    assert "1.24258" in text
+    assert "0.621735" in text
+
+
+def test_costs_tuple():
+    assert COSTS == ("literal", "phase_difference", "wrapped_phase_difference")
