@@ -11,5 +11,7 @@ figure:
   kind: nyquist
   title: "Fig 5.3 — Nyquist diagram of the nominal system"
   colors: {nominal: tab:blue}
+  xlim: [-2.5, 1.5]
+  ylim: [-2.5, 2.5]
 cases:
   nominal: {}

@@ -16,6 +16,8 @@ figure:
   colors: {nominal_model: tab:blue, real_plant: tab:red}
   labels: {nominal_model: "P = Pm (thesis)", real_plant: "real NMP plant"}
   view_radius: 3
+  xlim: [-2.5, 1.5]
+  ylim: [-2.5, 2.5]
 cases:
   nominal_model: {analysis: {loop: dob_inner_nominal}}
   real_plant: {analysis: {loop: dob_inner}}

@@ -198,9 +198,19 @@ class DisturbanceObserver(Compensator):
 
         # loop analysis (eq. 5-10, 5-11): with the real plant, and with Pm as the plant
         P = (plant_num, plant_den)
+        if p.inverse == "exact":
+            # no structural cancellation: with P = Pm the loop gain collapses to Q/(1 − Q), but
+            # the RHP zeros of Pm stay closed-loop poles of the DOB (eq. 2-6); keeping the
+            # factors lets the closed-loop poles show them
+            import control
+
+            inner_tf = control.tf(np.polymul(np.polymul(plant_num, d_pm), nq),
+                                  np.polymul(np.polymul(plant_den, n_pm), np.polysub(dq, nq)))
+        else:
+            inner_tf = qfilter.dob_inner_loop(P, pm, q).tf
         inner = qfilter.dob_inner_loop(P, pm, q)
         inner_nom = qfilter.dob_inner_loop(pm, pm, q)
-        loop.loops["dob_inner"] = LoopSpec(inner.tf, 0.0,
+        loop.loops["dob_inner"] = LoopSpec(inner_tf, 0.0,
                                            f"L_inner = P·Q/(Pm·(1−Q)) with the real plant "
                                            f"(eq. 5-10); {description}")
         loop.loops["dob_inner_nominal"] = LoopSpec(inner_nom.tf, 0.0,
@@ -227,9 +237,11 @@ class DisturbanceObserver(Compensator):
                                       "L_outer = C·P·Pm/(Pm(1−Q) + P·Q)·e^(−sτ) (eq. 5-11), DOB "
                                       f"inside the delay; {description}")
         # warn before simulating: an unstable or fragile inner loop (issue: < 3 dB)
+        from ..analysis.margins import loop_margins
+
         try:
-            m = inner.margins()
-        except Exception as err:  # noqa: BLE001 - analysis must not stop the build
+            m = loop_margins(inner_tf)
+        except (ValueError, ArithmeticError) as err:  # analysis must not stop the build
             ctx.warn(f"dob: inner-loop margins could not be computed ({err})")
             return
         if not m.stable:

@@ -24,12 +24,13 @@ of ``s`` (the plant integrator, present in ``D_P`` and ``D_Pm``; left in, it wou
 closed-loop pole exactly at 0). No numerical ``minreal``. :meth:`RationalLoop.frequency_response`
 evaluates the formula from the factors at ``jω``, with no cancellation at all.
 
-Measured (Tower Trainer 60, eq. 5-1 plant, eq. 5-9, ``Q = 1/(τs + 1)²``, real plant): see
-:func:`default_tau_q` and the tests; τ ≤ 0.05 s unstable, τ = 0.1 s GM 0.2 dB / PM 4.3°,
-τ = 0.2 s 8.1 dB / 68°, τ = 0.5 s 19.7 dB / 72.8°. With ``P = Pm`` the inner loop is
-``Q/(1 − Q)``: ``1/(τs)`` (GM ∞, PM 90°, thesis Fig. 5.7) for a first-order ``Q``, but
-``1/(τs(τs + 2))`` (GM ∞, PM 76.3° for every τ) for the second-order ``Q`` that the relative
-degree 2 of ``Pm`` requires.
+Measured (Tower Trainer 60, eq. 5-1 plant, eq. 5-9, ``Q = 1/(τs + 1)²``, real plant, margins
+by :func:`delaycomp.analysis.margins.loop_margins`): τ = 0.02 and 0.05 s unstable; τ = 0.1 s
+GM 0.17 dB / PM 4.27°; τ = 0.2 s 8.06 dB / 68.45°; τ = 0.5 s 19.66 dB / 72.85°; the smallest τ
+with GM ≥ 6 dB (:func:`default_tau_q`) is 0.1683 s (6.01 dB, 65.6°). With ``P = Pm`` the inner
+loop is ``Q/(1 − Q)``: ``1/(τs)`` (GM ∞, PM 90°, the thesis's Fig. 5.7 numbers) for a
+first-order ``Q``, but ``1/(τs(τs + 2))`` (GM ∞, PM 76.3° for every τ) for the second-order
+``Q`` that the relative degree 2 of ``Pm`` requires.
 """
 
 from __future__ import annotations
