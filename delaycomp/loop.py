@@ -81,6 +81,8 @@ class BuiltLoop:
     warnings: tuple[str, ...]
     #: analysed loops by name; ``main`` is L = P·K·e^(−sτ) unless a compensator replaces it
     loops: dict[str, LoopSpec]
+    #: what design steps chose (JSON-able), stored in the trace: e.g. ``{"dob": {"q_tau": …}}``
+    design: dict
 
 
 class LoopBuilder:
@@ -104,6 +106,8 @@ class LoopBuilder:
         self._used_names: set[str] = set()
         #: loops to analyse (see :class:`LoopSpec`); compensators may add or replace ``main``
         self.loops: dict[str, LoopSpec] = {}
+        #: design results compensators report (JSON-able), stored with the case's trace
+        self.design: dict = {}
 
     # -- what compensators use ------------------------------------------------------------------
     def add(self, element) -> None:
@@ -192,7 +196,7 @@ class LoopBuilder:
                           units={k: self.units[k] for k in record},
                           divergence_bound=case.divergence.bound)
         return BuiltLoop(diagram, plant, controller, loop_delay, tuple(self.ctx.warnings),
-                         dict(self.loops))
+                         dict(self.loops), dict(self.design))
 
 
 def build_case(case, *, cache_dir: str | None = None) -> BuiltLoop:

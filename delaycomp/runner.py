@@ -86,7 +86,7 @@ def simulate_case(case, *, cache_dir: str | None = None, band: float = 0.02) -> 
         timing={"build_s": t1 - t0, "compile_s": t2 - t1, "jit_s": kr.jit_s, "run_s": kr.run_s,
                 "wall_s": t3 - t0},
         attrs={"dt": case.time.dt, "t_end": case.time.t_end, "n_steps": case.time.n_steps,
-               "analysed_loop": case.analysis.loop},
+               "analysed_loop": case.analysis.loop, "design": built.design},
         loops=loops if len(loops) > 1 else {},
     )
 

@@ -194,6 +194,21 @@ class DisturbanceObserver(Compensator):
         loop.add(_sum("dob/d_hat", (Term("dob/q_y"), Term("dob/q_u", -1.0))))
         slot = loop.slot("plant_input")
         slot.append(Term("dob/d_hat", -1.0))
+        info = {"inverse": p.inverse, "description": description, "pm_num": list(pm[0]),
+                "pm_den": list(pm[1]), "q_num": list(q[0]), "q_den": list(q[1]),
+                "pm_relative_degree": r_pm}
+        if approx_nd is not None:
+            from ..design import mp_approx as mpa
+
+            n_p = self._n_p(model_num)
+            info.update({"approx_num": list(approx_nd[0]), "approx_den": list(approx_nd[1]),
+                         "n_p": list(n_p),
+                         # DC error of the approximation: A(0) against N_P(0)
+                         "approx_dc": float(np.polyval(approx_nd[0], 0.0)
+                                            / np.polyval(approx_nd[1], 0.0)),
+                         "n_p_dc": float(np.polyval(n_p, 0.0)),
+                         "cost_default": mpa.score(n_p, approx_nd[0], approx_nd[1])})
+        loop.design["dob"] = info
         loop.record_signal("dob/d_hat", "dob/d_hat", "plant input units")
 
         # loop analysis (eq. 5-10, 5-11): with the real plant, and with Pm as the plant
