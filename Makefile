@@ -34,6 +34,8 @@ bench: setup
 	$(BIN)/python bench/bench_kernel.py
 	@echo "== kernel on configs/fig6_8.yaml (case tau10), built through the scenario path =="
 	$(BIN)/python bench/bench_kernel.py --builder scenario_builder:fig6_8
+	@echo "== RLS with forgetting factor, n = 200 parameters, inside the kernel =="
+	$(BIN)/python bench/bench_rls.py
 
 $(FIGURES): setup
 	$(DC) run configs/$@.yaml $(FASTFLAG)

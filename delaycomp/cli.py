@@ -212,6 +212,82 @@ def design_hinf(
         typer.echo(f"exported {out / 'hinf_controller.yaml'} and {out / 'hinf_controller.npz'}")
 
 
+@design_app.command("mp-approx")
+def design_mp_approx(
+        plant: Annotated[str, typer.Option(help="a named plant (tower_trainer_60) whose RHP "
+                                                "zeros are approximated")] = "tower_trainer_60",
+        num: Annotated[str | None, typer.Option(
+            help="instead of --plant: a numerator, e.g. '-1,25' for −s + 25")] = None,
+        cost: Annotated[str, typer.Option(help="cost reading: literal, phase_difference, "
+                                               "wrapped_phase_difference")]
+        = "wrapped_phase_difference",
+        num_degree: Annotated[int, typer.Option(help="degree of N_approx")] = 2,
+        den_degree: Annotated[int, typer.Option(help="degree of D_approx")] = 1,
+        min_leading: Annotated[float | None, typer.Option(
+            help="keep |leading coefficient| ≥ this (non-causal)")] = 0.1,
+        min_damping: Annotated[float | None, typer.Option(
+            help="minimum damping of complex roots")] = 0.75,
+        starts: Annotated[int, typer.Option(help="optimiser starting points")] = 8,
+        out: Annotated[Path | None, typer.Option("--out", help="export the result as YAML")]
+        = None,
+        bode: Annotated[Path | None, typer.Option("--bode", help="write a Bode comparison "
+                                                                 "(N_P, approximation, N_P(−s)) "
+                                                                 "as PNG")] = None):
+    """MP approximation of a plant's RHP-zero factor (eq. 2-16, 2-17, 5-6…5-9)."""
+    import numpy as np
+    import yaml
+
+    from .design import mp_approx as mpa
+    from .registry import lookup
+
+    try:
+        if num is not None:
+            try:
+                coeffs = [float(c) for c in num.split(",")]
+            except ValueError:
+                _fail(DelaycompError(f"--num: expected comma-separated numbers, found {num!r}"))
+        else:
+            from .errors import RegistryError
+
+            try:
+                block = lookup("lti", plant).from_dict({})
+            except (RegistryError, ValueError) as err:
+                _fail(DelaycompError(f"--plant: {err}"))
+            coeffs = list(block.coefficients(None)[0])
+        fac = mpa.rhp_factor(coeffs)
+        if not fac.zeros:
+            _fail(DelaycompError(f"the numerator {coeffs} has no RHP zero to approximate"))
+        res = mpa.mp_approximation(fac.n_p, num_degree=num_degree, den_degree=den_degree,
+                                   cost=cost, min_leading=min_leading, min_damping=min_damping,
+                                   starts=starts)
+    except (DelaycompError, ValueError) as err:
+        _fail(err)
+    typer.echo(res.report())
+    if out is not None:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(yaml.safe_dump(res.to_yaml_dict(), sort_keys=False), encoding="utf-8")
+        typer.echo(f"exported {out}")
+    if bode is not None:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+
+        w = np.logspace(-2, np.log10(10 * max(z.real for z in fac.zeros)), 600)
+        b = res.bode_data(w)
+        fig = Figure(figsize=(7, 5))
+        FigureCanvasAgg(fig)
+        ax1, ax2 = fig.subplots(2, 1, sharex=True)
+        for resp, label in ((b.n_p, "N_P"), (b.approx, "MP approximation"),
+                            (b.mirrored, "N_P(−s)")):
+            ax1.semilogx(w, 20 * np.log10(np.abs(resp)), label=label)
+            ax2.semilogx(w, np.degrees(np.unwrap(np.angle(resp))))
+        ax1.set_ylabel("|·| [dB]")
+        ax2.set_ylabel("phase [deg]")
+        ax2.set_xlabel("ω [rad/s]")
+        ax1.legend()
+        fig.savefig(bode, metadata={"Software": None})
+        typer.echo(f"bode: {bode}")
+
+
 def main() -> None:
     """Console-script entry point."""
     try:
