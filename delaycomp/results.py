@@ -75,6 +75,9 @@ class CaseResult:
     #: Every analysed loop, name → {"margins", "frequency", "description"} (``margins`` and
     #: ``frequency`` above repeat the one the scenario's ``analysis.loop`` selects).
     loops: dict[str, dict[str, Any]] = field(default_factory=dict)
+    #: Online estimators (RLS elements), name → arrays: ``theta_final`` (n,), ``theta_t`` (m,)
+    #: in s, ``theta_history`` (m, n), ``P_trace_history`` (m,).
+    estimates: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)

@@ -88,6 +88,8 @@ def simulate_case(case, *, cache_dir: str | None = None, band: float = 0.02) -> 
         attrs={"dt": case.time.dt, "t_end": case.time.t_end, "n_steps": case.time.n_steps,
                "analysed_loop": case.analysis.loop, "design": built.design},
         loops=loops if len(loops) > 1 else {},
+        estimates={name: {k: np.asarray(v) for k, v in est.items()}
+                   for name, est in (getattr(kr, "estimates", None) or {}).items()},
     )
 
 

@@ -57,7 +57,7 @@ FORMAT_VERSION = 1
 #: Distributions whose versions are recorded in the root attribute ``dependency_versions``.
 DEPENDENCIES = ("numpy", "scipy", "control", "slycot", "numba", "h5py", "matplotlib")
 #: Sub-groups of a case group that are not signals (a signal may not be named like them).
-RESERVED_GROUPS = ("metrics", "margins", "frequency", "loops")
+RESERVED_GROUPS = ("metrics", "margins", "frequency", "loops", "estimates")
 
 # Arrays at least this long are chunked and gzip-compressed; shorter ones stay contiguous, where
 # the chunk index would cost more than compression saves.
@@ -112,6 +112,9 @@ class CaseTrace:
         The case's extra attributes (``CaseResult.attrs``).
     raw_attrs : dict
         Every HDF5 attribute of the case group, as stored.
+    estimates : dict
+        Online estimators (RLS elements), element name → ``theta_final``, ``theta_t`` (s),
+        ``theta_history``, ``P_trace_history``, ….
     loops : dict
         Further analysed loops (e.g. a DOB's inner loop), name → ``{"margins", "frequency",
         "description"}``; ``margins``/``frequency`` above are those of the case's chosen loop.
@@ -131,6 +134,7 @@ class CaseTrace:
     attrs: dict[str, Any] = field(default_factory=dict)
     raw_attrs: dict[str, Any] = field(default_factory=dict)
     loops: dict[str, dict[str, Any]] = field(default_factory=dict)
+    estimates: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
 
     @property
     def n_samples(self) -> int:
@@ -309,6 +313,15 @@ def _write_case(cases: h5py.Group, name: str, case) -> None:
         m.attrs[str(key)] = _scalar_attr(value)
 
     _write_loop(g, case.margins, case.frequency)
+    estimates = getattr(case, "estimates", None) or {}
+    if estimates:
+        eg = g.create_group("estimates")
+        for est_name, arrays in estimates.items():
+            sub = eg.create_group(est_name.replace("/", "."))
+            sub.attrs["element"] = est_name
+            for key, value in arrays.items():
+                arr = np.asarray(value, dtype=np.float64)
+                _write_array(sub, key, arr, "s" if key == "theta_t" else "")
     loops = getattr(case, "loops", None) or {}
     if loops:
         lg = g.create_group("loops")
@@ -541,6 +554,11 @@ def _read_case(g: h5py.Group) -> CaseTrace:
         units[sig] = _attr(ds.attrs.get("units", ""))
 
     margins, frequency = _read_loop(g)
+    estimates = {}
+    if "estimates" in g:
+        for sub in g["estimates"].values():
+            estimates[str(_attr(sub.attrs.get("element", sub.name.rsplit("/", 1)[-1])))] = {
+                k: ds[()] for k, ds in sub.items()}
     loops = {}
     if "loops" in g:
         for loop_name, sub in g["loops"].items():
@@ -564,6 +582,7 @@ def _read_case(g: h5py.Group) -> CaseTrace:
         attrs=json.loads(raw.get("attrs_json", "{}")),
         raw_attrs=raw,
         loops=loops,
+        estimates=estimates,
     )
 
 

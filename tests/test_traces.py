@@ -54,6 +54,11 @@ def synthetic_result(scenario: str = "synthetic") -> SimResult:
                         "stable": True, "phase_crossings": np.array([[9.0, 8.1]]),
                         "gain_crossings": np.array([[3.0, 68.0]]), "delay_s": 0.0},
             "frequency": {"omega": w, "L": 2.0 / (1j * w + 1.0)}}},
+        estimates={"smith/rls": {
+            "theta_final": np.array([0.0, 0.25, 0.75]), "theta_t": np.array([0.0, 25.0]),
+            "theta_history": np.array([[0.0, 0.0, 0.0], [0.0, 0.25, 0.75]]),
+            "P_trace_history": np.array([3e4, 12.0]), "P_final": np.eye(3),
+            "n_samples": np.float64(1000), "n_updates": np.float64(990)}},
     )
     keep = t <= T_DIV
     td = t[keep]
@@ -136,6 +141,10 @@ def test_round_trip_equal_to_1e_15(written, result):
         _close(got.frequency["omega"], case.frequency["omega"])
         _close(got.frequency["L"].real, case.frequency["L"].real)
         _close(got.frequency["L"].imag, case.frequency["L"].imag)
+        assert got.estimates.keys() == case.estimates.keys()
+        for est_name, arrays in case.estimates.items():
+            for k, v in arrays.items():
+                _close(np.asarray(got.estimates[est_name][k]), np.asarray(v))
         assert got.loops.keys() == case.loops.keys()
         for loop_name, loop in case.loops.items():
             g = got.loops[loop_name]
@@ -218,7 +227,8 @@ def test_every_documented_name_is_in_a_written_file(written):
     with h5py.File(written, "r") as f:
         for doc in _doc_paths():
             path = (doc.replace("<case>", "no_delay").replace("<block>/<signal>", "dob/d_hat")
-                    .replace("<metric>", "iae").replace("<loop>", "dob_inner"))
+                    .replace("<metric>", "iae").replace("<loop>", "dob_inner")
+                    .replace("<estimator>", "smith.rls"))
             obj, attr = _split(path)
             node = f[obj] if obj else f
             if attr is None:
@@ -237,6 +247,8 @@ def test_everything_written_is_documented(written, result):
         if len(parts) >= 2 and parts[0] == "cases":
             parts[1] = "<case>"
         rest = "/".join(parts[2:])
+        if len(parts) >= 4 and parts[2] == "estimates":
+            return "/".join(["cases/<case>/estimates/<estimator>", *parts[4:]])
         if len(parts) >= 4 and parts[2] == "loops":
             # cases/<case>/loops/<loop>/margins… is documented once, as cases/<case>/margins…
             inner = "/".join(parts[4:])

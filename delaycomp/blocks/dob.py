@@ -223,7 +223,6 @@ class DisturbanceObserver(Compensator):
                                   np.polymul(np.polymul(plant_den, n_pm), np.polysub(dq, nq)))
         else:
             inner_tf = qfilter.dob_inner_loop(P, pm, q).tf
-        inner = qfilter.dob_inner_loop(P, pm, q)
         inner_nom = qfilter.dob_inner_loop(pm, pm, q)
         loop.loops["dob_inner"] = LoopSpec(inner_tf, 0.0,
                                            f"L_inner = P·Q/(Pm·(1−Q)) with the real plant "
