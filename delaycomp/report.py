@@ -485,3 +485,8 @@ def _g(v: Any) -> str:
             return "∞" if v > 0 else "−∞"
         return f"{v:.4g}"
     return str(v)
+
+
+# Row builders of later chapters live in their own modules; importing them registers them.
+from . import report_rows_ch5  # noqa: E402, F401
+

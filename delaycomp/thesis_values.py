@@ -239,6 +239,19 @@ _ENTRIES = (
            "r(t) = step(t), d(t) = sin(t), σ(t) uniform in ±1e-3", _SEC54),
     _number("sec5_4.noise_bound", "Section 5.4", "bound of the uniform measurement noise",
             "1e-3", "plant output units", _SEC54, exact=True),
+    # --- Figures 5.9–5.11: disturbance responses and inverse systems --------------------------
+    _claim("fig5_9.behaviour", "Section 5.4, Figure 5.9", "H∞ loop under d = sin t and noise",
+           "oscillates: the controller cannot alleviate the disturbance",
+           "As can be seen from the figure, when disturbances are active, the controller becomes "
+           "incapable of alleviating it and this causes oscillations in the system response."),
+    _claim("fig5_10.behaviour", "Section 5.4, Figure 5.10", "the NMP-DOB under the disturbances",
+           "close to the nominal response",
+           "the proposed DOB design used with the controller makes the system more robust "
+           "against disturbances and provides a response close to the nominal system's response."),
+    _claim("fig5_11.behaviour", "Section 5.4, Figure 5.11",
+           "inverse systems from (5-13) and (5-14)", "(5-14) closer to the reference",
+           "when the modified cost function given in (5-7) is used, the response of the inverse "
+           "system is closer to the reference signal."),
 )
 
 #: Every thesis value, keyed by id (read-only).

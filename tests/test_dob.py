@@ -156,3 +156,10 @@ def test_fig5_10_dob_reduces_the_disturbance_3x_with_6db_inner_margin(tmp_path):
     # |d → y| at 1 rad/s of the H∞ loop alone is ≈ 128 (issue's measurement): the RMS of a
     # 1 rad/s sine through it is ≈ 128/√2 ≈ 90; ours includes the start-up transient
     assert 85 < rms_c < 110
+    # and the reproduction report reads the same numbers from the file
+    from delaycomp.report import render_report
+
+    text = render_report([tr], base=tmp_path)
+    row = next(line for line in text.splitlines() if "disturbance reduction by the NMP-DOB" in line)
+    assert f"{rms_c / rms_d:.2f}×" in row
+    assert "| match |" in row
