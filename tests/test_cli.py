@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import h5py
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -90,3 +91,37 @@ def test_blocks_lists_every_family(runner):
     for word in ("[signal]", "[lti]", "[delay]", "[noise]", "tower_trainer_60", "hinf_mixsyn",
                  "sinusoidal", "[s]"):
         assert word in res.output
+
+
+def test_design_mp_approx_is_hurwitz_non_causal_and_beats_5_9(runner, tmp_path):
+    import yaml
+
+    out = tmp_path / "mp.yaml"
+    res = runner.invoke(app, ["design", "mp-approx", "--starts", "2", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    assert "(5-9)" in res.output
+    exported = yaml.safe_load(out.read_text())
+    num, den = exported["num"], exported["den"]
+    assert abs(num[0]) >= 0.1 - 1e-9                       # non-causal: s² term kept
+    assert max(np.roots(num).real) < 0                     # checked on the roots: Hurwitz
+    assert max(np.roots(den).real) < 0
+    from delaycomp.design.mp_approx import THESIS_APPROXIMATIONS, score
+
+    eq59 = THESIS_APPROXIMATIONS["5-9"]
+    assert exported["cost"] < score(eq59.n_p, eq59.num, eq59.den)
+
+
+def test_design_hinf_prints_margins_and_exports(runner, tmp_path):
+    import yaml
+
+    res = runner.invoke(app, ["design", "hinf", "--out", str(tmp_path)])
+    assert res.exit_code == 0, res.output
+    assert "GM = 38.39 dB" in res.output
+    data = yaml.safe_load((tmp_path / "hinf_controller.yaml").read_text())
+    assert data  # and it loads back as an `ss` block of a scenario:
+    from delaycomp.blocks.spec import build_block
+
+    ss = data["controller"]
+    block = build_block("lti", {"type": "ss", "A": ss["A"], "B": ss["B"], "C": ss["C"],
+                                "D": ss["D"]})
+    assert block.system(None).nstates == 9
