@@ -11,7 +11,7 @@ FAST    ?= 0
 FASTFLAG := $(if $(filter 1,$(FAST)),--fast,)
 
 MAIN_SCENARIO := configs/fig6_8.yaml
-FIGURES := fig5_3 fig5_5 fig5_7 fig5_9 fig5_10 fig5_11 fig6_6 fig6_7 fig6_8
+FIGURES := fig5_3 fig5_5 fig5_7 fig5_9 fig5_10 fig5_11 dob_classical fig6_6 fig6_7 fig6_8
 
 .PHONY: setup run test bench figures report lint clean $(FIGURES)
 
