@@ -27,7 +27,7 @@ import numpy as np
 
 from .blocks.base import BuildContext
 from .errors import TopologyError
-from .sim.diagram import DelayElement, Diagram, LTIElement, Term, signal_sum
+from .sim.diagram import DelayElement, Diagram, LTIElement, Term, signal_sum, summing_element
 
 __all__ = ["SLOTS", "STANDARD_RECORD", "BuiltLoop", "LoopBuilder", "LoopSpec", "build_case"]
 
@@ -44,12 +44,6 @@ STANDARD_RECORD = {
     "noise": ("noise", "plant output units"),
     "tau": ("tau", "s"),
 }
-
-
-def _gain(name: str, inputs: tuple[tuple[Term, ...], ...], output: str) -> LTIElement:
-    """A stateless summing element: output = Σ of its one input sum (lets a sum be recorded)."""
-    sys = control.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.ones((1, 1)))
-    return LTIElement(name, sys, inputs, (output,))
 
 
 @dataclass(frozen=True)
@@ -167,7 +161,7 @@ class LoopBuilder:
             self.add(case.saturation.element("saturation", signal_sum("u"), "u_sat"))
             u_out = "u_sat"
         if case.delay.is_zero():
-            self.add(_gain("input_delay", (signal_sum(u_out),), "u_delayed"))
+            self.add(summing_element("input_delay", signal_sum(u_out), "u_delayed"))
         else:
             self.add(DelayElement("input_delay", signal_sum(u_out), "u_delayed", tau_i))
         self.add(LTIElement("plant", plant, (tuple(self.slots["plant_input"]),), ("y_plant",),
@@ -177,8 +171,8 @@ class LoopBuilder:
         else:
             self.add(DelayElement("output_delay", signal_sum("y_plant"), "y_plant_delayed", tau_o))
             y_after = "y_plant_delayed"
-        self.add(_gain("y", (signal_sum(y_after, "d_out"),), "y"))
-        self.add(_gain("y_meas", (signal_sum("y", "noise"),), "y_meas"))
+        self.add(summing_element("y", signal_sum(y_after, "d_out"), "y"))
+        self.add(summing_element("y_meas", signal_sum("y", "noise"), "y_meas"))
 
         for trace, (signal, unit) in STANDARD_RECORD.items():
             self.record.setdefault(trace, signal)

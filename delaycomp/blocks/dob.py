@@ -27,7 +27,7 @@ from pydantic import Field, field_validator, model_validator
 
 from ..errors import DesignError
 from ..registry import register
-from ..sim.diagram import LTIElement, Term
+from ..sim.diagram import LTIElement, Term, summing_element
 from .base import Compensator, Params
 from .lti import check_polynomial, tf_to_ss
 
@@ -191,7 +191,8 @@ class DisturbanceObserver(Compensator):
                             method=p.discretization))
         loop.add(LTIElement("dob/q_filter", q_sys, (u_cmd,), ("dob/q_u",),
                             method=p.discretization))
-        loop.add(_sum("dob/d_hat", (Term("dob/q_y"), Term("dob/q_u", -1.0))))
+        loop.add(summing_element("dob/d_hat", (Term("dob/q_y"), Term("dob/q_u", -1.0)),
+                                 "dob/d_hat"))
         slot = loop.slot("plant_input")
         slot.append(Term("dob/d_hat", -1.0))
         info = {"inverse": p.inverse, "description": description, "pm_num": list(pm[0]),
@@ -266,9 +267,3 @@ class DisturbanceObserver(Compensator):
                      f"{m.pm_deg:.1f}°) with the real plant; ±10 % plant error may destabilise "
                      f"it; {description}")
 
-
-def _sum(name, terms):
-    import control
-
-    sys = control.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.ones((1, 1)))
-    return LTIElement(name, sys, (tuple(terms),), (name,))

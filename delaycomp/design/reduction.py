@@ -41,7 +41,6 @@ from typing import Any
 import control
 import numpy as np
 import scipy.linalg
-import scipy.optimize
 import slycot
 
 from delaycomp.errors import DesignError
@@ -243,76 +242,33 @@ def residualize_fast_poles(sys: control.StateSpace, w_max: float) -> ReductionRe
     return ReductionResult(reduced, removed, kept, n, k, w_max, dc_full, dc_red, coupling)
 
 
-def loop_margins(plant: Any, controller: Any, *, points_per_decade: int = 400) -> LoopMargins:
-    """GM/PM of ``L = plant · controller`` (negative feedback), from the state-space loop.
+def loop_margins(plant: Any, controller: Any) -> LoopMargins:
+    """GM/PM of ``L = plant · controller`` (negative feedback), every crossing included.
 
-    Crossings are bracketed on a logarithmic frequency grid and refined with Brent's method on
-    ``Im L(jω) = 0`` (phase crossover) and ``|L(jω)| = 1`` (gain crossover). This avoids the
-    ss → tf conversion of :func:`control.stability_margins`, which on this 14th-order loop with
-    near pole/zero cancellations reports a spurious phase crossing at ω = 0 once the controller
-    is biproper (after residualisation).
+    A thin view of :func:`delaycomp.analysis.margins.loop_margins` (crossings bracketed on a
+    grid, refined by root finding, closed-loop stability from the closed-loop poles) in the
+    fields a reduction report needs.
 
     Parameters
     ----------
     plant, controller : control.LTI
         Continuous SISO systems (``TransferFunction`` or ``StateSpace``).
-    points_per_decade : int, optional
-        Grid density; two crossings closer than one grid step are missed.
 
     Returns
     -------
     LoopMargins
     """
-    if isinstance(points_per_decade, bool) or not isinstance(points_per_decade, int) \
-            or points_per_decade < 10:
-        raise DesignError(f"points_per_decade must be an int ≥ 10, got {points_per_decade!r}")
+    from ..analysis.margins import loop_margins as _loop_margins
+
     L = control.series(control.ss(controller), control.ss(plant))
     if L.dt not in (0, None) or L.ninputs != 1 or L.noutputs != 1:
         raise DesignError("loop_margins needs continuous SISO plant and controller")
-    A, B, C, D = (np.asarray(M, dtype=float) for M in (L.A, L.B, L.C, L.D))
-
-    def resp(w: np.ndarray) -> np.ndarray:
-        # L(jω) = C (jωI − A)⁻¹ B + D, one solve per frequency (no tf conversion).
-        eye = np.eye(A.shape[0])
-        return np.array([(C @ np.linalg.solve(1j * x * eye - A, B))[0, 0] + D[0, 0]
-                         for x in np.atleast_1d(w)])
-
-    poles = np.linalg.eigvals(A) if A.size else np.zeros(0)
-    zeros = np.asarray(control.zeros(L)) if A.size else np.zeros(0)
-    mods = np.abs(np.concatenate([poles, zeros]))
-    mods = mods[(mods > 0) & np.isfinite(mods)]
-    lo = max(1e-8, mods.min() / 10) if mods.size else 1e-3
-    hi = min(1e8, mods.max() * 100) if mods.size else 1e3
-    w = np.logspace(np.log10(lo), np.log10(hi),
-                    int(np.ceil(np.log10(hi / lo) * points_per_decade)) + 1)
-    h = resp(w)
-    f_im = lambda x: float(resp(x)[0].imag)  # noqa: E731
-    f_mag = lambda x: float(abs(resp(x)[0]) - 1.0)  # noqa: E731
-
-    phase: list[tuple[float, float]] = []
-    for i in np.flatnonzero(np.signbit(h.imag[:-1]) != np.signbit(h.imag[1:])):
-        x = scipy.optimize.brentq(f_im, w[i], w[i + 1], xtol=1e-14, rtol=1e-13)
-        v = resp(x)[0]
-        # A sign change through a pole is not a crossing: require Im L ≈ 0 there.
-        if v.real < 0 and abs(v.imag) <= 1e-6 * abs(v):
-            phase.append((float(x), float(-20.0 * np.log10(abs(v)))))
-    gain: list[tuple[float, float]] = []
-    mag = np.abs(h) - 1.0
-    for i in np.flatnonzero(np.signbit(mag[:-1]) != np.signbit(mag[1:])):
-        x = scipy.optimize.brentq(f_mag, w[i], w[i + 1], xtol=1e-14, rtol=1e-13)
-        gain.append((float(x), float(np.degrees(np.angle(-resp(x)[0])))))
-
-    if phase:
-        w_gm, gm_db = min(phase, key=lambda t: t[1])
-    else:
-        w_gm, gm_db = math.nan, math.inf
-    if gain:
-        w_pm, pm_deg = min(gain, key=lambda t: t[1])
-    else:
-        w_pm, pm_deg = math.nan, math.inf
+    m = _loop_margins(L)
     cl = control.feedback(L, 1)
     max_re = float(np.max(np.real(cl.poles()))) if cl.nstates else -math.inf
-    return LoopMargins(gm_db, w_gm, pm_deg, w_pm, tuple(phase), tuple(gain), max_re < 0, max_re)
+    return LoopMargins(float(m.gm_db), float(m.wpc), float(m.pm_deg), float(m.wgc),
+                       tuple(m.phase_crossings), tuple(m.gain_crossings), bool(m.stable),
+                       max_re)
 
 
 def compare_margins(plant: Any, full: Any, reduced: Any) -> MarginComparison:

@@ -17,6 +17,7 @@ from delaycomp.sim.diagram import (
     StaticElement,
     Term,
     signal_sum,
+    summing_element,
 )
 from delaycomp.sim.kernel import KernelResult, run_compiled
 
@@ -32,6 +33,7 @@ __all__ = [
     "compile_diagram",
     "run_compiled",
     "signal_sum",
+    "summing_element",
     "simulate_diagram",
 ]
 

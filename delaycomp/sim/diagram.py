@@ -35,6 +35,7 @@ __all__ = [
     "StaticElement",
     "Term",
     "signal_sum",
+    "summing_element",
 ]
 
 #: Discretisation methods an LTI element may ask for (python-control / scipy names).
@@ -60,6 +61,13 @@ def signal_sum(*terms: str | tuple[str, float] | Term) -> tuple[Term, ...]:
         else:
             out.append(Term(t[0], float(t[1])))
     return tuple(out)
+
+
+def summing_element(name: str, terms: tuple[Term, ...], output: str) -> LTIElement:
+    """A stateless element whose output is the sum of ``terms``: lets a sum be a named signal
+    (to record it, or to feed several elements); the compiler turns it into a static sum."""
+    sys = control.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.ones((1, 1)))
+    return LTIElement(name, sys, (tuple(terms),), (output,))
 
 
 @dataclass(frozen=True)
