@@ -12,8 +12,10 @@ FASTFLAG := $(if $(filter 1,$(FAST)),--fast,)
 
 MAIN_SCENARIO := configs/fig6_8.yaml
 FIGURES := fig5_3 fig5_5 fig5_7 fig5_9 fig5_10 fig5_11 dob_classical fig6_6 fig6_7 fig6_8
+# Monte Carlo sweeps (`delaycomp sweep`): results/<name>/sweep.h5 and <name>_sweep.png
+SWEEPS  := fig5_4 fig5_8
 
-.PHONY: setup run test bench figures report lint clean $(FIGURES)
+.PHONY: setup run test bench figures sweeps report lint clean $(FIGURES) $(SWEEPS)
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -41,6 +43,11 @@ $(FIGURES): setup
 	$(DC) run configs/$@.yaml $(FASTFLAG)
 
 figures: $(FIGURES)
+
+$(SWEEPS): setup
+	$(DC) sweep configs/$@.yaml $(FASTFLAG)
+
+sweeps: $(SWEEPS)
 
 # regenerates docs/reproduction.md (and docs/figures/) from fresh traces of every figure
 report: figures

@@ -288,6 +288,51 @@ def design_mp_approx(
         typer.echo(f"bode: {bode}")
 
 
+@app.command()
+def sweep(scenario: ScenarioArg, set_: SetOpt = None, fast: FastOpt = False,
+          out: Annotated[Path | None, typer.Option("--out", help="Output folder "
+                                                   "(default results/<scenario>/)")] = None,
+          workers: Annotated[int | None, typer.Option(
+              "--workers", min=1, help="Local worker processes (default: all cores)")] = None,
+          scheduler: Annotated[str | None, typer.Option(
+              "--scheduler", help="Run on this Dask cluster, e.g. tcp://host:8786 "
+                                  "(needs delaycomp[dask])")] = None,
+          resume: Annotated[bool, typer.Option(
+              "--resume", help="Continue an interrupted sweep (same definition) from its "
+                               "partial file")] = False,
+          n: Annotated[int | None, typer.Option(
+              "-n", "--n", min=1, help="Samples (per grid point): shorthand for "
+                                       "--set sweep.n=N")] = None,
+          no_plot: Annotated[bool, typer.Option("--no-plot", help="Skip the figure")] = False,
+          dry_run: Annotated[bool, typer.Option(
+              "--dry-run", help="Validate and print the plan without running it")] = False,
+          quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar")]
+          = False):
+    """Monte Carlo / grid sweep of SCENARIO's `sweep:` section: results/<scenario>/sweep.h5."""
+    from .sweep import format_summary, load_sweep, run_sweep, text_progress
+
+    try:
+        if dry_run:
+            _sc, plan = load_sweep(scenario, overrides=set_ or (), fast=fast, n=n)
+            typer.echo(f"sweep {plan.scenario}: {plan.kind}, {plan.n} samples "
+                       f"({plan.n_per_point} per grid point), cases {', '.join(plan.case_names)}")
+            for p in plan.parameters:
+                col = plan.values[:, plan.parameters.index(p)]
+                what = "δ (relative)" if p.relative else "value"
+                typer.echo(f"  {p.name} [{p.source}] {what}: {col.min():.6g} … {col.max():.6g}")
+            return
+        res = run_sweep(scenario, overrides=set_ or (), fast=fast, n=n, out_dir=out,
+                        workers=workers, scheduler=scheduler, resume=resume, plot=not no_plot,
+                        progress=None if quiet else text_progress(label=f"sweep {scenario.stem}"))
+    except DelaycompError as err:
+        _fail(err)
+    typer.echo(format_summary(res.summary))
+    typer.echo(f"sweep: {res.path} ({res.computed} samples computed in "
+               f"{res.timing.get('total_s', 0.0):.1f} s)")
+    for f in res.figures:
+        typer.echo(f"figure: {f}")
+
+
 def main() -> None:
     """Console-script entry point."""
     try:

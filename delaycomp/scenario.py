@@ -78,6 +78,7 @@ from pydantic import (
     ConfigDict,
     Field,
     ValidationError,
+    field_validator,
     model_validator,
 )
 from pydantic_core import PydanticCustomError
@@ -99,7 +100,12 @@ __all__ = [
     "MetricsConfig",
     "RecordConfig",
     "Scenario",
+    "SweepConfig",
+    "SweepDistribution",
+    "SweepGridAxis",
+    "SweepRecordConfig",
     "TimeConfig",
+    "UncertaintyConfig",
     "apply_override",
     "load_scenario",
     "parse_scenario",
@@ -270,6 +276,238 @@ class FigureConfig(_Section):
 
 
 # ---------------------------------------------------------------------------------------------
+# `sweep`: Monte Carlo and grid studies (read by delaycomp.sweep, not by the loop builder)
+# ---------------------------------------------------------------------------------------------
+
+#: Keys that make a mapping under ``sweep.parameters`` one distribution (else it nests a path).
+_DIST_KEYS = frozenset({"dist", "low", "high", "relative", "mean", "std", "values", "value"})
+#: Keys that make a mapping under ``sweep.grid`` one axis.
+_AXIS_KEYS = frozenset({"values", "start", "stop", "num", "log"})
+
+
+def _flatten_paths(value: Any, leaf_keys: frozenset) -> Any:
+    """``{delay: {tau: {...}}}`` and ``{delay.tau: {...}}`` → ``{"delay.tau": {...}}``.
+
+    Both spellings are accepted so that ``--set sweep.parameters.delay.tau.high=12`` (which
+    nests) reaches an entry the file wrote as ``delay.tau:``; for the same path, later entries
+    merge over earlier ones.
+    """
+    if value is None:
+        return {}
+    if not isinstance(value, dict):
+        return value  # pydantic reports "expected a mapping"
+    out: dict[str, Any] = {}
+
+    def walk(node: dict, prefix: str) -> None:
+        for k, v in node.items():
+            path = f"{prefix}.{k}" if prefix else str(k)
+            # a leaf names its distribution (axis), or holds only their keys with plain values:
+            # `reference: {value: {...}}` (a constant's `value`) is a path, not a leaf
+            is_leaf = (not isinstance(v, dict) or not v or "dist" in v
+                       or (set(v) <= leaf_keys and not any(isinstance(x, dict)
+                                                           for x in v.values())))
+            if is_leaf:
+                if isinstance(out.get(path), dict) and isinstance(v, dict):
+                    out[path] = {**out[path], **v}
+                else:
+                    out[path] = v
+            else:
+                walk(v, path)
+
+    walk(value, "")
+    return out
+
+
+class SweepDistribution(_Section):
+    """One swept scalar: how its value is drawn per Monte Carlo sample.
+
+    ``uniform`` between ``low`` and ``high``, or ``relative`` (± fraction) around the nominal
+    value; ``normal`` with ``mean`` (default: the nominal value) and ``std``, or ``relative``
+    (standard deviation as a fraction of the nominal value); ``loguniform`` between ``low`` and
+    ``high`` (> 0); ``choice`` among ``values``; ``constant`` ``value``; ``seed``: a fresh integer
+    seed per sample from the sample's own random stream.
+    """
+
+    dist: Literal["uniform", "normal", "loguniform", "choice", "constant", "seed"] = Field(
+        "uniform", description="distribution of the value")
+    low: float | None = Field(None, strict=True, allow_inf_nan=False,
+                              description="uniform/loguniform: lower bound (absolute)")
+    high: float | None = Field(None, strict=True, allow_inf_nan=False,
+                               description="uniform/loguniform: upper bound (absolute)")
+    relative: float | None = Field(None, ge=0, strict=True, allow_inf_nan=False,
+                                   description="uniform: ± this fraction of the nominal value; "
+                                               "normal: standard deviation as a fraction of it",
+                                   json_schema_extra={"unit": "1"})
+    mean: float | None = Field(None, strict=True, allow_inf_nan=False,
+                               description="normal: mean (default: the nominal value)")
+    std: float | None = Field(None, ge=0, strict=True, allow_inf_nan=False,
+                              description="normal: standard deviation (absolute)")
+    values: tuple[float, ...] | None = Field(None, min_length=1,
+                                             description="choice: the values, equally likely")
+    value: float | None = Field(None, strict=True, allow_inf_nan=False,
+                                description="constant: the value")
+
+    @model_validator(mode="after")
+    def _complete(self):
+        d = self.dist
+        given = {k for k in ("low", "high", "relative", "mean", "std", "values", "value")
+                 if getattr(self, k) is not None}
+        allowed = {"uniform": ({"low", "high"}, {"relative"}),
+                   "normal": ({"std"}, {"mean", "std"}, {"relative"}),
+                   "loguniform": ({"low", "high"},),
+                   "choice": ({"values"},), "constant": ({"value"},), "seed": (set(),)}[d]
+        if given not in allowed:
+            spell = " or ".join("{" + ", ".join(["dist: " + d, *sorted(a)]) + "}"
+                                for a in allowed)
+            raise PydanticCustomError(
+                "order", "a {dist} distribution takes {spell}; found keys {found}",
+                {"dist": d, "spell": spell, "found": ", ".join(sorted(given)) or "none",
+                 "fields": tuple(sorted(given)) or ("dist",)})
+        if d in ("uniform", "loguniform") and self.low is not None and not self.low < self.high:
+            raise PydanticCustomError(
+                "order", "low ({low}) must be smaller than high ({high})",
+                {"low": self.low, "high": self.high, "fields": ("low", "high")})
+        if d == "loguniform" and self.low <= 0:
+            raise PydanticCustomError(
+                "order", "a loguniform distribution needs low > 0, found {low}",
+                {"low": self.low, "fields": ("low",)})
+        return self
+
+    @property
+    def is_relative(self) -> bool:
+        """The value is drawn as a relative deviation δ (value = nominal·(1 + δ))."""
+        return self.relative is not None
+
+
+class SweepGridAxis(_Section):
+    """One axis of a grid study: explicit ``values``, or ``num`` points from ``start`` to
+    ``stop`` (``log: true`` for log spacing)."""
+
+    values: tuple[float, ...] | None = Field(None, min_length=1, description="the grid values")
+    start: float | None = Field(None, strict=True, allow_inf_nan=False,
+                                description="first value")
+    stop: float | None = Field(None, strict=True, allow_inf_nan=False, description="last value")
+    num: int | None = Field(None, ge=1, strict=True, description="number of values")
+    log: bool = Field(False, strict=True, description="log-spaced between start and stop (> 0)")
+
+    @model_validator(mode="after")
+    def _complete(self):
+        ranged = (self.start, self.stop, self.num)
+        if self.values is None and None in ranged:
+            raise PydanticCustomError(
+                "order", "a grid axis is a list of values, a mapping with values, or one "
+                "with start, stop and num", {"fields": ("values",)})
+        if self.values is not None and any(v is not None for v in ranged):
+            raise PydanticCustomError(
+                "order", "give either values or start/stop/num, not both",
+                {"fields": ("values",)})
+        if self.log and self.values is None and not (self.start > 0 and self.stop > 0):
+            raise PydanticCustomError(
+                "order", "log spacing needs start > 0 and stop > 0", {"fields": ("start",)})
+        return self
+
+    def points(self) -> tuple[float, ...]:
+        """The axis's values, in order."""
+        if self.values is not None:
+            return tuple(float(v) for v in self.values)
+        if self.log:
+            return tuple(np.geomspace(self.start, self.stop, self.num).tolist())
+        return tuple(np.linspace(self.start, self.stop, self.num).tolist())
+
+
+def _grid_axis(v: Any) -> Any:
+    return {"values": v} if isinstance(v, list | tuple) else v
+
+
+class UncertaintyConfig(_Section):
+    """``sweep.uncertainty``: relative perturbation of the plant's coefficients (figs 5.4, 5.8).
+
+    Every selected coefficient c of the plant's numerator and denominator (descending powers of
+    s, as the plant block gives them) becomes c·(1 + δ), δ ~ U(−relative, relative) (uniform) or
+    N(0, relative²) (normal), drawn independently per coefficient and sample. Zero coefficients
+    (the plant's integrator) stay zero, so the perturbed plant keeps its structure.
+    """
+
+    relative: float = Field(0.1, ge=0, strict=True, allow_inf_nan=False,
+                            description="size of the perturbation: ± fraction (uniform) or "
+                                        "standard deviation as a fraction (normal)",
+                            json_schema_extra={"unit": "1"})
+    distribution: Literal["uniform", "normal"] = Field(
+        "uniform", description="distribution of δ in c·(1 + δ)")
+    coefficients: Literal["nonzero"] | tuple[str, ...] = Field(
+        "nonzero", description="which coefficients: `nonzero` (every nonzero one of num and "
+                               "den, the monic leading 1 included) or a list such as "
+                               "[num.0, den.2] (index 0: highest power)")
+    exclude: tuple[str, ...] = Field((), description="coefficients left out, e.g. [den.0]")
+
+
+class SweepRecordConfig(_Section):
+    """``sweep.record``: the signals a time-domain sweep stores per sample, decimated."""
+
+    signals: Annotated[tuple[SignalName, ...], AfterValidator(_no_duplicates)] = Field(
+        ("y",), description="signals stored per sample (`[]`: metrics only)")
+    every: int = Field(10, ge=1, strict=True, description="store every n-th sample of them")
+
+
+class SweepConfig(_Section):
+    """``sweep``: a Monte Carlo or grid study of the scenario's cases (`delaycomp sweep`)."""
+
+    kind: Literal["time", "frequency"] = Field(
+        "time", description="`time`: simulate every sample; `frequency`: Nyquist curves and "
+                            "margins of the analysed loop, all samples at once")
+    n: int | None = Field(None, ge=1, strict=True,
+                          description="Monte Carlo samples (per grid point with `grid`); "
+                                      "default 100, or 1 with `grid`")
+    seed: int = Field(0, ge=0, strict=True,
+                      description="root seed: sample i draws from SeedSequence(seed).spawn(n)[i]")
+    cases: tuple[str, ...] | None = Field(None, min_length=1,
+                                          description="cases to sweep (default: all)")
+    uncertainty: UncertaintyConfig | None = Field(
+        default_factory=UncertaintyConfig,
+        description="plant coefficient uncertainty (default ±10 % uniform on every nonzero "
+                    "coefficient); null for none")
+    parameters: dict[str, SweepDistribution] = Field(
+        default_factory=dict,
+        description="key path → distribution, for any scalar of the case: `delay.tau`, "
+                    "`disturbance.amplitude`, `noise.seed`, `plant.den.2`, "
+                    "`cases.<case>.<path>`; see docs/sweeps.md")
+    grid: dict[str, SweepGridAxis] = Field(
+        default_factory=dict,
+        description="key path → values (a list or {start, stop, num, log}); the sweep runs the "
+                    "full grid, `n` samples per point; `uncertainty` sets uncertainty.relative")
+    record: SweepRecordConfig = Field(default_factory=SweepRecordConfig,
+                                      description="signals stored per sample (time sweeps)")
+    loop: str | None = Field(None, strict=True, pattern=r"^[A-Za-z_][A-Za-z0-9_]*$",
+                             description="frequency sweeps: the analysed loop (default: each "
+                                         "case's analysis.loop), e.g. `main`, `dob_inner`")
+    margins: bool = Field(False, strict=True,
+                          description="time sweeps: also the loop margins of every sample "
+                                      "(per sample, slow with a delay)")
+    store_responses: int = Field(1000, ge=0, strict=True,
+                                 description="frequency sweeps: store L(jω) of at most this "
+                                             "many samples (margins are kept for all)")
+    chunk: int | None = Field(None, ge=1, strict=True,
+                              description="samples per worker task (default: chosen from n "
+                                          "and the number of workers)")
+
+    @field_validator("parameters", mode="before")
+    @classmethod
+    def _flat_parameters(cls, v):
+        return _flatten_paths(v, _DIST_KEYS)
+
+    @field_validator("grid", mode="before")
+    @classmethod
+    def _flat_grid(cls, v):
+        flat = _flatten_paths(v, _AXIS_KEYS)
+        return {k: _grid_axis(x) for k, x in flat.items()} if isinstance(flat, dict) else flat
+
+    @property
+    def n_per_point(self) -> int:
+        """Samples per grid point (the whole sweep without a grid)."""
+        return self.n if self.n is not None else (1 if self.grid else 100)
+
+
+# ---------------------------------------------------------------------------------------------
 # The table of top-level keys (drives validation and docs/scenarios.md)
 # ---------------------------------------------------------------------------------------------
 
@@ -352,6 +590,8 @@ KEYS: tuple[KeySpec, ...] = (
             model=MetricsConfig, default={}),
     KeySpec("figure", "section", "scenario", "the figure drawn from the trace file",
             model=FigureConfig, default={}),
+    KeySpec("sweep", "section", "scenario", "Monte Carlo / grid study run by `delaycomp "
+            "sweep` (see docs/sweeps.md)", model=SweepConfig, default={}),
     KeySpec("fast", "mapping", "scenario", "partial overrides applied only in fast mode "
             "(`--fast`, CI); may override `cases.<name>...`", nullable=True, default=None),
     KeySpec("cases", "mapping", "scenario", "case name → partial overrides of the per-case "

@@ -6,6 +6,7 @@ each line is drawn from, for tests and for checking a figure against its trace f
 
 from __future__ import annotations
 
+from . import sweep_plots  # noqa: F401 - registers the sweep figure kinds
 from .plots import (
     FIGURE_KINDS,
     FORMATS,

@@ -1,0 +1,240 @@
+"""Figure kinds of sweep files (``delaycomp sweep``), drawn from the file alone.
+
+``"nyquist_overlay"`` (frequency sweeps, figs 5.4 and 5.8)
+    Every stored sample's L(jω) (thin, with its ω < 0 mirror), the nominal loop (bold), the −1
+    point and the unit circle; below, histograms of the samples' gain margins (dB) and phase
+    margins (deg). The title gives the share of closed loops that are unstable; infinite
+    margins (no crossing) are counted in the histogram's text, not drawn.
+``"sweep_time"`` (time sweeps)
+    One axis per stored signal: every sample (thin; a diverged one ends where it diverged) and
+    the nominal run (bold). The title gives the share of diverged samples.
+
+Both read the ``sweep`` group through :func:`delaycomp.sweeps.store.read_sweep` and the nominal
+cases through the trace file, never a simulation result. The histograms are drawn as outlines
+(step lines) because figure data holds lines only.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..errors import TraceError
+from ..traces import TraceFile
+from . import plots
+from .plots import register_kind
+
+__all__ = ["MAX_CURVES", "OVERLAY_LAYOUT", "histogram_outline"]
+
+#: Samples drawn at most per case (all are in the file; beyond this the figure only gets
+#: slower, not more informative).
+MAX_CURVES = 500
+_DEFAULT_VIEW_RADIUS = 3.0
+
+#: Layout the overlay asks for (``figsize`` in inches, axis ``height_ratios``): the Nyquist plane
+#: larger than the two histograms. ``render_figure`` stacks equal axes today and ignores them.
+OVERLAY_LAYOUT = {"figsize": (6.4, 9.0), "height_ratios": (2.4, 1.0, 1.0), "sharex": False}
+
+
+def histogram_outline(values: np.ndarray, bins: int = 20) -> tuple[np.ndarray, np.ndarray]:
+    """The outline of a histogram of the finite ``values`` as a step line (x, y).
+
+    Returns empty arrays when no value is finite; a single distinct value gets one bar of
+    width 1 % of its magnitude (or 1).
+    """
+    v = np.asarray(values, float)
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return np.zeros(0), np.zeros(0)
+    lo, hi = float(v.min()), float(v.max())
+    if hi - lo <= 1e-12 * max(1.0, abs(lo)):
+        half = 0.005 * max(1.0, abs(lo))
+        lo, hi = lo - half, hi + half
+    counts, edges = np.histogram(v, bins=bins, range=(lo, hi))
+    x = np.repeat(edges, 2)
+    y = np.concatenate([[0.0], np.repeat(counts.astype(float), 2), [0.0]])
+    return x, y
+
+
+def _alpha(color: str, n: int) -> str:
+    """``color`` with an alpha that keeps 100 overlaid curves readable."""
+    import matplotlib.colors as mcolors
+
+    a = float(np.clip(6.0 / max(n, 1), 0.08, 0.6))
+    return mcolors.to_hex(mcolors.to_rgba(color, a), keep_alpha=True)
+
+
+def _line(axis, case, role, label, x, y, color, linestyle="-", marker=None):
+    return {"axis": axis, "case": case, "role": role, "label": label,
+            "x": np.asarray(x, dtype=float), "y": np.asarray(y, dtype=float),
+            "color": color, "linestyle": linestyle, "marker": marker}
+
+
+def _colors(tf: TraceFile, names) -> dict[str, str]:
+    from .style import CASE_COLORS
+
+    given = tf.figure.get("colors") or {}
+    return {n: str(given.get(n, CASE_COLORS[i % len(CASE_COLORS)])) for i, n in enumerate(names)}
+
+
+def _read(tf: TraceFile, rows: int):
+    from ..sweeps.store import read_sweep
+
+    return read_sweep(tf.path, max_rows=rows)
+
+
+def _pct(share: float) -> str:
+    return "n/a" if not math.isfinite(share) else f"{100 * share:.3g} %"
+
+
+@register_kind("nyquist_overlay")
+def _nyquist_overlay(tf: TraceFile) -> dict[str, Any]:
+    fig = tf.figure
+    data = _read(tf, MAX_CURVES)
+    if data.kind != "frequency":
+        raise TraceError(f"{tf.path}: a nyquist_overlay figure needs a frequency sweep, this is "
+                         f"a {data.kind} sweep")
+    names = list(data.cases)
+    colors = _colors(tf, names)
+    labels = fig.get("labels") or {}
+    radius = float(fig.get("view_radius") or _DEFAULT_VIEW_RADIUS)
+    lines, texts, view = [], [], []
+    unstable_txt = []
+    for name in names:
+        c = data.cases[name]
+        color = colors[name]
+        label = str(labels.get(name, name))
+        # one case: plain legend entries; several: each names its case
+        who = f"{label}: " if len(names) > 1 else ""
+        L = np.where(np.isfinite(c.L), c.L, complex(np.nan, np.nan)) if c.L is not None \
+            else np.zeros((0, 0), complex)
+        thin = _alpha(color, L.shape[0])
+        shown = (f"{data.n} perturbed loops" if L.shape[0] == data.n
+                 else f"{L.shape[0]} of {data.n} perturbed loops")
+        for j in range(L.shape[0]):
+            lines.append(_line("nyquist", name, "sample", who + shown if j == 0 else None,
+                               L[j].real, L[j].imag, thin))
+            lines.append(_line("nyquist", name, "sample", None, L[j].real, -L[j].imag, thin))
+            near = L[j][np.abs(L[j]) <= radius]
+            view.extend([near, np.conj(near)])
+        nominal = tf.cases.get(name)
+        if nominal is not None and nominal.frequency and "L" in nominal.frequency:
+            Ln = np.asarray(nominal.frequency["L"], complex)
+            Ln = np.where(np.isfinite(Ln), Ln, complex(np.nan, np.nan))
+            lines.append(_line("nyquist", name, "nominal", who + "nominal loop", Ln.real,
+                               Ln.imag, color))
+            lines.append(_line("nyquist", name, "nominal", None, Ln.real, -Ln.imag, color,
+                               "--"))
+            view.extend([Ln[np.abs(Ln) <= radius]])
+            if nominal.margins:
+                texts.append({"axis": "nyquist", "case": name, "text": f"{who}nominal: "
+                              + plots.format_margins(nominal.margins)})
+        stable = np.asarray(c.margins.get("stable", np.zeros(0)), bool)
+        valid = c.status == "ok"
+        n_bad = int(np.sum(~stable & valid))
+        share = n_bad / int(valid.sum()) if valid.any() else math.nan
+        prefix = f"{label}: " if len(names) > 1 else ""
+        unstable_txt.append(f"{prefix}{n_bad}/{int(valid.sum())} unstable ({_pct(share)})")
+        for key, axis, unit in (("gm_db", "gm_hist", "dB"), ("pm_deg", "pm_hist", "deg")):
+            v = np.where(valid, c.margins.get(key, np.full(data.n, np.nan)), np.nan)
+            x, y = histogram_outline(v)
+            lines.append(_line(axis, name, "histogram", label if len(names) > 1 else None, x, y,
+                               color))
+            fin = v[np.isfinite(v)]
+            stats = (f"{prefix}{fin.size} samples, {fin.min():.1f} … {fin.max():.1f} {unit}, "
+                     f"median {np.median(fin):.1f}" if fin.size else f"{prefix}no finite value")
+            n_inf = int(np.sum(np.isinf(v)))
+            if n_inf:
+                stats += f"; {n_inf} with no crossing (∞)"
+            texts.append({"axis": axis, "case": name, "text": stats})
+    theta = np.linspace(0.0, 2.0 * np.pi, 361)
+    circle = np.exp(1j * theta)
+    lines.append(_line("nyquist", None, "unit_circle", None, circle.real, circle.imag, "0.55",
+                       ":"))
+    lines.append(_line("nyquist", None, "critical_point", "−1", [-1.0], [0.0], "#d62728",
+                       "none", marker="+"))
+    view.extend([circle, np.array([-1.0 + 0j])])
+    pts = np.concatenate([v[np.isfinite(v)] for v in view if v.size])
+    xlim = _pair(fig.get("xlim")) or _padded(pts.real)
+    ylim = _pair(fig.get("ylim")) or _padded(pts.imag)
+    title = str(fig.get("title") or f"{data.scenario}: {data.n} Monte Carlo runs")
+    axes = [{"id": "nyquist", "xlabel": "Re L(jω)", "ylabel": "Im L(jω)", "xscale": "linear",
+             "xlim": xlim, "ylim": ylim, "aspect": "equal", "legend": True,
+             "legend_loc": fig.get("legend_loc") or "upper left"},
+            {"id": "gm_hist", "xlabel": "gain margin [dB]", "ylabel": "samples",
+             "xscale": "linear", "xlim": None, "ylim": None, "aspect": None,
+             "legend": len(names) > 1},
+            {"id": "pm_hist", "xlabel": "phase margin [deg]", "ylabel": "samples",
+             "xscale": "linear", "xlim": None, "ylim": None, "aspect": None, "legend": False}]
+    # "nyquist" as the rendered kind: independent x axes (the histograms do not share the
+    # Nyquist plane's) and a label under every axis
+    return {"kind": "nyquist", "sweep_kind": "nyquist_overlay", "axes": axes, "lines": lines,
+            "texts": texts, "title": f"{title}\n{'; '.join(unstable_txt)}",
+            "layout": dict(OVERLAY_LAYOUT)}
+
+
+@register_kind("sweep_time")
+def _sweep_time(tf: TraceFile) -> dict[str, Any]:
+    fig = tf.figure
+    data = _read(tf, MAX_CURVES)
+    if data.kind != "time":
+        raise TraceError(f"{tf.path}: a sweep_time figure needs a time sweep, this is a "
+                         f"{data.kind} sweep")
+    names = list(data.cases)
+    colors = _colors(tf, names)
+    labels = fig.get("labels") or {}
+    signals = [s for s in (fig.get("signals") or ["y"])
+               if any(s in c.signals for c in data.cases.values())]
+    if not signals:
+        stored = sorted({s for c in data.cases.values() for s in c.signals})
+        if not stored:
+            raise TraceError(f"{tf.path}: the sweep stored no signals (sweep.record.signals is "
+                             "empty), nothing to draw")
+        signals = stored[:1]
+    axes, lines, parts = [], [], []
+    for k, sig in enumerate(signals):
+        axes.append({"id": sig, "xlabel": "t [s]", "ylabel": sig, "xscale": "linear",
+                     "legend": k == 0, "legend_loc": fig.get("legend_loc") or "upper right",
+                     "xlim": _pair(fig.get("xlim")), "ylim": _pair(fig.get("ylim")) if k == 0
+                     else None, "aspect": None})
+        for name in names:
+            c = data.cases[name]
+            if sig not in c.signals:
+                continue
+            label = str(labels.get(name, name))
+            rows = c.signals[sig]
+            thin = _alpha(colors[name], rows.shape[0])
+            for j in range(rows.shape[0]):
+                lines.append(_line(sig, name, "sample", f"{label}: {data.n} samples"
+                                   if j == 0 and k == 0 else None, c.t, rows[j], thin))
+            nominal = tf.cases.get(name)
+            if nominal is not None and sig in nominal.signals:
+                y = np.asarray(nominal.signals[sig], float)
+                lines.append(_line(sig, name, "nominal", f"{label}: nominal" if k == 0 else None,
+                                   nominal.t, np.where(np.isfinite(y), y, np.nan),
+                                   colors[name]))
+    for name in names:
+        c = data.cases[name]
+        n_div = int(np.sum(c.status == "diverged"))
+        n_err = int(np.sum(c.status == "error"))
+        prefix = f"{labels.get(name, name)}: " if len(names) > 1 else ""
+        parts.append(f"{prefix}{n_div}/{data.n} diverged ({_pct(n_div / max(1, data.n))})"
+                     + (f", {n_err} errors" if n_err else ""))
+    title = str(fig.get("title") or f"{data.scenario}: {data.n} samples")
+    return {"kind": "time", "sweep_kind": "sweep_time", "axes": axes, "lines": lines,
+            "texts": [], "title": f"{title}\n{'; '.join(parts)}"}
+
+
+def _padded(values: np.ndarray, pad: float = 0.08) -> tuple[float, float]:
+    lo, hi = float(np.min(values)), float(np.max(values))
+    span = hi - lo or 1.0
+    return (lo - pad * span, hi + pad * span)
+
+
+def _pair(value: Any) -> tuple[float, float] | None:
+    if value is None:
+        return None
+    lo, hi = value
+    return (float(lo), float(hi))

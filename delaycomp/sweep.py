@@ -1,0 +1,481 @@
+"""Monte Carlo and grid studies of a scenario: ``delaycomp sweep SCENARIO``.
+
+>>> from delaycomp.sweep import run_sweep
+>>> res = run_sweep("configs/fig5_4.yaml")            # 100 plants ±10 %, Nyquist + margins
+>>> res.summary["cases"]["nominal"]["unstable_share"]
+0.0
+>>> res = run_sweep("configs/fig5_9.yaml", overrides=["sweep.n=1000"], workers=2)
+
+A scenario's ``sweep:`` section (docs/sweeps.md) says what varies — the plant's coefficients
+(±10 % uniform by default, as for the thesis's figs 5.4 and 5.8), any scalar at a key path of a
+case (``delay.tau``, ``disturbance.amplitude``, ``noise.seed``, …), drawn at random (``n``
+samples) or on a grid — and whether each sample is simulated (``kind: time``) or its loop is
+analysed in the frequency domain (``kind: frequency``, all samples at once).
+
+Designs are made once, for the nominal plant (:mod:`delaycomp.sweeps.plan`): the H∞ controller
+is *not* redesigned per sample. Sample ``i`` draws its values from
+``SeedSequence(seed).spawn(n)[i]``, so the results are identical for any number of workers, on a
+Dask cluster, and after ``--resume``. A sample that diverges or raises is recorded (status and
+reason) and the sweep goes on.
+
+Everything lands in one HDF5 file, ``results/<scenario>/sweep.h5`` (layout: docs/sweeps.md),
+written through a resumable partial file and renamed into place at the end; its figure
+(``nyquist_overlay`` or ``sweep_time``) is drawn from the file alone.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import DelaycompError
+from .sweeps.execute import Progress, chunked, default_workers, run_chunks, text_progress
+from .sweeps.plan import SweepError, SweepPlan, resolve_plan
+from .sweeps.store import SweepData, SweepWriter, partial_path, read_sweep
+
+__all__ = [
+    "Progress",
+    "SweepData",
+    "SweepError",
+    "SweepInterrupted",
+    "SweepPlan",
+    "SweepResult",
+    "format_summary",
+    "load_sweep",
+    "read_sweep",
+    "run_sweep",
+    "summarize",
+    "text_progress",
+]
+
+
+class SweepInterrupted(SweepError):
+    """The sweep stopped before its end; the finished samples are in the partial file."""
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """What :func:`run_sweep` did.
+
+    Attributes
+    ----------
+    path : Path
+        ``sweep.h5`` when complete, else the partial file (``.sweep.h5.partial``).
+    complete : bool
+        False when stopped early (``stop_after``); continue with ``resume=True``.
+    summary : dict
+        :func:`summarize` of the file (complete sweeps), else counts so far.
+    figures : tuple of Path
+        Figures rendered from the file.
+    plan : SweepPlan
+    computed : int
+        Samples evaluated by this call (a resumed sweep skips the finished ones).
+    timing : dict
+        ``plan_s``, ``nominal_s``, ``samples_s``, ``write_s``, ``total_s`` (s).
+    """
+
+    path: Path
+    complete: bool
+    summary: dict[str, Any]
+    figures: tuple[Path, ...]
+    plan: SweepPlan = field(repr=False)
+    computed: int = 0
+    timing: dict[str, float] = field(default_factory=dict)
+
+
+def load_sweep(scenario, *, overrides: Sequence[str] = (), fast: bool = False,
+               n: int | None = None, cache_dir: str | None = None):
+    """Load a scenario and resolve its sweep, without running it.
+
+    Parameters
+    ----------
+    scenario : path-like
+        The scenario file.
+    overrides : sequence of str
+        ``--set key.path=value`` (``sweep.n=1000``, ``sweep.parameters.delay.tau.high=12``).
+    fast : bool
+        Merge the scenario's ``fast:`` overrides (CI: fewer samples).
+    n : int, optional
+        Samples (per grid point): shorthand for ``--set sweep.n=N``.
+    cache_dir : str, optional
+        Design cache.
+
+    Returns
+    -------
+    (Scenario, SweepPlan)
+
+    Raises
+    ------
+    ScenarioError
+        A bad scenario or sweep section, located at its key path.
+    """
+    from .scenario import load_scenario
+
+    overrides = list(overrides)
+    if n is not None:
+        overrides.append(f"sweep.n={int(n)}")
+    sc = load_scenario(scenario, overrides=overrides, fast=fast)
+    return sc, resolve_plan(sc, overrides=overrides, fast=fast, cache_dir=cache_dir)
+
+
+def run_sweep(scenario, *, overrides: Sequence[str] = (), fast: bool = False,
+              n: int | None = None, out_dir=None, workers: int | None = None,
+              scheduler: Any = None, resume: bool = False, plot: bool = True,
+              progress: Callable[[Progress], None] | None = None,
+              stop_after: int | None = None, cache_dir: str | None = None) -> SweepResult:
+    """Run the scenario's sweep and write ``<out_dir>/sweep.h5`` (and its figure).
+
+    Parameters
+    ----------
+    scenario : path-like
+        The scenario file.
+    overrides, fast, n, cache_dir
+        As :func:`load_sweep`.
+    out_dir : path-like, optional
+        Default ``results/<scenario>/``.
+    workers : int, optional
+        Local worker processes for a time sweep (default: all cores; 1 runs in this process).
+        Frequency sweeps are batched in this process.
+    scheduler : str or distributed.Client, optional
+        Run the samples on this Dask cluster instead (needs ``delaycomp[dask]``).
+    resume : bool
+        Continue the partial file of an interrupted sweep (when it was started with the same
+        definition) instead of starting over; a complete ``sweep.h5`` of the same definition is
+        returned as it is.
+    plot : bool
+        Render the figure.
+    progress : callable, optional
+        Called with a :class:`Progress` after each finished chunk (:func:`text_progress`
+        prints a bar).
+    stop_after : int, optional
+        Stop once at least this many samples were computed by this call, leaving the partial
+        file (tests; what an interrupt does).
+
+    Returns
+    -------
+    SweepResult
+
+    Raises
+    ------
+    ScenarioError
+        A bad scenario or sweep section.
+    SweepError
+        A stale partial file with ``resume``, no Dask for ``scheduler``, a worker process that
+        died (the finished samples stay resumable).
+    SweepInterrupted
+        Ctrl-C: the finished samples are in the partial file.
+    """
+    t0 = time.perf_counter()
+    sc, plan = load_sweep(scenario, overrides=overrides, fast=fast, n=n, cache_dir=cache_dir)
+    out = Path(out_dir) if out_dir is not None else Path("results") / sc.name
+    out.mkdir(parents=True, exist_ok=True)
+    target = out / "sweep.h5"
+    timing = {"plan_s": time.perf_counter() - t0}
+    if resume and not partial_path(target).exists() and _complete_match(target, plan):
+        summary = summarize(target)
+        figures = tuple(_plot(target, out)) if plot else ()
+        return SweepResult(target, True, summary, figures, plan, 0, timing)
+    if plan.kind == "frequency":
+        return _run_frequency(sc, plan, target, out, plot=plot, timing=timing, t0=t0,
+                              cache_dir=cache_dir, progress=progress)
+    return _run_time(sc, plan, target, out, workers=workers, scheduler=scheduler,
+                     resume=resume, plot=plot, progress=progress, stop_after=stop_after,
+                     timing=timing, t0=t0, cache_dir=cache_dir)
+
+
+def _complete_match(target: Path, plan: SweepPlan) -> bool:
+    if not target.exists():
+        return False
+    try:
+        data = read_sweep(target, max_rows=0)
+    except DelaycompError:
+        return False
+    return data.complete and data.attrs.get("digest") == plan.digest
+
+
+def _figure(sc, kind: str) -> dict:
+    fig = sc.figure.model_dump(mode="json")
+    fig["kind"] = "nyquist_overlay" if kind == "frequency" else "sweep_time"
+    return fig
+
+
+def _plot(path: Path, out: Path) -> list[Path]:
+    from .figures import plot_traces
+
+    return plot_traces(path, out)
+
+
+def _sim_result(sc, cases: dict, kind: str):
+    from .results import SimResult
+
+    # "<name>_sweep": the figure (named after it) must not overwrite the run's figure
+    return SimResult(scenario=f"{sc.name}_sweep", resolved_yaml=sc.resolved_yaml(),
+                     seed=sc.seed, cases=cases, figure=_figure(sc, kind),
+                     source=str(sc.file) if sc.file else None)
+
+
+# ---------------------------------------------------------------------------------------------
+# Time-domain sweeps
+# ---------------------------------------------------------------------------------------------
+
+def _nominal_time(plan: SweepPlan, cache_dir) -> tuple[dict, dict]:
+    """The nominal (frozen) run of every case, decimated as the samples are; the layout."""
+    from dataclasses import replace
+
+    from .runner import simulate_case
+    from .sweeps.samples import case_from_spec
+
+    cases, layout = {}, {}
+    every = plan.record_every
+    for cp in plan.cases:
+        case = case_from_spec(cp.name, cp.spec)
+        res = simulate_case(case, cache_dir=cache_dir, band=plan.band)
+        keep = [s for s in plan.record_signals if s in res.signals] or ["y"]
+        sig = {s: res.signals[s][::every] for s in keep}
+        n_steps = case.time.n_steps
+        layout[cp.name] = {"m": len(range(0, n_steps, every)),
+                           "t": np.arange(n_steps)[::every] * case.time.dt,
+                           "units": dict(res.units)}
+        attrs = dict(res.attrs)
+        attrs.update(sweep_nominal=True, record_every=every)
+        cases[cp.name] = replace(res, t=res.t[::every], signals=sig,
+                                 units={k: v for k, v in res.units.items() if k in sig or
+                                        k == "t"}, attrs=attrs)
+    return cases, layout
+
+
+def _run_time(sc, plan, target, out, *, workers, scheduler, resume, plot, progress,
+              stop_after, timing, t0, cache_dir) -> SweepResult:
+    t1 = time.perf_counter()
+    writer = None
+    partial = partial_path(target)
+    if not (resume and partial.exists()):
+        cases, layout = _nominal_time(plan, cache_dir)
+        nominal = _sim_result(sc, cases, "time")
+        writer = SweepWriter(target, plan, nominal=nominal, case_layout=layout)
+    else:
+        writer = SweepWriter(target, plan, resume=True)
+    timing["nominal_s"] = time.perf_counter() - t1
+    computed = 0
+    try:
+        pending = np.flatnonzero(~writer.done).tolist()
+        n_workers = 1 if scheduler is not None else (workers or default_workers())
+        size = plan.config.chunk or max(1, min(64, math.ceil(len(pending) / (8 * n_workers))))
+        chunks = chunked(pending, size)
+        done, n_div, n_err = writer.counts()
+        t_run = time.perf_counter()
+        t_write = 0.0
+        gen = run_chunks(plan, chunks, fn_name="time_chunk", workers=n_workers,
+                         scheduler=scheduler)
+        try:
+            for indices, results in gen:
+                tw = time.perf_counter()
+                d, e = writer.write_time(indices, results)
+                t_write += time.perf_counter() - tw
+                computed += len(indices)
+                done += len(indices)
+                n_div += d
+                n_err += e
+                if progress is not None:
+                    el = time.perf_counter() - t_run
+                    progress(Progress(done, plan.n, n_div, n_err, el, computed / el if el else 0))
+                if stop_after is not None and computed >= stop_after and done < plan.n:
+                    break
+        finally:
+            gen.close()
+        timing["samples_s"] = time.perf_counter() - t_run
+        timing["write_s"] = t_write
+    except KeyboardInterrupt:
+        writer.close()
+        raise SweepInterrupted(
+            f"interrupted after {int(writer.done.sum())}/{plan.n} samples; they are kept in "
+            f"{writer.path}; continue with --resume") from None
+    except BrokenProcessPool as err:
+        writer.close()
+        raise SweepError(f"a worker process died ({err}); the {int(writer.done.sum())} finished "
+                         f"samples are kept in {writer.path}; continue with --resume") from None
+    except BaseException:
+        writer.close()
+        raise
+    if not writer.done.all():
+        done, n_div, n_err = writer.counts()
+        writer.close()
+        timing["total_s"] = time.perf_counter() - t0
+        return SweepResult(writer.path, False, {"done": done, "n": plan.n, "diverged": n_div,
+                                                "errors": n_err}, (), plan, computed, timing)
+    summary = _summary_from(writer)
+    timing["total_s"] = time.perf_counter() - t0
+    extra = {"execution_json": _json({"workers": n_workers, "scheduler": str(scheduler)
+                                      if scheduler is not None else None,
+                                      "chunk": size, "resumed": writer.resumed}),
+             "timing_json": _json(timing)}
+    path = writer.finalize(summary, extra)
+    # no stored signal, nothing to draw: the metrics are the result
+    figures = tuple(_plot(path, out)) if plot and plan.record_signals else ()
+    return SweepResult(path, True, summary, figures, plan, computed, timing)
+
+
+def _json(obj) -> str:
+    import json
+
+    return json.dumps(obj, default=str)
+
+
+# ---------------------------------------------------------------------------------------------
+# Frequency-domain sweeps
+# ---------------------------------------------------------------------------------------------
+
+def _run_frequency(sc, plan, target, out, *, plot, timing, t0, cache_dir,
+                   progress) -> SweepResult:
+    from .results import CaseResult
+    from .runner import loop_analysis
+    from .sweeps.frequency import run_frequency_case
+
+    t1 = time.perf_counter()
+    results, cases = {}, {}
+    for cp in plan.cases:
+        res, built = run_frequency_case(plan, cp, cache_dir=cache_dir)
+        results[cp.name] = res
+        spec = built.loops[cp.loop]
+        # the nominal loop with the exact (per-loop) analysis, as `delaycomp run` gives it
+        case = sc.cases[cp.name]
+        margins, frequency = loop_analysis(spec.system, spec.delay, case.analysis,
+                                           margins=spec.margins)
+        cases[cp.name] = CaseResult(
+            name=cp.name, t=np.zeros(0), signals={}, units={"t": "s"}, margins=margins,
+            frequency=frequency, warnings=tuple(built.warnings),
+            attrs={"sweep_nominal": True, "analysed_loop": cp.loop,
+                   "loop_description": spec.description, "design": built.design})
+    timing["samples_s"] = time.perf_counter() - t1
+    if progress is not None:
+        el = timing["samples_s"]
+        progress(Progress(plan.n, plan.n, 0, sum(int(np.sum(r.status == "error"))
+                                                 for r in results.values()), el,
+                          plan.n / el if el else 0.0))
+    tw = time.perf_counter()
+    writer = SweepWriter(target, plan, nominal=_sim_result(sc, cases, "frequency"))
+    try:
+        for name, res in results.items():
+            writer.write_frequency(name, res)
+        writer.mark_all_done()
+        summary = _summary_from(writer)
+    except BaseException:
+        writer.close()
+        raise
+    timing["write_s"] = time.perf_counter() - tw
+    timing["total_s"] = time.perf_counter() - t0
+    extra = {"execution_json": _json({"workers": 1, "scheduler": None, "batched": {
+        n: r.method for n, r in results.items()}}), "timing_json": _json(timing)}
+    path = writer.finalize(summary, extra)
+    figures = tuple(_plot(path, out)) if plot else ()
+    return SweepResult(path, True, summary, figures, plan, plan.n, timing)
+
+
+# ---------------------------------------------------------------------------------------------
+# Summary
+# ---------------------------------------------------------------------------------------------
+
+_PCTS = (5, 50, 95)
+
+
+def _stats(values: np.ndarray) -> dict[str, float]:
+    v = np.asarray(values, float)
+    fin = v[np.isfinite(v)]
+    out = {"n_finite": int(fin.size), "n_inf": int(np.sum(np.isinf(v)))}
+    if fin.size:
+        out.update(min=float(fin.min()), max=float(fin.max()),
+                   **{f"p{p}": float(np.percentile(fin, p)) for p in _PCTS})
+    else:
+        out.update(min=math.nan, max=math.nan, **{f"p{p}": math.nan for p in _PCTS})
+    return out
+
+
+def _case_summary(kind: str, status: np.ndarray, margins: dict, metrics: dict) -> dict:
+    n = status.size
+    out: dict[str, Any] = {"n": int(n), "ok": int(np.sum(status == "ok")),
+                           "diverged": int(np.sum(status == "diverged")),
+                           "error": int(np.sum(status == "error"))}
+    out["diverged_share"] = out["diverged"] / n if n else math.nan
+    if margins:
+        stable = np.asarray(margins["stable"], bool)
+        valid = status == "ok"
+        out["unstable"] = int(np.sum(~stable & valid))
+        out["unstable_share"] = out["unstable"] / int(valid.sum()) if valid.any() else math.nan
+        out["gm_db"] = _stats(np.where(valid, margins["gm_db"], np.nan))
+        out["pm_deg"] = _stats(np.where(valid, margins["pm_deg"], np.nan))
+    elif kind == "time":
+        # without margins, a time sweep's unstable share is the share of diverged runs
+        out["unstable_share"] = out["diverged_share"]
+    if metrics:
+        ok = status == "ok"
+        out["metrics"] = {k: _stats(np.where(ok, v, np.nan)) for k, v in metrics.items()}
+    return out
+
+
+def _summary_from(writer: SweepWriter) -> dict:
+    plan = writer.plan
+    cases = {}
+    any_div = np.zeros(plan.n, bool)
+    any_err = np.zeros(plan.n, bool)
+    for cp in plan.cases:
+        c = writer.g["cases"][cp.name]
+        status = c["status"].asstr()[()].astype(str)
+        margins = ({k: ds[()] for k, ds in c["margins"].items()} if "margins" in c else {})
+        metrics = ({k: ds[()] for k, ds in c["metrics"].items()} if "metrics" in c else {})
+        cases[cp.name] = _case_summary(plan.kind, status, margins, metrics)
+        any_div |= status == "diverged"
+        any_err |= status == "error"
+    return {"scenario": plan.scenario, "kind": plan.kind, "n": plan.n,
+            "ok": int(np.sum(~any_div & ~any_err)), "diverged": int(any_div.sum()),
+            "errors": int(any_err.sum()), "cases": cases}
+
+
+def summarize(path) -> dict:
+    """The summary stored in a complete sweep file (what ``delaycomp sweep`` prints)."""
+    data = read_sweep(path, max_rows=0)
+    if data.summary:
+        return data.summary
+    cases = {name: _case_summary(data.kind, c.status, c.margins, c.metrics)
+             for name, c in data.cases.items()}
+    return {"scenario": data.scenario, "kind": data.kind, "n": data.n, "cases": cases}
+
+
+def _f(v: float, spec: str = ".2f") -> str:
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "-"
+    if isinstance(v, float) and math.isinf(v):
+        return "inf" if v > 0 else "-inf"
+    return format(v, spec)
+
+
+def _percentiles(s: dict | None) -> str:
+    if not s:
+        return "-"
+    text = "/".join(_f(s[k], ".1f") for k in ("min", "p5", "p50", "p95", "max"))
+    return text + (f" ({s['n_inf']} inf)" if s.get("n_inf") else "")
+
+
+def format_summary(summary: dict) -> str:
+    """The table ``delaycomp sweep`` prints: counts, unstable share, GM/PM percentiles."""
+    head = ["case", "n", "ok", "diverged", "error", "unstable", "GM dB min/p5/p50/p95/max",
+            "PM deg min/p5/p50/p95/max"]
+    rows = [head]
+    for name, c in summary.get("cases", {}).items():
+        share = c.get("unstable_share")
+        rows.append([name, str(c["n"]), str(c["ok"]), str(c["diverged"]), str(c["error"]),
+                     "-" if share is None or math.isnan(share) else f"{100 * share:.1f} %",
+                     _percentiles(c.get("gm_db")), _percentiles(c.get("pm_deg"))])
+    widths = [max(len(r[i]) for r in rows) for i in range(len(head))]
+    lines = ["  ".join(cell.ljust(w) for cell, w in zip(r, widths, strict=True)).rstrip()
+             for r in rows]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    title = (f"sweep {summary.get('scenario', '')}: {summary.get('kind', '')}, "
+             f"{summary.get('n', 0)} samples")
+    return "\n".join([title, *lines])

@@ -1,0 +1,258 @@
+"""Running sample chunks: in this process, in local worker processes, or on a Dask cluster.
+
+Every executor yields ``(indices, results)`` for chunks in completion order; the caller writes
+each one into the sweep file at its indices, so the order of completion never matters and the
+results are the same for any number of workers. At most a few chunks per worker are in flight,
+which bounds the memory held by finished-but-unwritten results.
+
+* **local** (default): a :class:`concurrent.futures.ProcessPoolExecutor` with the ``spawn``
+  start method (safe with numba and threads; the worker function is a module-level function of
+  this package). The plan is sent once per worker through the pool's initializer. BLAS and OpenMP
+  thread pools are limited to one thread per worker (a sample is small; several threads per
+  worker would only oversubscribe the cores).
+* **in process** (``workers=1``): no pool, no start-up cost.
+* **Dask** (``scheduler=``): an address (``tcp://host:8786``) or a
+  :class:`distributed.Client`; the plan is scattered to every worker once. ``dask`` is imported
+  only here; without it the error says ``pip install 'delaycomp[dask]'``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import multiprocessing
+import os
+import sys
+import time
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from typing import Any, TextIO
+
+from .plan import SweepError
+
+__all__ = ["Progress", "chunked", "default_workers", "run_chunks", "text_progress"]
+
+# per worker process: the plan its initializer received
+_PLAN: Any = None
+_THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
+                "NUMBA_NUM_THREADS")
+
+
+def default_workers() -> int:
+    """All cores this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def chunked(indices: Sequence[int], size: int) -> list[tuple[int, ...]]:
+    """Split sorted ``indices`` into chunks of at most ``size`` *consecutive* indices.
+
+    Consecutive runs let the writer store a chunk as one slice (resumed sweeps have gaps).
+    """
+    out: list[tuple[int, ...]] = []
+    run: list[int] = []
+    for i in indices:
+        if run and (i != run[-1] + 1 or len(run) >= size):
+            out.append(tuple(run))
+            run = []
+        run.append(int(i))
+    if run:
+        out.append(tuple(run))
+    return out
+
+
+def _init_worker(plan) -> None:
+    global _PLAN
+    _PLAN = plan
+
+
+def _pool_task(fn_name: str, indices: tuple[int, ...]):
+    from . import samples
+
+    return indices, getattr(samples, fn_name)(_PLAN, indices)
+
+
+def _dask_task(plan, fn_name: str, indices: tuple[int, ...]):
+    from . import samples
+
+    return indices, getattr(samples, fn_name)(plan, indices)
+
+
+@contextlib.contextmanager
+def _single_threaded_children() -> Iterator[None]:
+    """Environment for spawned workers: one BLAS/OpenMP thread each (restored after)."""
+    saved = {k: os.environ.get(k) for k in _THREAD_VARS}
+    for k in _THREAD_VARS:
+        os.environ.setdefault(k, "1")
+    try:
+        yield
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def run_chunks(plan, chunks: Sequence[tuple[int, ...]], *, fn_name: str = "time_chunk",
+               workers: int = 1, scheduler: Any = None) -> Iterator[tuple[tuple[int, ...], Any]]:
+    """Evaluate ``samples.<fn_name>(plan, chunk)`` for every chunk; yield as they finish.
+
+    Parameters
+    ----------
+    plan : SweepPlan
+    chunks : sequence of tuple of int
+        Sample indices, each chunk consecutive.
+    fn_name : str
+        Function of :mod:`delaycomp.sweeps.samples` run per chunk.
+    workers : int
+        Local worker processes (1: in this process). Ignored with ``scheduler``.
+    scheduler : str or distributed.Client, optional
+        Run on this Dask cluster instead.
+
+    Yields
+    ------
+    (indices, result)
+        In completion order. Closing the generator cancels what has not started.
+    """
+    if scheduler is not None:
+        yield from _run_dask(plan, chunks, fn_name, scheduler)
+        return
+    if workers <= 1 or len(chunks) <= 1:
+        from . import samples
+
+        fn = getattr(samples, fn_name)
+        for chunk in chunks:
+            yield chunk, fn(plan, chunk)
+        return
+    yield from _run_pool(plan, chunks, fn_name, workers)
+
+
+def _run_pool(plan, chunks, fn_name: str, workers: int):
+    ctx = multiprocessing.get_context("spawn")
+    todo = list(chunks)
+    pending: set = set()
+    # workers are spawned on demand, at a submit: the environment must hold until the end
+    with _single_threaded_children():
+        pool = ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx,
+                                   initializer=_init_worker, initargs=(plan,))
+        try:
+            while todo or pending:
+                while todo and len(pending) < 2 * workers:
+                    pending.add(pool.submit(_pool_task, fn_name, todo.pop(0)))
+                done, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    yield fut.result()
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _run_dask(plan, chunks, fn_name: str, scheduler):
+    try:
+        from distributed import Client, as_completed
+    except ImportError:
+        raise SweepError("--scheduler needs Dask's distributed scheduler, which is not "
+                         "installed: pip install 'delaycomp[dask]'") from None
+    own = not isinstance(scheduler, Client)
+    try:
+        client = Client(scheduler) if own else scheduler
+    except (OSError, TimeoutError, ValueError) as err:
+        raise SweepError(f"cannot connect to the Dask scheduler {scheduler!r}: {err}") from None
+    try:
+        n_workers = max(1, len(client.scheduler_info().get("workers", {})))
+        plan_f = client.scatter(plan, broadcast=True, hash=False)
+        todo = list(chunks)
+        ac = as_completed()
+        in_flight = 0
+        while todo and in_flight < 2 * n_workers:
+            ac.add(client.submit(_dask_task, plan_f, fn_name, todo.pop(0), pure=False))
+            in_flight += 1
+        for fut in ac:
+            result = fut.result()
+            fut.release()
+            if todo:
+                ac.add(client.submit(_dask_task, plan_f, fn_name, todo.pop(0), pure=False))
+            yield result
+    finally:
+        if own:
+            client.close()
+
+
+# ---------------------------------------------------------------------------------------------
+# Progress
+# ---------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Progress:
+    """State of a running sweep, passed to a progress callback.
+
+    Attributes
+    ----------
+    done, total : int
+        Samples finished (including those a resumed sweep found done) and in the sweep.
+    diverged, errors : int
+        Samples with a diverged or failed case.
+    elapsed_s : float
+        Wall time of this run, s.
+    rate : float
+        Samples per second in this run (0 before the first chunk).
+    """
+
+    done: int
+    total: int
+    diverged: int
+    errors: int
+    elapsed_s: float
+    rate: float
+
+    @property
+    def eta_s(self) -> float:
+        """Estimated time left, s (inf before any chunk finished)."""
+        return (self.total - self.done) / self.rate if self.rate > 0 else math.inf
+
+
+def _clock(s: float) -> str:
+    if not math.isfinite(s):
+        return "?"
+    s = round(s)
+    if s >= 3600:
+        return f"{s // 3600}:{s // 60 % 60:02d}:{s % 60:02d}"
+    return f"{s // 60}:{s % 60:02d}"
+
+
+def text_progress(stream: TextIO | None = None, *, label: str = "sweep",
+                  min_interval: float = 0.5) -> Callable[[Progress], None]:
+    """A plain-text progress bar for :func:`delaycomp.sweep.run_sweep` (stderr by default).
+
+    On a terminal the bar redraws in place; otherwise one line is printed at most every 10 %
+    (and at the end), so logs stay short.
+    """
+    out = stream or sys.stderr
+    tty = bool(getattr(out, "isatty", lambda: False)())
+    state = {"t": -math.inf, "tenth": -1}
+
+    def show(p: Progress) -> None:
+        now = time.monotonic()
+        final = p.done >= p.total
+        tenth = int(10 * p.done / max(1, p.total))
+        if tty and not final and now - state["t"] < min_interval:
+            return
+        if not tty and not final and tenth == state["tenth"]:
+            return
+        state["t"], state["tenth"] = now, tenth
+        width = 24
+        fill = int(width * p.done / max(1, p.total))
+        bar = "#" * fill + "-" * (width - fill)
+        text = (f"{label} [{bar}] {p.done}/{p.total} samples, {p.diverged} diverged, "
+                f"{p.errors} errors, {_clock(p.elapsed_s)} elapsed, "
+                f"{'done' if final else _clock(p.eta_s) + ' left'}")
+        if tty:
+            out.write("\r" + text + ("\n" if final else ""))
+        else:
+            out.write(text + "\n")
+        out.flush()
+
+    return show

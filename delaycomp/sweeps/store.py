@@ -1,0 +1,472 @@
+"""The sweep file (``results/<scenario>/sweep.h5``): written in chunks, resumable, atomic.
+
+A sweep file is a trace file (root attribute ``format: delaycomp-traces``, so ``delaycomp plot``
+and ``delaycomp inspect`` read it) whose ``cases/`` hold the *nominal* run of each swept case,
+plus a ``sweep/`` group with (n_samples, …) arrays; the layout is in ``docs/sweeps.md``.
+
+While a sweep runs it writes ``.sweep.h5.partial`` next to the target: the nominal cases and
+every dataset are created first (sized for the whole sweep), each finished chunk of samples is
+written at its indices, marked in ``sweep/done`` and flushed. ``--resume`` reopens the partial
+file — only if its ``sweep@digest`` matches the plan — and runs the samples not done. At the end
+the summary is stored, the file is flushed to disk and renamed over the target with
+:func:`os.replace`: a crash leaves the previous ``sweep.h5`` (or none) and a resumable partial
+file, never half a sweep file.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from ..errors import TraceError
+from .plan import SweepError
+
+__all__ = [
+    "SWEEP_FORMAT",
+    "SWEEP_FORMAT_VERSION",
+    "SweepCaseData",
+    "SweepData",
+    "SweepWriter",
+    "partial_path",
+    "read_sweep",
+]
+
+#: ``sweep@format``: how a reader tells a sweep file from a plain trace file.
+SWEEP_FORMAT = "delaycomp-sweep"
+#: ``sweep@format_version``: this layout (docs/sweeps.md).
+SWEEP_FORMAT_VERSION = 1
+
+_STR = h5py.string_dtype(encoding="utf-8")
+# ~256 KiB chunks of float64: whole chunks per written block of rows, cheap partial reads
+_CHUNK_VALUES = 32768
+_GZIP = {"compression": "gzip", "compression_opts": 4, "shuffle": True}
+
+
+def partial_path(target: str | os.PathLike) -> Path:
+    """The partial file of a sweep file: ``<dir>/.<name>.partial``."""
+    target = Path(target)
+    return target.with_name(f".{target.name}.partial")
+
+
+def _dumps(obj: Any) -> str:
+    return json.dumps(obj, default=lambda o: o.tolist() if hasattr(o, "tolist") else str(o))
+
+
+def _dataset(g: h5py.Group, name: str, shape: tuple[int, ...], dtype, *, units: str = "",
+             fill: Any = None) -> h5py.Dataset:
+    kwargs: dict[str, Any] = {}
+    if dtype is not _STR and int(np.prod(shape)) >= 4096:
+        cols = int(np.prod(shape[1:])) if len(shape) > 1 else 1
+        rows = max(1, min(shape[0], _CHUNK_VALUES // max(1, cols)))
+        chunks = (rows, *(min(s, _CHUNK_VALUES) for s in shape[1:]))
+        kwargs = {"chunks": chunks, **_GZIP}
+    if fill is not None:
+        kwargs["fillvalue"] = fill
+    ds = g.create_dataset(name, shape=shape, dtype=dtype, **kwargs)
+    ds.attrs["units"] = units
+    return ds
+
+
+# ---------------------------------------------------------------------------------------------
+# Writing
+# ---------------------------------------------------------------------------------------------
+
+_METRIC_UNITS = {"iae": "plant output units·s", "ise": "(plant output units)²·s",
+                 "itae": "plant output units·s²", "overshoot_pct": "%",
+                 "undershoot_pct": "%", "settling_time_s": "s", "steady_state_error":
+                 "plant output units", "rms_error": "plant output units", "truncated": "1",
+                 "t_valid_s": "s", "peak": "plant output units"}
+_MARGIN_UNITS = {"gm_db": "dB", "pm_deg": "deg", "wgc": "rad/s", "wpc": "rad/s", "dm_s": "s"}
+
+
+class SweepWriter:
+    """Creates or reopens the partial file and writes finished samples into it.
+
+    Parameters
+    ----------
+    target : path-like
+        The final ``sweep.h5``.
+    plan : SweepPlan
+    nominal : SimResult
+        The nominal runs (written as the trace part of the file); unused when resuming.
+    resume : bool
+        Reopen an existing partial file whose digest matches ``plan``.
+    case_layout : dict
+        Case → ``{"m": decimated samples per signal, "t": decimated time (s),
+        "units": {signal: unit}}`` (time sweeps).
+    """
+
+    def __init__(self, target, plan, *, nominal=None, resume: bool = False,
+                 case_layout: dict[str, dict] | None = None):
+        from ..traces import write_traces
+
+        self.target = Path(target)
+        self.path = partial_path(self.target)
+        self.plan = plan
+        self.resumed = False
+        if resume and self.path.exists():
+            try:
+                self.f = h5py.File(self.path, "a")
+            except OSError as err:
+                raise SweepError(f"{self.path}: the partial sweep file is unreadable ({err}); "
+                                 "delete it or run without --resume") from None
+            g = self.f.get("sweep")
+            digest = None if g is None else g.attrs.get("digest")
+            if digest != plan.digest:
+                self.f.close()
+                raise SweepError(f"{self.path}: this partial sweep was started with a different "
+                                 "definition (scenario, sweep section, overrides or delaycomp "
+                                 "version); run without --resume to start over")
+            self.resumed = True
+        else:
+            if nominal is None:
+                raise ValueError("a new sweep file needs the nominal result")
+            write_traces(nominal, self.path)
+            self.f = h5py.File(self.path, "a")
+            self._create(case_layout or {})
+        self.g = self.f["sweep"]
+        self.done = np.asarray(self.g["done"][()], dtype=bool)
+
+    # -- layout ---------------------------------------------------------------------------------
+    def _create(self, layout: dict[str, dict]) -> None:
+        plan = self.plan
+        n = plan.n
+        g = self.f.create_group("sweep")
+        a = g.attrs
+        a["format"] = SWEEP_FORMAT
+        a["format_version"] = np.int64(SWEEP_FORMAT_VERSION)
+        a["kind"] = plan.kind
+        a["n"] = np.int64(n)
+        a["n_per_point"] = np.int64(plan.n_per_point)
+        a["seed"] = np.int64(plan.config.seed)
+        a["digest"] = plan.digest
+        a["complete"] = False
+        a["case_order"] = json.dumps(list(plan.case_names))
+        a["definition_yaml"] = plan.definition_yaml()
+        a["definition_json"] = _dumps(plan.definition)
+        a["grid_json"] = _dumps({"names": list(plan.grid_names),
+                                 "points": [list(p) for p in plan.grid_points]})
+        a["parameter_order"] = json.dumps([p.name for p in plan.parameters])
+        _dataset(g, "done", (n,), bool, fill=False)
+        g.create_dataset("index", data=np.arange(n, dtype=np.int64))
+        if plan.grid_names:
+            g.create_dataset("grid_point", data=np.arange(n, dtype=np.int64) // plan.n_per_point)
+        pg = g.create_group("params")
+        for k, p in enumerate(plan.parameters):
+            ds = pg.create_dataset(p.name, data=np.asarray(plan.values[:, k], dtype=np.float64))
+            ds.attrs.update({"kind": p.kind, "source": p.source, "relative": p.relative,
+                             "integer": p.integer, "case": p.case or "",
+                             "path": ".".join(p.path),
+                             "units": "1 (relative deviation δ: value = nominal·(1 + δ))"
+                             if p.relative else ""})
+        cg = g.create_group("cases")
+        for cp in plan.cases:
+            c = cg.create_group(cp.name)
+            c.attrs["loop"] = cp.loop
+            c.attrs["frozen_json"] = _dumps(cp.frozen)
+            c.attrs["frozen_spec_json"] = _dumps(cp.spec)
+            c.attrs["design_json"] = _dumps(cp.design)
+            c.attrs["plant_num_nominal"] = np.asarray(cp.plant_num, float)
+            c.attrs["plant_den_nominal"] = np.asarray(cp.plant_den, float)
+            _dataset(c, "status", (n,), _STR)
+            _dataset(c, "reason", (n,), _STR)
+            _dataset(c, "plant_num", (n, len(cp.plant_num)), np.float64, fill=np.nan)
+            _dataset(c, "plant_den", (n, len(cp.plant_den)), np.float64, fill=np.nan)
+            if plan.kind == "time":
+                from .samples import METRIC_KEYS
+
+                lay = layout[cp.name]
+                _dataset(c, "diverged_at", (n,), np.float64, units="s", fill=np.nan)
+                mg = c.create_group("metrics")
+                for key in METRIC_KEYS:
+                    _dataset(mg, key, (n,), np.float64, units=_METRIC_UNITS.get(key, ""),
+                             fill=np.nan)
+                sg = c.create_group("signals")
+                sg.create_dataset("t", data=np.asarray(lay["t"], float)).attrs["units"] = "s"
+                sg.attrs["every"] = np.int64(plan.record_every)
+                for sig in plan.record_signals:
+                    _dataset(sg, sig, (n, lay["m"]), np.float64,
+                             units=lay["units"].get(sig, ""), fill=np.nan)
+                if plan.config.margins:
+                    self._margin_datasets(c, n)
+
+    @staticmethod
+    def _margin_datasets(c: h5py.Group, n: int) -> h5py.Group:
+        mg = c.create_group("margins")
+        for key, unit in _MARGIN_UNITS.items():
+            _dataset(mg, key, (n,), np.float64, units=unit, fill=np.nan)
+        _dataset(mg, "stable", (n,), bool, fill=False)
+        return mg
+
+    # -- samples --------------------------------------------------------------------------------
+    def write_time(self, indices: Sequence[int], results: Sequence[dict]) -> tuple[int, int]:
+        """Store a chunk of time-sweep samples; returns (diverged, errors) among them."""
+        from .samples import METRIC_KEYS
+
+        idx = np.asarray(indices, dtype=np.int64)
+        sl = slice(int(idx[0]), int(idx[-1]) + 1)
+        if not np.array_equal(idx, np.arange(sl.start, sl.stop)):
+            raise ValueError("a chunk must be consecutive indices")
+        n_div = n_err = 0
+        for res in results:
+            states = [r["status"] for r in res.values()]
+            n_div += "diverged" in states
+            n_err += "error" in states
+        for cp in self.plan.cases:
+            c = self.g["cases"][cp.name]
+            rows = [res[cp.name] for res in results]
+            c["status"][sl] = [r["status"] for r in rows]
+            c["reason"][sl] = [r["reason"] for r in rows]
+            c["diverged_at"][sl] = np.array([r["diverged_at"] for r in rows], float)
+            c["plant_num"][sl] = np.stack([_pad(r["num"], len(cp.plant_num)) for r in rows])
+            c["plant_den"][sl] = np.stack([_pad(r["den"], len(cp.plant_den)) for r in rows])
+            for key in METRIC_KEYS:
+                c["metrics"][key][sl] = np.array([r["metrics"][key] for r in rows], float)
+            for sig in self.plan.record_signals:
+                c["signals"][sig][sl] = np.stack([r["signals"][sig] for r in rows])
+            if self.plan.config.margins:
+                for key in _MARGIN_UNITS:
+                    c["margins"][key][sl] = np.array(
+                        [(r["margins"] or {}).get(key, math.nan) for r in rows], float)
+                c["margins"]["stable"][sl] = np.array(
+                    [bool((r["margins"] or {}).get("stable", False)) for r in rows])
+        self.g["done"][sl] = True
+        self.done[sl] = True
+        self.f.flush()
+        return n_div, n_err
+
+    def write_frequency(self, name: str, res) -> None:
+        """Store a whole frequency-sweep case (:class:`~.frequency.FrequencyCaseResult`)."""
+        c = self.g["cases"][name]
+        c.attrs["method"] = res.method
+        c.attrs["stability"] = res.stability
+        c.attrs["factor"] = res.factor
+        c.attrs["timing_json"] = _dumps(res.timing)
+        c["status"][:] = list(res.status)
+        c["reason"][:] = list(res.reason)
+        c["plant_num"][:] = res.num
+        c["plant_den"][:] = res.den
+        ds = c.create_dataset("omega", data=res.omega)
+        ds.attrs["units"] = "rad/s"
+        c.create_dataset("stored_index", data=np.asarray(res.stored_index, np.int64))
+        for part, arr in (("L_re", res.L.real), ("L_im", res.L.imag)):
+            d = _dataset(c, part, arr.shape, np.float64, units="1")
+            d[...] = arr
+        mg = self._margin_datasets(c, self.plan.n)
+        for key in _MARGIN_UNITS:
+            mg[key][:] = getattr(res, key)
+        mg["stable"][:] = res.stable
+        for key in ("n_phase_crossings", "n_gain_crossings"):
+            mg.create_dataset(key, data=np.asarray(getattr(res, key), np.int64))
+
+    def mark_all_done(self) -> None:
+        self.g["done"][:] = True
+        self.done[:] = True
+        self.f.flush()
+
+    # -- the end --------------------------------------------------------------------------------
+    def counts(self) -> tuple[int, int, int]:
+        """(done, diverged, errors) over the samples stored so far."""
+        done = self.done
+        div = np.zeros(done.size, bool)
+        err = np.zeros(done.size, bool)
+        for cp in self.plan.cases:
+            st = self.g["cases"][cp.name]["status"].asstr()[()]
+            div |= st == "diverged"
+            err |= st == "error"
+        return int(done.sum()), int((div & done).sum()), int((err & done).sum())
+
+    def close(self) -> None:
+        if self.f:
+            self.f.close()
+
+    def finalize(self, summary: dict, extra: dict | None = None) -> Path:
+        """Store the summary, close, flush to disk and rename the partial file over the target."""
+        self.g.attrs["complete"] = True
+        self.g.attrs["summary_json"] = _dumps(summary)
+        for k, v in (extra or {}).items():
+            self.g.attrs[k] = v
+        self.f.close()
+        with open(self.path, "rb") as fh:
+            os.fsync(fh.fileno())
+        os.replace(self.path, self.target)
+        return self.target
+
+
+def _pad(a, k: int) -> np.ndarray:
+    a = np.asarray(a, float).ravel()
+    out = np.full(k, np.nan)
+    out[k - min(k, a.size):] = a[-k:] if a.size else a
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# Reading
+# ---------------------------------------------------------------------------------------------
+
+@dataclass(eq=False)
+class SweepCaseData:
+    """One swept case as read from a sweep file (arrays over samples).
+
+    Attributes
+    ----------
+    name : str
+    status, reason : ndarray of str, shape (n,)
+        ``ok``/``diverged``/``error`` (``""``: not run yet, in a partial file) and why.
+    plant_num, plant_den : ndarray, shape (n, k)
+        Each sample's plant coefficients.
+    metrics : dict of str to ndarray
+        Time sweeps: per-sample metrics.
+    diverged_at : ndarray or None
+        Time sweeps: divergence time, s (NaN: did not diverge).
+    t : ndarray or None
+        Time sweeps: decimated time of the stored signals, s.
+    signals : dict of str to ndarray
+        Time sweeps: (rows, m) stored signals (rows: all, or the first ``max_rows``).
+    margins : dict of str to ndarray
+        ``gm_db``, ``pm_deg``, ``wgc``, ``wpc``, ``dm_s``, ``stable`` (frequency sweeps, or time
+        sweeps with ``margins: true``).
+    omega : ndarray or None
+        Frequency sweeps: the grid, rad/s.
+    L : ndarray of complex or None
+        Frequency sweeps: (k, m) stored responses, of samples ``stored_index``.
+    stored_index : ndarray of int or None
+    attrs : dict
+        The case group's attributes (``loop``, ``method``, ``frozen_json``, …).
+    """
+
+    name: str
+    status: np.ndarray
+    reason: np.ndarray
+    plant_num: np.ndarray
+    plant_den: np.ndarray
+    metrics: dict[str, np.ndarray] = field(default_factory=dict)
+    diverged_at: np.ndarray | None = None
+    t: np.ndarray | None = None
+    signals: dict[str, np.ndarray] = field(default_factory=dict)
+    margins: dict[str, np.ndarray] = field(default_factory=dict)
+    omega: np.ndarray | None = None
+    L: np.ndarray | None = None
+    stored_index: np.ndarray | None = None
+    attrs: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(eq=False)
+class SweepData:
+    """A sweep file read back (:func:`read_sweep`).
+
+    Attributes
+    ----------
+    path : Path
+    scenario : str
+    kind : {"time", "frequency"}
+    n : int
+    complete : bool
+        False for a partial file.
+    done : ndarray of bool, shape (n,)
+    parameters : dict of str to ndarray
+        Parameter name → per-sample value (δ for relative parameters).
+    parameter_info : dict of str to dict
+        Its attributes (``relative``, ``kind``, ``source``, ``case``, ``path``).
+    definition : dict
+        The resolved ``sweep`` section.
+    summary : dict
+        As printed by ``delaycomp sweep`` (complete files).
+    cases : dict of str to SweepCaseData
+    attrs : dict
+        The ``sweep`` group's attributes.
+    """
+
+    path: Path
+    scenario: str
+    kind: str
+    n: int
+    complete: bool
+    done: np.ndarray
+    parameters: dict[str, np.ndarray]
+    parameter_info: dict[str, dict]
+    definition: dict
+    summary: dict
+    cases: dict[str, SweepCaseData]
+    attrs: dict[str, Any]
+
+
+def _attr(v: Any) -> Any:
+    if isinstance(v, bytes):
+        return v.decode("utf-8")
+    if isinstance(v, np.generic):
+        return v.item()
+    return v
+
+
+def read_sweep(path: str | os.PathLike, *, max_rows: int | None = None) -> SweepData:
+    """Read a sweep file (or a partial one).
+
+    Parameters
+    ----------
+    path : path-like
+    max_rows : int, optional
+        Read only the first rows of the per-sample signal and response arrays (figures).
+
+    Raises
+    ------
+    TraceError
+        Missing, not HDF5, or no ``sweep`` group of a known layout version.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise TraceError(f"{path}: no such sweep file")
+    try:
+        with h5py.File(path, "r") as f:
+            if "sweep" not in f or _attr(f["sweep"].attrs.get("format")) != SWEEP_FORMAT:
+                raise TraceError(f"{path}: not a delaycomp sweep file (no sweep group); "
+                                 "`delaycomp sweep` writes results/<scenario>/sweep.h5")
+            g = f["sweep"]
+            attrs = {k: _attr(v) for k, v in g.attrs.items()}
+            if int(attrs.get("format_version", 0)) > SWEEP_FORMAT_VERSION:
+                raise TraceError(f"{path}: sweep layout version {attrs['format_version']} is "
+                                 f"newer than this delaycomp reads ({SWEEP_FORMAT_VERSION})")
+            rows = slice(None) if max_rows is None else slice(0, max_rows)
+            order = json.loads(attrs["parameter_order"])
+            params = {k: g["params"][k][()] for k in order}
+            info = {k: {a: _attr(v) for a, v in g["params"][k].attrs.items()} for k in order}
+            cases = {}
+            for name in json.loads(attrs["case_order"]):
+                c = g["cases"][name]
+                cd = SweepCaseData(
+                    name=name, status=c["status"].asstr()[()].astype(str),
+                    reason=c["reason"].asstr()[()].astype(str), plant_num=c["plant_num"][()],
+                    plant_den=c["plant_den"][()],
+                    attrs={k: _attr(v) for k, v in c.attrs.items()})
+                if "metrics" in c:
+                    cd.metrics = {k: ds[()] for k, ds in c["metrics"].items()}
+                if "diverged_at" in c:
+                    cd.diverged_at = c["diverged_at"][()]
+                if "signals" in c:
+                    cd.t = c["signals"]["t"][()]
+                    cd.signals = {k: ds[rows] for k, ds in c["signals"].items() if k != "t"}
+                if "margins" in c:
+                    cd.margins = {k: ds[()] for k, ds in c["margins"].items()}
+                if "omega" in c:
+                    cd.omega = c["omega"][()]
+                    cd.stored_index = c["stored_index"][rows]
+                    cd.L = c["L_re"][rows] + 1j * c["L_im"][rows]
+                cases[name] = cd
+            return SweepData(
+                path=path, scenario=str(_attr(f.attrs.get("scenario", ""))),
+                kind=str(attrs["kind"]), n=int(attrs["n"]), complete=bool(attrs["complete"]),
+                done=g["done"][()].astype(bool), parameters=params, parameter_info=info,
+                definition=json.loads(attrs.get("definition_json", "{}")),
+                summary=json.loads(attrs.get("summary_json", "{}")), cases=cases, attrs=attrs)
+    except TraceError:
+        raise
+    except (OSError, KeyError, ValueError, TypeError) as err:
+        raise TraceError(f"{path}: malformed delaycomp sweep file: {err}") from err
