@@ -38,11 +38,13 @@ bench: setup
 	$(BIN)/python bench/bench_kernel.py --builder scenario_builder:fig6_8
 	@echo "== RLS with forgetting factor, n = 200 parameters, inside the kernel =="
 	$(BIN)/python bench/bench_rls.py
+	@echo "== batched Nyquist + margins of 10 000 perturbed plants (figs 5.4/5.8) =="
+	$(BIN)/python bench/bench_sweep.py
 
 $(FIGURES): setup
 	$(DC) run configs/$@.yaml $(FASTFLAG)
 
-figures: $(FIGURES)
+figures: $(FIGURES) $(SWEEPS)
 
 $(SWEEPS): setup
 	$(DC) sweep configs/$@.yaml $(FASTFLAG)

@@ -109,6 +109,15 @@ def validate(files: Annotated[list[Path], typer.Argument(help="Scenario files")]
             typer.echo(f"error: {err}", err=True)
             bad += 1
             continue
+        if "sweep" in sc.raw:
+            from .sweeps.plan import sweep_config
+
+            try:
+                sweep_config(sc)
+            except DelaycompError as err:
+                typer.echo(f"error: {err}", err=True)
+                bad += 1
+                continue
         typer.echo(f"{f}: ok ({len(sc.cases)} cases: {', '.join(sc.cases)})")
     if bad:
         raise typer.Exit(2)

@@ -129,9 +129,12 @@ def render_figure(data: dict[str, Any]) -> Figure:
     """
     axes_spec = data["axes"]
     kind = data["kind"]
-    fig = Figure(figsize=figure_size(len(axes_spec), kind=kind))
+    layout = data.get("layout") or {}
+    fig = Figure(figsize=tuple(layout.get("figsize") or figure_size(len(axes_spec), kind=kind)))
     FigureCanvasAgg(fig)  # Agg canvas on this figure only: no pyplot, no global backend
-    axs = fig.subplots(len(axes_spec), 1, sharex=kind != "nyquist", squeeze=False)[:, 0]
+    grid = {"height_ratios": layout["height_ratios"]} if layout.get("height_ratios") else None
+    axs = fig.subplots(len(axes_spec), 1, sharex=layout.get("sharex", kind != "nyquist"),
+                       squeeze=False, gridspec_kw=grid)[:, 0]
     by_id = {spec["id"]: ax for spec, ax in zip(axes_spec, axs, strict=True)}
     n_points = {spec["id"]: 0 for spec in axes_spec}
     for line in data["lines"]:
