@@ -168,12 +168,13 @@ def blocks():
 
 @app.command()
 def report(traces: Annotated[list[Path] | None, typer.Argument(
-               help="Trace files (default: results/*/traces.h5)")] = None,
+               help="Trace files (default: results/*/traces.h5 and results/*/sweep.h5)")] = None,
            out: Annotated[Path, typer.Option("--out")] = Path("docs/reproduction.md")):
     """Write docs/reproduction.md: every thesis number beside ours, with the reason for gaps."""
     from .report import write_report
 
-    files = traces or sorted(Path("results").glob("*/traces.h5"))
+    files = traces or sorted([*Path("results").glob("*/traces.h5"),
+                              *Path("results").glob("*/sweep.h5")])
     try:
         path = write_report(files, out)
     except DelaycompError as err:

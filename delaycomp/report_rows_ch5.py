@@ -179,3 +179,41 @@ def _fig5_11_rows(tf) -> list[Row]:
                         "(5-14) better (implied)", f"{s13:.4g} vs {s14:.4g}", NO_COMPARISON,
                         MATCH if s14 < s13 else DIFFERS))
     return rows
+
+
+WHY.update({
+    "mc.pm_spread": ("the thesis shows the overlay without margins; ours: ±10 % on every nonzero "
+                     "plant coefficient (uniform) undoes the controller's near-cancellation of the "
+                     "lightly damped phugoid for some samples, so PM spreads although no sample "
+                     "goes unstable"),
+})
+
+
+@register_rows("fig5_4_sweep", "fig5_8_sweep")
+def _mc_rows(tf) -> list[Row]:
+    from .sweep import read_sweep
+
+    runs, unc = THESIS_VALUES["mc.runs"], THESIS_VALUES["mc.uncertainty"]
+    sw = read_sweep(tf.path)
+    summary = sw.summary
+    rows = [compare_number("mc.runs", "Monte Carlo runs", runs, float(summary["n"]))]
+    rel = [p for p in (sw.parameter_info or []) if isinstance(p, dict)]
+    widths = sorted({float(p.get("width", p.get("half_width", 0.1))) * 100 for p in rel
+                     if p.get("relative")}) if rel else []
+    rows.append(Row("mc.uncertainty", "parameter uncertainty", f"{unc.stated} % (which "
+                    "parameters and distribution not stated)",
+                    "±10 % uniform on every nonzero plant coefficient" if not widths else
+                    f"±{', '.join(_g(w) for w in widths)} % uniform", NO_COMPARISON,
+                    NO_COMPARISON))
+    for name, c in summary["cases"].items():
+        rows.append(Row(f"{tf.scenario}.unstable", f"unstable samples ({name})",
+                        "— (overlay only)", f"{c['unstable']}/{c['n']} "
+                        f"({c['unstable_share']:.0%})", case=name))
+        for key, unit in (("gm_db", "dB"), ("pm_deg", "deg")):
+            q = c.get(key) or {}
+            if q.get("n_finite"):
+                rows.append(Row("mc.pm_spread" if key == "pm_deg" else f"{tf.scenario}.{key}",
+                                f"{'GM' if key == 'gm_db' else 'PM'} min / median / max ({name})",
+                                "— (not stated)", f"{_g(q['min'])} / {_g(q['p50'])} / "
+                                f"{_g(q['max'])} {unit}", case=name))
+    return rows

@@ -124,6 +124,27 @@ _FIG68_TEXT = ("In Figure 6.8 the responses of nominal and delayed real systems 
                "satisfactory performance.")
 _FIG68_CAPTION = ("Figure 6.8. Closed loop responses of the system. Red and green curves show "
                   "system responses in the presence and absence of τ = 10 s, respectively.")
+_FIG69_TEXT = ("In Figure 6.9, the response of the closed loop system in which this design is used "
+               "and the response of the system obtained in the presence of the controller only are "
+               "compared. As can be seen from the figure, the new adaptive SP design ensures a "
+               "stable response from the system by eliminating the deteriorating effect of the "
+               "delay without the need for the actual delay information, even at high delay "
+               "values.")
+_FIG69_CAPTION = ("Figure 6.9. Closed loop responses of the system. Red and blue curves show system "
+                  "responses when τ = 10 s. The loop in the presence (blue) and absence (red) of "
+                  "new SP approach produces radically different responses.")
+_FIG610_TEXT = ("After the tests with constant time delay, the new adaptive SP design was tested by "
+                "using varying time delays. For this purpose, the varying artificial delay shown "
+                "in Figure 6.10 is used.")
+_FIG610_CAPTION = "Figure 6.10. Artificial varying time delay."
+_FIG611_TEXT = ("In Figure 6.11, the response of the closed loop system in which this design is "
+                "used and the response of the system obtained in the presence of the controller "
+                "only are compared. As can be seen from the figure, the new design eliminates the "
+                "negative effect of the varying time delay.")
+_FIG611_CAPTION = ("Figure 6.11. Closed loop responses of the system. Red and blue curves show "
+                   "system responses under artificial varying time delay. The loop in the presence "
+                   "(blue) and absence (red) of new SP approach produces radically different "
+                   "responses.")
 _EQ51 = ("P_n(s) = h(s)/δ_e(s) = (-34.16s^3 - 144.4s^2 + 7047s + 557.2) / "
          "(s^5 + 13.18s^4 + 95.93s^3 + 14.61s^2 + 31.94s)   (5-1)")
 _RHP = ("This transfer function's denominator degree is 5 and it has 3 zeros in total. One of "
@@ -185,6 +206,31 @@ _ENTRIES = (
     _claim("fig6_8.behaviour", "Section 6.3, Figure 6.8",
            "delayed response compared with the undelayed one", "loses its stability",
            _FIG68_TEXT + " " + _FIG68_CAPTION),
+    # --- Figures 6.9–6.11: the adaptive Smith predictor --------------------------------------
+    _number("fig6_9.tau", "Section 6.3, Figure 6.9", "input delay", "10", "s", _FIG69_CAPTION,
+            exact=True),
+    _claim("fig6_9.behaviour", "Section 6.3, Figure 6.9", "response with the adaptive SP",
+           "stable response without the actual delay information, even at high delay values",
+           _FIG69_TEXT + " " + _FIG69_CAPTION,
+           note="read as: the adaptive SP case does not diverge and settles at the reference "
+                "(ours: within 2 % of the unit step); no number is stated"),
+    _claim("fig6_9.without", "Section 6.3, Figures 6.8, 6.9", "response without the SP",
+           "loses its stability (Fig 6.8); “radically different” from the new SP's (Fig 6.9)",
+           _FIG68_TEXT + " " + _FIG69_CAPTION),
+    _claim("fig6_9.colors", "Section 6.3, Figure 6.9", "curve colours",
+           "red: without the new SP, blue: with it", _FIG69_CAPTION),
+    _claim("fig6_10.profile", "Section 6.3, Figure 6.10", "the varying delay",
+           "an artificial varying delay (shown, no formula or values given)",
+           _FIG610_TEXT + " " + _FIG610_CAPTION,
+           note="ours: τ(t) = 8 + 2 sin(2πt/80) s; the thesis's reference signal for Figs "
+                "6.10/6.11 is not stated either"),
+    _claim("fig6_11.behaviour", "Section 6.3, Figure 6.11", "response with the adaptive SP under "
+           "the varying delay", "eliminates the negative effect of the varying time delay",
+           _FIG611_TEXT + " " + _FIG611_CAPTION,
+           note="read as: stable (where the loop without it is not), and as good as a Smith "
+                "predictor that is given the true τ(t)"),
+    _claim("fig6_11.colors", "Section 6.3, Figure 6.11", "curve colours",
+           "red: without the new SP, blue: with it", _FIG611_CAPTION),
     _claim("sec6_3.colors", "Section 6.3, Figures 6.6–6.8", "curve colours",
            "red: with delay, green: without delay", _FIG66_CAPTION),
     # --- Eq. (5-1): the Tower Trainer 60 altitude plant -------------------------------------

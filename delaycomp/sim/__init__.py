@@ -33,8 +33,8 @@ __all__ = [
     "compile_diagram",
     "run_compiled",
     "signal_sum",
-    "summing_element",
     "simulate_diagram",
+    "summing_element",
 ]
 
 

@@ -1,0 +1,190 @@
+"""Communication disturbance observer, CDOB (thesis ch. 2.2.3, Figs 2.4–2.6, eq. 2-18, 2-19).
+
+The CDOB treats the delay as a disturbance on the plant input. With the total delay τ = τ_i + τ_o
+lumped at the input (eq. 2-18), the *network disturbance* is (eq. 2-19)::
+
+    ND = u − u·e^(−sτ)
+
+It is estimated like an input disturbance, from the command u and the measured output through
+the inverse of the nominal plant, and low-passed by a Q-filter::
+
+    ND̂ = Q·(u − Pm⁻¹·y_meas) = Q·u − Q·Pm⁻¹·y_meas             (cdob/nd_hat)
+
+and fed back through the *delay-free* nominal model, as Natori and Ohnishi do: the controller
+sees the measurement plus the model's response to the estimated network disturbance, which
+(Q → 1, exact model) is the undelayed model output::
+
+    e = r − (y_meas + P_n·ND̂)          y_meas + P_n·ND̂ → P_n·u e^(−sτ) + P_n·(u − u e^(−sτ))
+                                                          = P_n·u
+
+    u ---+---------------------------------------> P e^(−sτ) ---+---> y_meas
+         |                                                       |
+         +--> Q ----(+)---- ND̂ --> P_n --> cdob/y_nd             |
+                     ^ −                        |                |
+                     +---- Q·Pm⁻¹ <-------------|----------------+
+                                                v (−)            |
+    r ------------------------------------->(+)(+)<--------------+ (−)
+                                              |
+                                              e --> K --> u
+
+No delay value is used. Written out, the controller sees ``(1 − Q·P_n/Pm)·y_meas + Q·P_n·u``:
+below the Q-filter's bandwidth the delayed measurement is replaced by the delay-free model, above
+it the delayed loop remains — the Q bandwidth trades compensation against robustness (Natori and
+Ohnishi's stability condition relates the Q poles to the delay).
+
+The plant inverse (``inverse``):
+
+* ``exact`` — ``Pm = P_n``: right on a minimum-phase plant. On a non-minimum-phase plant
+  ``Q·Pm⁻¹`` has the RHP zeros as poles, the observer is unstable (the thesis: "it is not
+  possible to use the classical CDOB design directly in NMP systems"); allowed with a warning,
+  to show it.
+* ``mp_approx`` — ``Pm`` is the NMP-DOB's modified nominal model (ch. 5.3): the RHP-zero factor
+  replaced by the MP approximation of eq. 5-9 (or coefficients given), via
+  :func:`~delaycomp.design.qfilter.modified_nominal_model` and
+  :func:`~delaycomp.design.qfilter.q_times_inverse`. The DC ratio ``P_n/Pm`` is then not 1
+  (1.193 for eq. 5-9 on eq. 5-1), so the delayed measurement is not fully removed even at DC.
+* ``auto`` (default) — ``exact`` on a minimum-phase model, ``mp_approx`` otherwise.
+
+Q is binomial ``1/(q_tau·s + 1)^q_order`` (order ≥ the relative degree of Pm, so that ``Q·Pm⁻¹``
+is proper); Q and ``Q·Pm⁻¹`` are discretised with Tustin, the feedback model ``P_n`` like the
+plant (its block's method). Recorded: ``cdob/nd_hat`` (plant input units) and ``cdob/y_nd``.
+
+Loops analysed: ``main`` is ``K·P_n`` with no delay, the ideal limit (Q = 1, exact model) in
+which the CDOB removes the delay from the loop; with a real Q the loop
+``K·(Q·P_n + (1 − Q·P_n/Pm)·P·e^(−sτ))`` is not of the form ``L·e^(−sτ)``, judge it by the
+simulation. ``uncompensated`` keeps ``L = P K e^(−sτ)``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+import numpy as np
+from pydantic import Field, field_validator
+
+from ..errors import DesignError
+from ..registry import register
+from ..sim.diagram import LTIElement, Term
+from .base import Compensator, Params
+from .dob import _Coefficients
+from .lti import tf_to_ss
+from .smith import _model, _sum, _u_source, _uncompensated
+
+__all__ = ["CommunicationDisturbanceObserver"]
+
+
+@register("cdob", kind="compensator")
+class CommunicationDisturbanceObserver(Compensator):
+    summary = ("communication disturbance observer (Figs 2.4–2.6, eq. 2-19): estimates the "
+               "network disturbance ND = u − u·e^(−sτ) through the plant inverse and a Q-filter, "
+               "feeds back P_n·ND̂; no delay value; records cdob/nd_hat")
+    slot = "feedback"
+
+    class Params(Params):
+        model: Any = Field(None, description="nominal model P_n as an lti block (default: the "
+                                             "case's plant)")
+        inverse: Literal["auto", "exact", "mp_approx"] = Field(
+            "auto", description="exact: Pm = P_n (unstable on an NMP plant); mp_approx: the "
+                                "NMP-DOB's modified model (RHP-zero factor replaced by an MP "
+                                "approximation); auto: exact when P_n is minimum phase")
+        approximation: Any = Field("5-9", description="mp_approx: a thesis equation (\"5-9\") "
+                                                      "or {num, den}")
+        q_tau: float = Field(..., gt=0, allow_inf_nan=False,
+                             description="binomial Q = 1/(q_tau·s + 1)^q_order time constant",
+                             json_schema_extra={"unit": "s"})
+        q_order: int = Field(2, ge=1, le=8, description="binomial order of Q (≥ relative "
+                                                         "degree of Pm)")
+        discretization: str = Field("tustin", description="discretisation of Q and Q·Pm⁻¹")
+
+        @field_validator("model", mode="before")
+        @classmethod
+        def _model(cls, v):
+            if v is None:
+                return None
+            from .spec import build_block
+
+            return build_block("lti", v, key="model")
+
+        @field_validator("approximation", mode="before")
+        @classmethod
+        def _approx(cls, v):
+            if isinstance(v, dict):
+                return _Coefficients.model_validate(v)
+            if isinstance(v, str) and v in ("5-9", "5-13", "5-14"):
+                return v
+            raise ValueError("expected a thesis equation (\"5-9\", \"5-13\", \"5-14\") or "
+                             f"{{num: [...], den: [...]}}, found {v!r}")
+
+    def design(self, num, den):
+        """``(inverse used, Pm (num, den), Q (num, den), Q·Pm⁻¹ (num, den), warnings)``."""
+        from ..design import mp_approx as mpa
+        from ..design import qfilter
+
+        p = self.params
+        z = np.roots(num)
+        nmp = bool(z.size and np.max(z.real) >= 0)
+        inverse = p.inverse if p.inverse != "auto" else ("mp_approx" if nmp else "exact")
+        warnings = []
+        if inverse == "exact":
+            pm = (tuple(num), tuple(den))
+            if nmp:
+                warnings.append(f"cdob: exact inverse of a non-minimum-phase model (zeros "
+                                f"{np.round(z[z.real >= 0], 6)}): Q·Pm⁻¹ is unstable, so is the "
+                                "observer (thesis ch. 2.2.3)")
+        else:
+            approx = (mpa.THESIS_APPROXIMATIONS[p.approximation]
+                      if isinstance(p.approximation, str)
+                      else (p.approximation.num, p.approximation.den))
+            try:
+                nm = qfilter.modified_nominal_model(num, den, approx)
+            except ValueError as err:
+                raise DesignError(f"cdob: {err}") from None
+            pm = (nm.num, nm.den)
+        qtf = qfilter.binomial_q(p.q_tau, p.q_order)
+        q = (tuple(np.ravel(qtf.num[0][0])), tuple(np.ravel(qtf.den[0][0])))
+        r_pm = qfilter.relative_degree(*pm)
+        if p.q_order < r_pm:
+            raise DesignError(f"cdob: Q·Pm⁻¹ is improper: Pm has relative degree {r_pm}, so "
+                              f"q_order must be ≥ {r_pm} (found {p.q_order})")
+        # polynomial products (not q_times_inverse's MP check): the exact inverse of an NMP
+        # model keeps its unstable poles, the point of that case
+        qi = (tuple(np.polymul(q[0], pm[1])), tuple(np.polymul(q[1], pm[0])))
+        return inverse, pm, q, qi, warnings
+
+    def build(self, loop) -> None:
+        import control
+
+        from ..loop import LoopSpec
+
+        p = self.params
+        sys, method, every, blk = _model(loop, p.model)
+        tf = control.tf(sys)
+        num, den = np.ravel(tf.num[0][0]), np.ravel(tf.den[0][0])
+        if p.model is None:
+            num, den = (np.asarray(c, float) for c in loop.case.plant.coefficients(loop.ctx))
+        inverse, pm, q, qi, warnings = self.design(num, den)
+        for w in warnings:
+            loop.ctx.warn(w)
+        u_src = _u_source(loop)
+        loop.add(LTIElement("cdob/q_filter", tf_to_ss(*q), ((Term(u_src),),), ("cdob/q_u",),
+                            method=p.discretization))
+        loop.add(LTIElement("cdob/q_inverse", tf_to_ss(*qi), ((Term("y_meas"),),),
+                            ("cdob/q_y",), method=p.discretization))
+        loop.add(_sum("cdob/nd_hat", (Term("cdob/q_u"), Term("cdob/q_y", -1.0))))
+        loop.add(LTIElement("cdob/model", sys, ((Term("cdob/nd_hat"),),), ("cdob/y_nd",),
+                            method=method, every=every))
+        loop.slot("feedback").append(Term("cdob/y_nd", -1.0))
+        loop.record_signal("cdob/nd_hat", "cdob/nd_hat", "plant input units")
+        loop.record_signal("cdob/y_nd", "cdob/y_nd", "plant output units")
+        _uncompensated(loop)
+        loop.loops["main"] = LoopSpec(
+            control.series(loop.controller_model, sys), 0.0,
+            "L = K·P_n, no delay: the CDOB's ideal limit (Q = 1, exact inverse); with the real "
+            "Q the loop K·(Q·P_n + (1 − Q·P_n/Pm)·P·e^(−sτ)) is judged by the simulation")
+        s0 = 1e-9  # P_n/Pm at DC (the integrators of both cancel)
+        pn_over_pm_dc = float(np.real(np.polyval(num, s0) * np.polyval(pm[1], s0)
+                                      / (np.polyval(den, s0) * np.polyval(pm[0], s0))))
+        loop.design["cdob"] = {"inverse": inverse, "pm_num": list(pm[0]), "pm_den": list(pm[1]),
+                               "q_num": list(q[0]), "q_den": list(q[1]), "q_tau": p.q_tau,
+                               "q_order": p.q_order, "u_source": u_src, "model": blk.spec(),
+                               "pn_over_pm_dc": pn_over_pm_dc}

@@ -1,0 +1,579 @@
+"""Smith predictors in the ``feedback`` slot: classical (Fig 3.1) and adaptive (Figs 6.2–6.5).
+
+Both rewrite what the controller sees; the plant, its delay and the measurement are untouched.
+Every model is continuous and discretised at build time by its block's own method (the plant's
+default, exact ZOH), so a model equal to the plant is the *same* discrete system.
+
+``smith`` — the classical SP (Fig 3.1, eq. 3-1, 3-2)
+-----------------------------------------------------
+
+It needs a model ``P_m`` (default: the case's plant) and a model delay ``τ_m`` (default: the
+case's constant delay τ_i + τ_o; a delay block gives it a schedule, e.g. the case's own varying
+delay — an oracle)::
+
+          +---------------> P_m ------ smith/y_model ------------------+ (−)
+          |                                                            |
+          +--> e^(−sτ_m) --> P_m ------ smith/y_hat -------------+ (+) |
+          |                                                      v     v
+    u ----+-----------------------> P e^(−sτ) ----- y_meas --->(−)--->(+)<--- r
+    ^                                                                  |
+    +------------------------------- K <------------------------ e ----+
+
+    e = r − [y_meas + P_m·u − P_m·e^(−sτ_m)·u]
+
+``u`` is the controller output (the saturated u when a saturation acts). The model delay sits at
+the model's *input*, like the plant's input delay, so an oracle with the true varying schedule
+reproduces y exactly; for a constant delay this is the same as delaying the model's output.
+
+With ``P_m = P`` and ``τ_m = τ`` the measurement and the delayed model output cancel, the
+controller closes its loop on the undelayed model, ``Y/R = P K e^(−sτ)/(1 + P K)`` (eq. 3-2)
+and ``y(t)`` is the undelayed loop's response shifted by τ (to 1e-9, tests/test_smith.py). With
+a modelling error the response follows eq. 3-4. Recorded: ``smith/y_hat`` (the delayed model
+output) and ``smith/y_model``.
+
+Loops analysed: ``main`` is ``L = K·P_m`` with no delay — the loop the controller closes when
+the model is exact (characteristic equation 1 + P_m K, eq. 3-2). With a mismatch the real
+characteristic equation is the denominator of eq. 3-4, which has two different exponentials and
+is not of the form ``L(s)·e^(−sτ)``; its stability is judged by the simulation (the loop's
+description says so). ``uncompensated`` keeps ``L = P K e^(−sτ)``, the loop without the SP.
+
+``adaptive_smith`` — the thesis's adaptive SP (Figs 6.2–6.5, ch. 6.2)
+-----------------------------------------------------------------------
+
+Fig 6.2 rearranges the classical SP; Fig 6.3 splits it into the undelayed nominal model
+``y_n = P_n·u`` and the delayed one ``P_n e^(−sτ)·u``; Fig 6.4/6.5 replace the delayed model by
+an online estimate ``ŷ`` of the delayed real system, identified by RLS with forgetting factor
+(RLSWF). In the thesis's words: the estimator "uses the inputs and outputs of the delayed system
+for identification and yields the error value between the real and the estimated system as
+output. This value is then subtracted from the reference signal. Similarly, the difference between
+the error signal and the nominal system output is given to the system controller as input"::
+
+              +--> P_n -- y_n = smith/y_n -------------------------+
+              |                |                                   | (−)
+              |                v  regressor (FIR taps of y_n)      v
+              |        +--------------+                            |
+              |        |  RLS (λ, P0) |--- ŷ = smith/y_hat ---+    |
+              |        +--------------+                       |    |
+              |                ^  target                  (+) v    v
+    r -------(+)---------------------------------------------(+)--(+)--> e --> K --+--> u
+              ^ −              |                                                   |
+              |                +--- y_meas <-- P e^(−sτ) <-------------------------+
+              +--- y_meas
+
+    e = [r − (y_meas − ŷ)] − y_n            (the classical SP with ŷ in place of P_n e^(−sτ) u)
+
+The estimator (:class:`~delaycomp.sim.diagram.RLSElement`, eq. 4-12, 4-14, 4-15) runs every
+``sample_time`` seconds (e.g. 50 ms); its prior prediction ``ŷ = φᵀθ(m−1)`` is held in
+between. ``trace_cap: auto`` (100·n·p0) stops the covariance wind-up at rest without cancelling
+λ (a cap at n·p0 binds every step and makes the estimator constant-trace); ``null`` is the
+thesis's plain RLSWF. The regressor is a named choice, because it decides whether
+identification works:
+
+* ``fir_model`` (default): FIR taps of the undelayed nominal output ``y_n``, lags ``0 …
+  n − 1`` with ``n = taps_for(tau_max, sample_time)``. For ``P = P_n`` the taps hold a pulse at
+  the delay, whatever the plant's dynamics; ``smith/tau_hat`` reads the delay back
+  (:func:`~delaycomp.estimation.rls.delay_from_taps`). No delay measurement is used:
+  ``tau_max`` is an upper bound that sizes the taps. y_n is low-pass (the plant), so only a few
+  combinations of the taps are excited: the pulse is smeared over ≈ 5 taps (its centroid is
+  still the delay), and a ``prior`` pulse survives in the unexcited directions.
+* ``fir_u``: FIR taps of the control signal u (lags ``1 … n``: u has feedthrough from e, which
+  reads ŷ). The taps must hold the delayed *plant* impulse response, which on an integrating
+  plant (eq. 5-1) never decays: the truncated FIR cannot represent it, and the SP fails. Kept to
+  show that.
+* ``arx``: u taps (lags ``1 … n``) and the output's own past (``ar_taps``, default the model's
+  order). Its prediction is one step ahead from *measured* past outputs, so ``y − ŷ`` is the
+  one-step innovation (≈ 0 whatever the model), not the model error: the controller then sees
+  ``r − y_n`` only and loses the real output (see the measured cases).
+
+``variant: identified_model`` drives the undelayed branch with the identified model too. In the
+thesis structure the undelayed branch is the nominal ``y_n`` whatever the estimator learns: with
+the plant gain off by ×1.2 the estimator makes ``ŷ ≈ y``, the controller sees ``r − y_n`` and
+drives the nominal model to the reference, so ``y`` settles at 1.2. Written in ``y_n``, the
+predictor correction of an exact SP is ``ĝ·(e^(−sτ̂) − 1)·y_n`` — the identified delayed model
+minus the *identified* undelayed one, an operator with zero DC gain. The variant identifies that
+operator directly, as FIR taps of the increment ``Δy_n(m) = y_n(m) − y_n(m−1)`` (estimator
+samples), which is the same as FIR taps of ``y_n`` constrained to sum to zero::
+
+    ĝ·(y_n(m − d) − y_n(m)) = Σ_i c_i·Δy_n(m − i),   c_i = −ĝ for i < d, 0 after
+
+    e = r − y_meas + ŷ_c,      ŷ_c = smith/y_corr = Σ c_i Δy_n(m − i)
+
+Its target is ``y_meas − ĝ·y_n``: the measured output minus the identified undelayed model,
+``ĝ`` a one-parameter RLS (regressor ``y_n(m)``, target ``y_meas − ŷ_c``, prior ``gain_prior``,
+slow: ``gain_p0``) — the two estimators fit the same error ``y − ŷ_c − ĝ y_n`` (back-fitting).
+At steady state ``Δy_n = 0``, so ``ŷ_c = 0`` and the controller sees ``r − y``: with the
+integral action of the H∞ controller, ``y`` settles at r whatever the gain error. Start-up: with
+``c = 0`` the controller first sees the delayed loop until the taps learn (measured at τ = 10 s,
+exact model: 12.5 % overshoot; ×1.2 gain: peak 1.30); ``prior`` (a delay, e.g. tau_max) starts
+the taps at the nominal SP with that delay instead, which is exact while y is still 0 (measured:
+0.2 % overshoot; ×1.2 gain: peak 1.19, as the classical SP with the nominal model). A fast gain
+estimator over-corrects — both estimators correct the same error — (gain_p0 = 1: peak 2.3). The variant's delay estimate
+``smith/tau_hat`` comes from a third, plain FIR estimator on ``y_n`` (the thesis's), which does
+not act on the loop; ``smith/y_hat`` is the variant's own delayed prediction ``ŷ_c + ĝ y_n``.
+
+Delay estimate (``delay_estimate``): ``taps`` reads ``smith/tau_hat`` from the SP's own FIR on
+``y_n``. Under a *varying* delay that fails: the integrating plant integrates the time-warped
+input ``u(t − τ(t))``, ``y`` is no FIR of ``y_n``, and the taps fit it with large ± values whose
+argmax jumps between 0 and tau_max. ``increments`` adds a separate estimator, an FIR from
+``Δy_n`` to ``Δy_meas`` that does not act on the loop: the same taps, weighted to where the
+reference moves, and ``Δy ≈ (1 − τ̇)·Δy_n(t − τ)`` is still an FIR. Either needs excitation: under
+a constant step the taps go unexcited and the estimate wanders (to tau_max or 0).
+
+Loops analysed: ``main`` is ``K·P_n`` (the loop of the exact SP, reached once the estimator has
+converged to ``P e^(−sτ)`` with ``P = P_n``); the adaptive loop is time-varying and its stability
+is judged by the simulation. ``uncompensated`` keeps ``L = P K e^(−sτ)``.
+
+Note: the divergence bound applies to every loop signal, ``smith/tau_hat`` (seconds, up to
+tau_max) included — keep it above tau_max.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Literal
+
+import numpy as np
+from pydantic import Field, field_validator, model_validator
+
+from ..errors import TopologyError
+from ..registry import register
+from ..sim.diagram import DelayElement, LTIElement, RLSElement, Term, signal_sum
+from .base import Compensator, Params
+
+__all__ = ["AdaptiveSmithPredictor", "SmithPredictor"]
+
+#: ``trace_cap: auto``, as a multiple of the initial trace n·p0. With the cap at n·p0 itself it
+#: binds on almost every update, and scaling P back to a fixed trace cancels the 1/λ of eq. 4-14:
+#: the estimator becomes constant-trace and λ stops mattering (measured: λ = 0.98 and 0.995 gave
+#: identical responses under the varying delay of Fig 6.10). At 100·n·p0 it only stops the wind-up
+#: at rest (λ = 0.98 without a cap reached trace P ≈ 9·10¹⁵ under a constant step and skipped
+#: two thirds of its updates).
+_AUTO_CAP = 100.0
+
+#: The increments delay estimator's trace cap, as a multiple of its initial trace n·p0: high
+#: enough never to act on an excited estimator, low enough that P/λ^m cannot overflow at rest.
+_OVERFLOW_GUARD = 1e6
+
+
+def _lti_block(v, key):
+    if v is None:
+        return None
+    from .spec import build_block
+
+    return build_block("lti", v, key=key)
+
+
+def _u_source(loop) -> str:
+    """The command the plant receives before its delay: u, or the saturated u."""
+    return "u_sat" if loop.case.saturation is not None else "u"
+
+
+def _model(loop, block):
+    """``(continuous system, method, every)`` of ``block``, default the case's plant."""
+    import control
+
+    case = loop.case
+    blk = block if block is not None else case.plant
+    sys = control.ss(blk.system(loop.ctx)) if block is not None else loop.plant_model
+    if sys.ninputs != 1 or sys.noutputs != 1:
+        raise TopologyError(f"the model must be SISO, found {sys.noutputs}×{sys.ninputs}")
+    return sys, blk.method, blk.every(loop.dt), blk
+
+
+def _constant_loop_delay(loop, what: str) -> float:
+    """τ_i + τ_o when both are constant; a clear error otherwise."""
+    case = loop.case
+    taus = []
+    for blk, key in ((case.delay, "delay"), (case.output_delay, "output_delay")):
+        sched = np.asarray(blk.schedule(loop.t), float)
+        if sched.size and np.ptp(sched) > 0.0:
+            raise TopologyError(f"{what}: the case's {key} varies ({blk.registry_name}); give "
+                                "the model delay `tau` explicitly")
+        taus.append(float(sched[0]) if sched.size else 0.0)
+    return taus[0] + taus[1]
+
+
+def _sum(name: str, terms) -> LTIElement:
+    import control
+
+    sys = control.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.ones((1, 1)))
+    return LTIElement(name, sys, (tuple(terms),), (name,))
+
+
+def _uncompensated(loop):
+    """Keep the builder's default loop L = P K e^(−sτ) under another name."""
+    if "main" in loop.loops:
+        loop.loops["uncompensated"] = loop.loops["main"]
+
+
+# --------------------------------------------------------------------------------------------
+# Classical Smith predictor
+# --------------------------------------------------------------------------------------------
+
+@register("smith", kind="compensator")
+class SmithPredictor(Compensator):
+    summary = ("classical Smith predictor (Fig 3.1, eq. 3-1/3-2): e = r − [y_meas + P_m·u − "
+               "P_m·e^(−sτ_m)·u]; needs a model and the delay; records smith/y_hat")
+    slot = "feedback"
+
+    class Params(Params):
+        model: Any = Field(None, description="model P_m as an lti block (default: the case's "
+                                             "plant, discretised the same way)")
+        tau: Any = Field(None, description="model delay τ_m: seconds, or a delay block (e.g. "
+                                           "the case's own varying schedule, an oracle); "
+                                           "default: the case's constant delay τ_i + τ_o "
+                                           "(required when it varies)",
+                         json_schema_extra={"unit": "s"})
+
+        @field_validator("tau", mode="before")
+        @classmethod
+        def _tau(cls, v):
+            if v is None:
+                return None
+            if isinstance(v, bool):
+                raise ValueError(f"expected a delay in s or a delay block, found {v!r}")
+            if isinstance(v, int | float):
+                if not math.isfinite(v) or v < 0:
+                    raise ValueError(f"the model delay must be finite and >= 0 s, found {v!r}")
+                return float(v)
+            from .spec import build_block
+
+            return build_block("delay", v, key="tau")
+
+        @field_validator("model", mode="before")
+        @classmethod
+        def _model(cls, v):
+            return _lti_block(v, "model")
+
+    def build(self, loop) -> None:
+        import control
+
+        from ..loop import LoopSpec
+
+        p = self.params
+        sys, method, every, blk = _model(loop, p.model)
+        if p.tau is None:
+            tau = _constant_loop_delay(loop, "smith")
+        elif isinstance(p.tau, float):
+            tau = p.tau
+        else:
+            tau = np.asarray(p.tau.schedule(loop.t), float)
+            if float(np.max(tau)) >= loop.case.time.t_end:
+                raise TopologyError(f"smith: the model delay reaches {np.max(tau):g} s, not "
+                                    f"shorter than the run ({loop.case.time.t_end:g} s)")
+            if np.ptp(tau) == 0.0:
+                tau = float(tau[0])
+        u_src = _u_source(loop)
+        # the undelayed model, and the delayed one with the delay at its input, as the plant's
+        # input delay (for a constant delay the same as delaying the model's output)
+        loop.add(LTIElement("smith/model", sys, ((Term(u_src),),), ("smith/y_model",),
+                            method=method, every=every))
+        if np.isscalar(tau) and tau == 0.0:
+            loop.add(_sum("smith/y_hat", (Term("smith/y_model"),)))
+        else:
+            loop.add(DelayElement("smith/model_delay", signal_sum(u_src), "smith/u_delayed",
+                                  tau))
+            loop.add(LTIElement("smith/delayed_model", sys, ((Term("smith/u_delayed"),),),
+                                ("smith/y_hat",), method=method, every=every))
+        slot = loop.slot("feedback")
+        slot.extend([Term("smith/y_model", -1.0), Term("smith/y_hat", 1.0)])
+        loop.record_signal("smith/y_hat", "smith/y_hat", "plant output units")
+        loop.record_signal("smith/y_model", "smith/y_model", "plant output units")
+
+        exact_model = p.model is None or _same_tf(sys, loop.plant_model)
+        exact_delay = _same_delay(loop, tau)
+        _uncompensated(loop)
+        desc = "L = K·P_m, no delay: the SP loop seen by the controller (eq. 3-2, 1 + P_m K)"
+        if exact_model and exact_delay:
+            desc += "; model and delay exact, so this is the real loop"
+        else:
+            desc += ("; NOT the real loop: the model or the delay is wrong, the real "
+                     "characteristic equation is eq. 3-4's denominator (two exponentials), "
+                     "judge stability by the simulation")
+        loop.loops["main"] = LoopSpec(control.series(loop.controller_model, sys), 0.0, desc)
+        loop.design["smith"] = {"kind": "classical",
+                                "tau_model": (float(tau) if np.isscalar(tau)
+                                              else p.tau.spec()),
+                                "tau_case_max": loop.loop_delay, "model_exact": exact_model,
+                                "delay_exact": exact_delay, "u_source": u_src,
+                                "model": blk.spec()}
+
+
+def _same_tf(a, b) -> bool:
+    import control
+
+    ta, tb = control.tf(a), control.tf(b)
+    na, da = np.ravel(ta.num[0][0]), np.ravel(ta.den[0][0])
+    nb, db = np.ravel(tb.num[0][0]), np.ravel(tb.den[0][0])
+    if na.size != nb.size or da.size != db.size:
+        return False
+    sa, sb = da[0], db[0]
+    return bool(np.allclose(na / sa, nb / sb, rtol=1e-9, atol=1e-12)
+                and np.allclose(da / sa, db / sb, rtol=1e-9, atol=1e-12))
+
+
+def _same_delay(loop, tau) -> bool:
+    """The model delay equals the case's τ_i + τ_o at every step."""
+    case = loop.case
+    total = (np.asarray(case.delay.schedule(loop.t), float)
+             + np.asarray(case.output_delay.schedule(loop.t), float))
+    return bool(np.all(np.abs(total - tau) <= 1e-12))
+
+
+# --------------------------------------------------------------------------------------------
+# Adaptive Smith predictor
+# --------------------------------------------------------------------------------------------
+
+@register("adaptive_smith", kind="compensator")
+class AdaptiveSmithPredictor(Compensator):
+    summary = ("adaptive Smith predictor (Figs 6.2–6.5): RLS with forgetting factor identifies "
+               "the delayed plant online, no delay measurement; e = r − (y_meas − ŷ) − y_n; "
+               "records smith/y_hat, smith/tau_hat, smith/y_n and the estimator's θ")
+    slot = "feedback"
+
+    class Params(Params):
+        model: Any = Field(None, description="nominal model P_n as an lti block (default: the "
+                                             "case's plant)")
+        tau_max: float = Field(..., gt=0, allow_inf_nan=False,
+                               description="upper bound of the delay: sizes the FIR "
+                                           "(taps_for(tau_max, sample_time)); not the delay",
+                               json_schema_extra={"unit": "s"})
+        sample_time: float = Field(0.05, gt=0, allow_inf_nan=False,
+                                   description="estimator period T (a whole multiple of dt)",
+                                   json_schema_extra={"unit": "s"})
+        forgetting: float = Field(0.995, gt=0, le=1, description="forgetting factor λ (1: "
+                                                                  "plain RLS)")
+        p0: float = Field(100.0, gt=0, allow_inf_nan=False,
+                          description="initial covariance P(0) = p0·I")
+        trace_cap: float | Literal["auto"] | None = Field(
+            "auto", description="wind-up protection: trace P is scaled down to this; auto: "
+                                "100·n·p0 (binds only at rest; a cap at n·p0 would bind every "
+                                "step and cancel λ); null: off (the thesis's RLSWF, winds up "
+                                "at λ < 1 while the regressor does not excite)")
+        dead_zone: float = Field(0.0, ge=0, allow_inf_nan=False,
+                                 description="no update while |y − ŷ| <= dead_zone",
+                                 json_schema_extra={"unit": "plant output units"})
+        freeze_above: float | None = Field(None, gt=0, description="no update while |y − ŷ| "
+                                                                    "> freeze_above",
+                                           json_schema_extra={"unit": "plant output units"})
+        prior: Literal["zeros"] | float = Field(
+            "zeros", description="θ(0): zeros, or a delay in s: the exact nominal SP with that "
+                                 "delay (a unit tap there; split over two taps when "
+                                 "fractional)")
+        regressor: Literal["fir_model", "fir_u", "arx"] = Field(
+            "fir_model", description="fir_model: FIR of the nominal output y_n (works); fir_u: "
+                                     "FIR of u (fails on an integrating plant); arx: u taps and "
+                                     "the output's past (one-step prediction)")
+        ar_taps: int | None = Field(None, ge=1, le=50, description="arx: number of output "
+                                                                   "taps (default: the "
+                                                                   "model's order)")
+        variant: Literal["thesis", "identified_model"] = Field(
+            "thesis", description="thesis: Figs 6.2–6.5; identified_model: the undelayed "
+                                  "branch is the identified model too (settles at r under a "
+                                  "gain error)")
+        gain_prior: float = Field(1.0, allow_inf_nan=False,
+                                  description="identified_model: initial identified gain ĝ")
+        gain_p0: float = Field(1e-3, gt=0, allow_inf_nan=False,
+                               description="identified_model: initial covariance of ĝ (small: "
+                                           "ĝ adapts slowly, the taps fast)")
+        delay_estimate: Literal["taps", "increments"] = Field(
+            "taps", description="smith/tau_hat from: taps — the SP's own FIR on y_n (the "
+                                "thesis's estimator); increments — a separate FIR from Δy_n "
+                                "to Δy_meas that does not act on the loop (robust under a "
+                                "varying delay)")
+        delay_forgetting: float | None = Field(None, gt=0, le=1,
+                                               description="increments: its forgetting factor "
+                                                           "(default: forgetting)")
+        theta_every: int = Field(10, ge=0, description="store θ every this many estimator "
+                                                       "samples (0: final θ only)")
+
+        @field_validator("model", mode="before")
+        @classmethod
+        def _model(cls, v):
+            return _lti_block(v, "model")
+
+        @field_validator("prior", mode="before")
+        @classmethod
+        def _prior(cls, v):
+            if isinstance(v, str) and v == "zeros":
+                return v
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) \
+                    or v < 0:
+                raise ValueError(f"expected 'zeros' or a delay >= 0 s, found {v!r}")
+            return float(v)
+
+        @model_validator(mode="after")
+        def _check(self):
+            if self.variant == "identified_model" and self.regressor != "fir_model":
+                raise ValueError("variant identified_model needs regressor fir_model (its taps "
+                                 "act on the nominal model's output)")
+            if self.regressor != "arx" and self.ar_taps is not None:
+                raise ValueError("ar_taps is for regressor arx only")
+            if self.freeze_above is not None and self.freeze_above <= self.dead_zone:
+                raise ValueError(f"freeze_above ({self.freeze_above}) must exceed dead_zone "
+                                 f"({self.dead_zone})")
+            if isinstance(self.prior, float) and self.prior > self.tau_max:
+                raise ValueError(f"the prior delay {self.prior} s exceeds tau_max = "
+                                 f"{self.tau_max} s")
+            return self
+
+    # -- sizing --------------------------------------------------------------------------------
+    def sizing(self, dt: float) -> tuple[int, float, int]:
+        """``(every, T, n_taps)`` for a loop step ``dt``; clear errors for bad settings."""
+        from ..estimation.rls import MAX_PARAMETERS, TooManyParametersError, taps_for
+
+        p = self.params
+        every = round(p.sample_time / dt)
+        if every < 1 or abs(every * dt - p.sample_time) > 1e-9 * max(p.sample_time, 1.0):
+            raise TopologyError(f"adaptive_smith: sample_time {p.sample_time:g} s is not a whole "
+                                f"multiple of the loop's dt = {dt:g} s")
+        T = every * dt
+        try:
+            n = taps_for(p.tau_max, T)
+        except TooManyParametersError:
+            # fewest taps at the slowest admissible rate: n = ceil(tau_max/T) + 2 <= MAX
+            t_min = p.tau_max / (MAX_PARAMETERS - 2)
+            k_min = math.ceil(t_min / dt - 1e-9)
+            raise TopologyError(
+                f"adaptive_smith: tau_max = {p.tau_max:g} s at sample_time = {T:g} s needs "
+                f"{math.ceil(p.tau_max / T) + 2} FIR taps, more than MAX_PARAMETERS = "
+                f"{MAX_PARAMETERS} (a {math.ceil(p.tau_max / T) + 2}² covariance, all of it "
+                f"touched every sample); use sample_time >= {k_min * dt:g} s (a multiple of "
+                f"dt = {dt:g} s) or a smaller tau_max") from None
+        n_total = n + (self._ar_taps(None) or 0)
+        if n_total > MAX_PARAMETERS:
+            raise TopologyError(f"adaptive_smith: {n_total} parameters exceed MAX_PARAMETERS = "
+                                f"{MAX_PARAMETERS}; use a slower sample_time")
+        return every, T, n
+
+    def _ar_taps(self, model_sys) -> int | None:
+        p = self.params
+        if p.regressor != "arx":
+            return None
+        if p.ar_taps is not None:
+            return p.ar_taps
+        return None if model_sys is None else int(model_sys.nstates)
+
+    def _theta0(self, n: int, T: float, lag0: int, *, kind: str) -> tuple[float, ...] | None:
+        """Prior θ: a unit tap at the prior delay (``fir``), or the increments' step (``delta``:
+        c_i = −1 for lags below the delay)."""
+        p = self.params
+        if p.prior == "zeros":
+            return None
+        s = p.prior / T - lag0
+        s = max(s, 0.0)
+        i0 = math.floor(s + 1e-9)
+        f = s - i0 if abs(s - round(s)) > 1e-9 else 0.0
+        th = np.zeros(n)
+        if kind == "fir":
+            if i0 < n:
+                th[i0] += 1.0 - f
+            if f and i0 + 1 < n:
+                th[i0 + 1] += f
+        else:  # delta: y_n(m − s) − y_n(m) = −Σ_{i < s} Δy_n(m − i)
+            th[:min(i0, n)] = -1.0
+            if f and i0 < n:
+                th[i0] = -f
+        return tuple(float(x) for x in th)
+
+    # -- the loop ------------------------------------------------------------------------------
+    def build(self, loop) -> None:
+        import control
+
+        from ..loop import LoopSpec
+
+        p = self.params
+        sys, method, m_every, blk = _model(loop, p.model)
+        every, T, n = self.sizing(loop.dt)
+        u_src = _u_source(loop)
+        cap = _AUTO_CAP * n * p.p0 if p.trace_cap == "auto" else p.trace_cap
+        common = dict(every=every, forgetting=p.forgetting, trace_cap=cap,
+                      dead_zone=p.dead_zone, freeze_above=p.freeze_above,
+                      theta_every=p.theta_every)
+        own_tau = "smith/tau_hat" if p.delay_estimate == "taps" else "smith/tau_hat_taps"
+        # the undelayed nominal model y_n = P_n u (strictly proper: no algebraic loop through it)
+        loop.add(LTIElement("smith/nominal", sys, ((Term(u_src),),), ("smith/y_n",),
+                            method=method, every=m_every))
+        target = signal_sum("y_meas")
+        slot = loop.slot("feedback")
+        info: dict[str, Any] = {"kind": "adaptive", "variant": p.variant,
+                                "regressor": p.regressor, "tau_max": p.tau_max,
+                                "sample_time": T, "every": every, "n_taps": n,
+                                "forgetting": p.forgetting, "p0": p.p0,
+                                "trace_cap": cap, "prior": p.prior,
+                                "delay_estimate": p.delay_estimate,
+                                "u_source": u_src, "model": blk.spec()}
+        if p.variant == "thesis":
+            if p.regressor == "fir_model":
+                regs = ((signal_sum("smith/y_n"), n),)
+                lag0, ar = 0, 0
+                theta0 = self._theta0(n, T, 0, kind="fir")
+            else:
+                # u has feedthrough from e, which reads ŷ: tap 0 must be a past sample
+                ar = self._ar_taps(sys) or 0
+                regs = ((signal_sum(u_src), n),)
+                lag0 = 1
+                theta0 = self._theta0(n, T, 1, kind="fir")
+                if theta0 is not None and ar:
+                    theta0 = theta0 + (0.0,) * ar
+            loop.add(RLSElement("smith/rls", regs, target, "smith/y_hat", error="smith/error",
+                                tau_hat=own_tau, p0=p.p0, theta0=theta0, ar_taps=ar,
+                                first_lag=lag0, **common))
+            # e = [r − (y_meas − ŷ)] − y_n
+            slot.extend([Term("smith/y_hat", 1.0), Term("smith/y_n", -1.0)])
+            info.update({"first_lag": lag0, "ar_taps": ar, "n_parameters": n + ar})
+        else:
+            # Δy_n over one estimator period; the estimator samples it on its own steps
+            loop.add(DelayElement("smith/y_n_prev", signal_sum("smith/y_n"), "smith/y_n_prev",
+                                  float(T)))
+            delta = (Term("smith/y_n"), Term("smith/y_n_prev", -1.0))
+            loop.add(RLSElement("smith/rls_corr", ((delta, n),),
+                                (Term("y_meas"), Term("smith/y_gain", -1.0)), "smith/y_corr",
+                                error="smith/error", p0=p.p0,
+                                theta0=self._theta0(n, T, 0, kind="delta"), **common))
+            loop.add(RLSElement("smith/rls_gain", ((signal_sum("smith/y_n"), 1),),
+                                (Term("y_meas"), Term("smith/y_corr", -1.0)), "smith/y_gain",
+                                p0=p.gain_p0, theta0=(float(p.gain_prior),), **common))
+            # the thesis's FIR, for the delay estimate only (it does not act on the loop)
+            # (no prior: a prior pulse survives in the directions y_n does not excite and would
+            # pin the delay estimate)
+            loop.add(RLSElement("smith/rls", ((signal_sum("smith/y_n"), n),), target,
+                                "smith/y_hat_fir", tau_hat=own_tau, p0=p.p0, **common))
+            loop.add(_sum("smith/y_hat", (Term("smith/y_corr"), Term("smith/y_gain"))))
+            # e = r − y_meas + ŷ_c   (ŷ_c = ĝ·(y_n delayed − y_n), zero DC gain)
+            slot.append(Term("smith/y_corr", 1.0))
+            loop.record_signal("smith/y_corr", "smith/y_corr", "plant output units")
+            loop.record_signal("smith/y_gain", "smith/y_gain", "plant output units")
+            info.update({"gain_prior": p.gain_prior, "gain_p0": p.gain_p0,
+                         "n_parameters": 2 * n + 1})
+        if p.delay_estimate == "increments":
+            # Δy_n → Δy_meas: the same delayed taps, weighted towards the reference's edges;
+            # under a varying delay Δy ≈ (1 − τ̇)·Δy_n(t − τ) stays an FIR while the levels
+            # drift apart (the integrator accumulates the time warp)
+            if "smith/y_n_prev" not in {e.name for e in loop.elements}:
+                loop.add(DelayElement("smith/y_n_prev", signal_sum("smith/y_n"),
+                                      "smith/y_n_prev", float(T)))
+            loop.add(DelayElement("smith/y_meas_prev", signal_sum("y_meas"),
+                                  "smith/y_meas_prev", float(T)))
+            lam_d = p.forgetting if p.delay_forgetting is None else p.delay_forgetting
+            loop.add(RLSElement(
+                "smith/rls_delay", (((Term("smith/y_n"), Term("smith/y_n_prev", -1.0)), n),),
+                (Term("y_meas"), Term("smith/y_meas_prev", -1.0)), "smith/dy_hat",
+                tau_hat="smith/tau_hat", every=every, forgetting=lam_d, p0=p.p0,
+                # Δy_n is exactly 0 at rest: P/λ grows there, this only guards overflow
+                trace_cap=_OVERFLOW_GUARD * n * p.p0, theta_every=p.theta_every))
+            loop.record_signal("smith/tau_hat_taps", own_tau, "s")
+            info["delay_forgetting"] = lam_d
+        loop.record_signal("smith/y_hat", "smith/y_hat", "plant output units")
+        loop.record_signal("smith/tau_hat", "smith/tau_hat", "s")
+        loop.record_signal("smith/y_n", "smith/y_n", "plant output units")
+        if p.variant == "thesis":
+            loop.record_signal("smith/error", "smith/error", "plant output units")
+        _uncompensated(loop)
+        loop.loops["main"] = LoopSpec(
+            control.series(loop.controller_model, sys), 0.0,
+            "L = K·P_n, no delay: the loop of the exact SP (eq. 3-2), reached once the "
+            "estimator has converged to P e^(−sτ) with P = P_n; the adaptive loop is "
+            "time-varying, judge it by the simulation")
+        loop.design["smith"] = info
+

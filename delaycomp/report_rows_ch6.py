@@ -1,0 +1,428 @@
+"""Reproduction rows for thesis ch. 6 (Figs 6.9–6.11) and the delay-compensator baselines.
+
+Imported by :mod:`delaycomp.report` for its registrations: each builder reads one trace file and
+returns :class:`~delaycomp.report.Row` s — stable or not, peak, settling, the delay estimate —
+beside what the thesis states (:mod:`delaycomp.thesis_values`, ids ``fig6_9.*``, ``fig6_10.*``,
+``fig6_11.*``). The thesis states no numbers for these figures, only claims, so most rows compare
+a claim with a measured reading of it; where the reading is ours (e.g. "settles" = within 2 % of
+the unit step) the thesis column says so.
+
+``sp_baselines`` has no figure in the thesis: its rows set each scheme beside what theory
+predicts (eq. 3-2, 3-4, the CDOB's DC ratio, the integrator's offset k·d·τ) and beside the
+thesis's qualitative claims about SP and CDOB (ch. 2.2.3, 3.2), quoted here.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import yaml
+
+from . import report
+from .report import DIFFERS, MATCH, MISSING, NO_COMPARISON, Row, compare_number, register_rows
+from .thesis_values import THESIS_VALUES
+from .traces import CaseTrace, TraceFile
+
+__all__ = ["SETTLE_BAND", "TAU_HAT_TOL"]
+
+#: Our reading of "a stable response" at a unit step: the last value within this of 1 (2 %).
+SETTLE_BAND = 0.02
+#: Relative tolerance of the delay estimate against the true delay (the issue's 10 %).
+TAU_HAT_TOL = 0.10
+#: Delay-tracking rows look at t ≥ this (s): the first edges of the reference come first.
+TRACK_FROM = 60.0
+
+_g = report._g
+
+
+def _final(c: CaseTrace) -> float | None:
+    y = c.signals.get("y")
+    if y is None or not y.size or not np.isfinite(y[-1]):
+        return None
+    return float(y[-1])
+
+
+def _status_text(c: CaseTrace) -> str:
+    if c.status == "diverged":
+        return "diverged" + (f" at {_g(c.diverged_at)} s" if c.diverged_at is not None else "")
+    return f"{c.status} (no divergence within {_g(c.t[-1])} s)" if c.t.size else c.status
+
+
+def _peak_row(rule: str, c: CaseTrace) -> Row:
+    peak = report._peak(c)
+    ours = "not recorded" if peak is None else _g(peak)
+    if peak is not None and c.status == "diverged":
+        ours += f" (up to divergence at {_g(c.diverged_at)} s)"
+    return Row(rule, f"peak of y ({c.name})", NO_COMPARISON, ours, case=c.name)
+
+
+def _settling_row(rule: str, c: CaseTrace) -> Row:
+    ts = report._settling(c)
+    ours = "not recorded" if ts is None else ("never (not within ±2 %)" if math.isinf(ts)
+                                              else f"{_g(ts)} s")
+    return Row(rule, f"settling time, ±2 % ({c.name})", NO_COMPARISON, ours, case=c.name)
+
+
+def _design(c: CaseTrace, key: str) -> dict:
+    d = c.attrs.get("design") or {}
+    if isinstance(d, str):
+        import json
+
+        d = json.loads(d)
+    return d.get(key) or {}
+
+
+def _resolved_cases(tf: TraceFile) -> dict[str, Any]:
+    try:
+        return (yaml.safe_load(tf.resolved_yaml) or {}).get("cases", {})
+    except yaml.YAMLError:
+        return {}
+
+
+def _dc_ratio(spec_a: Any, spec_b: Any) -> float | None:
+    """lim_{s→0} A(s)/B(s) of two lti block specs (integrators cancel)."""
+    from .blocks.base import BuildContext
+    from .blocks.spec import build_block
+
+    try:
+        ctx = BuildContext(0.01)
+        na, da = build_block("lti", spec_a).coefficients(ctx)
+        nb, db = build_block("lti", spec_b).coefficients(ctx)
+    except Exception:  # a spec we cannot rebuild: no theory row
+        return None
+    s = 1e-9
+    return float(np.real(np.polyval(na, s) * np.polyval(db, s)
+                         / (np.polyval(da, s) * np.polyval(nb, s))))
+
+
+def _integrator_gain(spec: Any) -> float | None:
+    from .blocks.base import BuildContext
+    from .blocks.spec import build_block
+
+    try:
+        num, den = build_block("lti", spec).coefficients(BuildContext(0.01))
+    except Exception:
+        return None
+    if den[-1] != 0.0:
+        return None
+    return float(num[-1] / den[-2])
+
+
+def _tau_hat_rows(rule: str, c: CaseTrace, *, claim: str) -> list[Row]:
+    th, tau = c.signals.get("smith/tau_hat"), c.signals.get("tau")
+    if th is None or tau is None:
+        return [Row(rule, f"delay estimate τ̂ ({c.name})", claim, "not recorded",
+                    verdict=MISSING, case=c.name)]
+    m = (c.t >= TRACK_FROM) & np.isfinite(th) & (tau > 0)
+    if not m.any():
+        return [Row(rule, f"delay estimate τ̂ ({c.name})", claim, "run shorter than "
+                    f"{_g(TRACK_FROM)} s", verdict=MISSING, case=c.name)]
+    rel = np.abs(th[m] - tau[m]) / tau[m]
+    frac = float(np.mean(rel <= TAU_HAT_TOL))
+    ours = (f"within {TAU_HAT_TOL * 100:g} % of τ(t) {frac * 100:.0f} % of the time after "
+            f"{_g(TRACK_FROM)} s; "
+            f"median |τ̂ − τ|/τ = {np.median(rel):.3f}; final τ̂ = {_g(th[-1])} s (τ = "
+            f"{_g(tau[-1])} s)")
+    return [Row(rule, f"delay estimate τ̂ against τ(t) ({c.name})", claim, ours,
+                NO_COMPARISON, MATCH if frac == 1.0 else NO_COMPARISON, c.name)]
+
+
+# --------------------------------------------------------------------------------------------
+# Fig 6.9
+# --------------------------------------------------------------------------------------------
+
+@register_rows("fig6_9")
+def _fig6_9_rows(tf: TraceFile) -> list[Row]:
+    tau_tv = THESIS_VALUES["fig6_9.tau"]
+    beh, without = THESIS_VALUES["fig6_9.behaviour"], THESIS_VALUES["fig6_9.without"]
+    cases = tf.cases
+    rows: list[Row] = []
+    for name in ("no_sp", "adaptive_sp"):
+        if name in cases:
+            rows.append(compare_number("fig6_9.tau", f"input delay τ ({name})", tau_tv,
+                                       report._max_delay(cases[name]), case=name))
+    if "no_sp" in cases:
+        rows.append(report._status_row("fig6_9.status", cases["no_sp"],
+                                       f"unstable: {without.value}", False))
+    asp = cases.get("adaptive_sp")
+    if asp is not None:
+        rows.append(report._status_row("fig6_9.status", asp, f"stable (“{beh.value}”)", True))
+        final = _final(asp)
+        ok = final is not None and asp.status != "diverged" and abs(final - 1.0) <= SETTLE_BAND
+        rows.append(Row("fig6_9.settles", "final value of y (adaptive_sp)",
+                        f"stable response (ours: within ±{SETTLE_BAND * 100:g} % of the unit "
+                        "step)",
+                        "not recorded" if final is None else _g(final),
+                        NO_COMPARISON if final is None else f"{final - 1.0:+.2g}",
+                        MATCH if ok else DIFFERS, "adaptive_sp"))
+        d = _design(asp, "smith")
+        th, tau = asp.signals.get("smith/tau_hat"), asp.signals.get("tau")
+        if th is not None and tau is not None and th.size:
+            T = float(d.get("sample_time", 0.05))
+            err = float(th[-1] - tau[-1])
+            rows.append(Row("fig6_9.tau_hat", "online delay estimate τ̂ at the end (adaptive_sp)",
+                            "“without the need for the actual delay information” (ours: τ̂ "
+                            "within one estimator sample of τ)",
+                            f"{th[-1]:.3f} s from the bound tau_max = {_g(d.get('tau_max'))} s "
+                            f"({_g(d.get('n_taps'))} taps at {_g(T)} s)", f"{err:+.2g} s",
+                            MATCH if abs(err) <= T else DIFFERS, "adaptive_sp"))
+        rms = report._maybe_float(asp.metrics.get("rms_vs_ideal_sp"))
+        if rms is not None:
+            rows.append(Row("fig6_9.rms_ideal", "RMS of y against the classical SP with the "
+                            "exact delay (adaptive_sp)", NO_COMPARISON, f"{rms:.2g}",
+                            case="adaptive_sp"))
+    for c in cases.values():
+        rows.append(_peak_row("fig6_9.peak", c))
+        rows.append(_settling_row("fig6_9.settling", c))
+    return rows
+
+
+# --------------------------------------------------------------------------------------------
+# Fig 6.10
+# --------------------------------------------------------------------------------------------
+
+_TRACK_WHY = ("the estimate learns only where the reference moves: each edge of the square wave "
+              "tells it the delay at that moment, and between edges (17 s) the delay moves up to "
+              "2.7 s while nothing new arrives, so τ̂ is a staircase that follows τ(t) edge by "
+              "edge, with transients right after each edge (before the delayed response arrives "
+              "the taps are pulled the wrong way)")
+_TAPS_WHY = ("the SP's own taps fail under a varying delay: the integrating plant integrates the "
+             "time-warped input u(t − τ(t)), y is no FIR of y_n, and the 242 taps fit it with "
+             "large ± values whose argmax jumps between 0 and tau_max; the increments estimator "
+             "(case adaptive_sp) is the one that tracks")
+
+
+@register_rows("fig6_10")
+def _fig6_10_rows(tf: TraceFile) -> list[Row]:
+    prof = THESIS_VALUES["fig6_10.profile"]
+    rows: list[Row] = []
+    for c in tf.cases.values():
+        tau = c.signals.get("tau")
+        if tau is not None and tau.size:
+            rows.append(Row("fig6_10.profile", f"the varying delay ({c.name})", prof.value,
+                            f"τ(t) from {_g(np.min(tau))} to {_g(np.max(tau))} s "
+                            "(8 + 2 sin(2πt/80) s, our choice)", case=c.name))
+            break
+    for c in tf.cases.values():
+        r = c.signals.get("r")
+        if r is not None and r.size:
+            edges = np.flatnonzero(np.diff(r) != 0)
+            per = (2.0 * float(np.median(np.diff(c.t[edges]))) if edges.size > 1
+                   else float("nan"))
+            rows.append(Row("fig6_10.excitation", "reference (excitation of the estimator)",
+                            "not stated", f"square wave {_g(np.min(r))} … {_g(np.max(r))}, "
+                            f"period {_g(per)} s", case=c.name))
+            break
+    for c in tf.cases.values():
+        d = _design(c, "smith")
+        claim = ("— (the thesis shows no estimate; ours: within 10 % of τ(t) after 60 s, "
+                 f"estimate from {d.get('delay_estimate', '?')})")
+        for row in _tau_hat_rows("fig6_10.tau_hat", c, claim=claim):
+            rows.append(Row(row.rule, row.quantity, row.thesis, row.ours, row.difference,
+                            row.verdict, row.case,
+                            "" if row.verdict == MATCH else
+                            (_TAPS_WHY if d.get("delay_estimate") == "taps" else _TRACK_WHY)))
+        rows.append(Row("fig6_10.status", f"status ({c.name})", NO_COMPARISON, _status_text(c),
+                        case=c.name))
+    return rows
+
+
+# --------------------------------------------------------------------------------------------
+# Fig 6.11
+# --------------------------------------------------------------------------------------------
+
+#: "eliminates the negative effect" read as: within this RMS of the SP given the true τ(t).
+ORACLE_RMS_TOL = 0.05
+
+_FIG611_WHY = ("no Smith predictor restores the undelayed response under a varying delay: even "
+               "the one given the true τ(t) (oracle_sp) tracks r only as well as RMS(y − r) "
+               "shows, because the integrating plant integrates the time-warped input "
+               "u(t − τ(t)), which its feedback (r − y_model once y is cancelled) never sees; the "
+               "adaptive SP stays close to that oracle, its FIR lagging the delay between the "
+               "reference's edges")
+
+
+@register_rows("fig6_11")
+def _fig6_11_rows(tf: TraceFile) -> list[Row]:
+    beh = THESIS_VALUES["fig6_11.behaviour"]
+    cases = tf.cases
+    rows: list[Row] = []
+    if "no_sp" in cases:
+        rows.append(report._status_row("fig6_11.status", cases["no_sp"],
+                                       "unstable (red: “radically different”)", False))
+    for c in cases.values():
+        if c.name == "no_sp":
+            continue
+        claim = ("stable (reference: the SP given the true τ(t))" if c.name == "oracle_sp"
+                 else f"stable (“{beh.value}”)")
+        rows.append(report._status_row("fig6_11.status", c, claim, True))
+    ref = cases.get("oracle_sp")
+    for c in cases.values():
+        y, r = c.signals.get("y"), c.signals.get("r")
+        if y is None or r is None:
+            continue
+        n = y.size
+        rms_r = float(np.sqrt(np.mean((y - r[:n]) ** 2)))
+        ours = f"RMS(y − r) = {rms_r:.3g}"
+        verdict, diff, why = NO_COMPARISON, NO_COMPARISON, ""
+        if ref is not None and c.name != "oracle_sp" and c.status != "diverged":
+            k = min(n, ref.signals["y"].size)
+            rms_o = float(np.sqrt(np.mean((y[:k] - ref.signals["y"][:k]) ** 2)))
+            ours += f"; RMS(y − y_oracle) = {rms_o:.3g}"
+            if c.name == "adaptive_sp":
+                verdict = MATCH if rms_o <= ORACLE_RMS_TOL else DIFFERS
+                diff = f"{rms_o - ORACLE_RMS_TOL:+.2g} over the tolerance" \
+                    if verdict == DIFFERS else "0"
+                why = _FIG611_WHY if verdict == DIFFERS else ""
+        claim = (f"“{beh.value}” (ours: within RMS {ORACLE_RMS_TOL} of the SP given the true "
+                 "τ(t))" if c.name == "adaptive_sp" else NO_COMPARISON)
+        rows.append(Row("fig6_11.tracking", f"tracking under the varying delay ({c.name})", claim,
+                        ours, diff, verdict, c.name, why))
+    for c in cases.values():
+        for name, est in c.estimates.items():
+            tr = est.get("P_trace_history")
+            if tr is None or not np.size(tr):
+                continue
+            rows.append(Row("fig6_11.windup", f"largest trace P of {name} ({c.name})",
+                            NO_COMPARISON, f"{float(np.max(tr)):.3g} (updates applied "
+                            f"{int(est.get('n_updates', 0))}/{int(est.get('n_samples', 0))}; "
+                            f"trace cap {_g(_design(c, 'smith').get('trace_cap'))})",
+                            case=c.name))
+    for c in cases.values():
+        rows.append(_peak_row("fig6_11.peak", c))
+    return rows
+
+
+# --------------------------------------------------------------------------------------------
+# Baselines
+# --------------------------------------------------------------------------------------------
+
+#: The thesis's claims the baselines test (ch. 2.2.3, 3.2, 6.1), quoted.
+BASELINE_CLAIMS = {
+    "sp": ("Section 3.2.1: “in real systems, SP efficiency depends tightly on the exact "
+           "measurement of delay and correct modeling of the real system”"),
+    "cdob": ("Section 2.2.3: “the constraints of the classical DOB design also apply to the "
+             "CDOB. Therefore, it is not possible to use the classical CDOB design directly in "
+             "NMP systems”"),
+    "adaptive": ("Section 6.1: the adaptive SP works “without the need for the measurement of "
+                 "actual time delay” and, unlike the CDOB, “can work for NMP systems without any "
+                 "extra design cost”"),
+}
+
+
+def _classify(c: CaseTrace, expect: float) -> tuple[str, bool]:
+    """``(text, holds)``: diverged, settled at ``expect`` (±2 %), or not."""
+    if c.status == "diverged":
+        return f"breaks: diverged at {_g(c.diverged_at)} s", False
+    final = _final(c)
+    if final is None:
+        return "not recorded", False
+    y = c.signals["y"]
+    tail = y[c.t >= c.t[-1] - 0.1 * c.t[-1]]
+    swing = float(np.ptp(tail)) if tail.size else float("nan")
+    at = abs(final - expect) <= SETTLE_BAND * max(1.0, abs(expect))
+    holds = at and swing <= 0.02
+    head = ("holds" if holds else "not at rest" if swing > 0.02 else "settles elsewhere")
+    return (f"{head}: final y = {_g(final)} (expected {_g(expect)}), swing over the last 10 % "
+            f"of the run {_g(swing)}; no divergence within {_g(c.t[-1])} s"), holds
+
+
+@register_rows("sp_baselines")
+def _baseline_rows(tf: TraceFile) -> list[Row]:
+    resolved = _resolved_cases(tf)
+    rows: list[Row] = []
+    for c in tf.cases.values():
+        spec = resolved.get(c.name, {})
+        comps = spec.get("compensators") or []
+        comp = comps[0] if comps else {}
+        kind = comp.get("type")
+        dist = spec.get("disturbance")
+        expect, claim, expect_stable = 1.0, NO_COMPARISON, True
+        if kind is None:
+            claim, expect_stable = "unstable at τ = 10 s (Fig 6.8)", False
+        elif kind == "smith":
+            tau_m = comp.get("tau")
+            exact_tau = tau_m is None or tau_m == report._max_delay(c)
+            model = comp.get("model") or spec.get("plant")
+            ratio = _dc_ratio(spec.get("plant"), model)
+            if dist is not None:
+                k = _integrator_gain(model)
+                tau_v = report._max_delay(c) if tau_m is None else float(tau_m)
+                if k is not None:
+                    off = k * float(dist.get("amplitude", 0.0)) * float(tau_v)
+                    expect = 1.0 + off
+                    claim = (f"theory: offset k·d·τ = {_g(k)}·{_g(dist.get('amplitude'))}·"
+                             f"{_g(tau_v)} = {_g(off)} at rest (integrating plant)")
+            elif exact_tau and ratio is not None and abs(ratio - 1.0) < 1e-9:
+                claim = "eq. 3-2: the undelayed response, shifted by τ"
+            elif ratio is not None and abs(ratio - 1.0) >= 1e-9:
+                claim = (f"eq. 3-4 with a gain error ×{_g(ratio)}: the mismatch reaches the "
+                         "controller, y settles at 1")
+            else:
+                claim = f"eq. 3-4 with τ_m = {_g(tau_m)} s; {BASELINE_CLAIMS['sp']}"
+                expect_stable = None  # the thesis says "depends"; the row reports what happens
+        elif kind == "cdob":
+            d = _design(c, "cdob")
+            if d.get("inverse") == "exact":
+                claim, expect_stable = BASELINE_CLAIMS["cdob"], False
+            else:
+                ratio = report._maybe_float(d.get("pn_over_pm_dc"))
+                if ratio is not None:
+                    expect = 1.0 / (2.0 - ratio)
+                    claim = (f"with the MP-approximation inverse: y → 1/(2 − P_n/Pm(0)) = "
+                             f"1/(2 − {ratio:.4g}) = {expect:.4g}")
+        elif kind == "adaptive_smith":
+            ratio = _dc_ratio(spec.get("plant"), comp.get("model") or spec.get("plant"))
+            variant = comp.get("variant", "thesis")
+            if ratio is not None and abs(ratio - 1.0) >= 1e-9:
+                expect = ratio if variant == "thesis" else 1.0
+                claim = (f"gain error ×{_g(ratio)}: the thesis structure settles at the gain "
+                         f"ratio {_g(ratio)} (ŷ → y, the controller sees r − y_n)"
+                         if variant == "thesis" else
+                         f"gain error ×{_g(ratio)}: identified_model settles at 1 (zero-DC "
+                         "correction)")
+            elif dist is not None:
+                claim, expect_stable = ("a step input disturbance: the estimator fits data the "
+                                        "disturbance moved (issue: “throws the adaptive SP "
+                                        "off”)"), None
+            else:
+                claim = BASELINE_CLAIMS["adaptive"]
+        text, holds = _classify(c, expect)
+        stable = c.status != "diverged"
+        if expect_stable is None:
+            verdict = NO_COMPARISON
+        elif expect_stable is False:
+            verdict = MATCH if not stable else DIFFERS
+        else:
+            verdict = MATCH if holds else DIFFERS
+        why = ""
+        if verdict == DIFFERS and kind == "smith" and dist is not None:
+            why = ("not at rest at the end of the run: the H∞ loop's slowest closed-loop poles "
+                   "(≈ −1e-4 rad/s) take ~1e4 s; the mechanism is measured (smith/y_model − "
+                   "smith/y_hat = k·u·τ with u = −d), tests/test_smith.py checks the offset to "
+                   "2e-3 on a fast loop. The model's own output ramps at k·d per second (the SP "
+                   "is internally unstable for an integrating plant under a load disturbance)")
+        rows.append(Row("sp_baselines.holds", f"{c.name}: holds or breaks", claim,
+                        text,
+                        NO_COMPARISON if expect_stable is not True or _final(c) is None
+                        else f"{(_final(c) or 0.0) - expect:+.3g}",
+                        verdict, c.name, why))
+        rows.append(_peak_row("sp_baselines.peak", c))
+        rms = report._maybe_float(c.metrics.get("rms_vs_ideal_sp"))
+        if rms is not None:
+            rows.append(Row("sp_baselines.rms_ideal", f"RMS of y against the exact SP ({c.name})",
+                            NO_COMPARISON, f"{rms:.3g}", case=c.name))
+        if "smith/tau_hat" in c.signals:
+            th = c.signals["smith/tau_hat"]
+            rows.append(Row("sp_baselines.tau_hat", f"final delay estimate τ̂ ({c.name})",
+                            NO_COMPARISON, f"{_g(th[-1])} s (τ = "
+                            f"{_g(report._max_delay(c))} s)", case=c.name))
+    return rows
+
+
+report.WHY.update({
+    "fig6_11.tracking": _FIG611_WHY,
+    "fig6_10.tau_hat": _TRACK_WHY,
+})
