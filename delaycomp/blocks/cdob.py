@@ -66,7 +66,7 @@ from ..errors import DesignError
 from ..registry import register
 from ..sim.diagram import LTIElement, Term
 from .base import Compensator, Params
-from .dob import _Coefficients
+from .dob import approximation_spec, lti_block_spec
 from .lti import tf_to_ss
 from .smith import _model, _sum, _u_source, _uncompensated
 
@@ -96,24 +96,8 @@ class CommunicationDisturbanceObserver(Compensator):
                                                          "degree of Pm)")
         discretization: str = Field("tustin", description="discretisation of Q and Q·Pm⁻¹")
 
-        @field_validator("model", mode="before")
-        @classmethod
-        def _model(cls, v):
-            if v is None:
-                return None
-            from .spec import build_block
-
-            return build_block("lti", v, key="model")
-
-        @field_validator("approximation", mode="before")
-        @classmethod
-        def _approx(cls, v):
-            if isinstance(v, dict):
-                return _Coefficients.model_validate(v)
-            if isinstance(v, str) and v in ("5-9", "5-13", "5-14"):
-                return v
-            raise ValueError("expected a thesis equation (\"5-9\", \"5-13\", \"5-14\") or "
-                             f"{{num: [...], den: [...]}}, found {v!r}")
+        _model = field_validator("model", mode="before")(lti_block_spec)
+        _approx = field_validator("approximation", mode="before")(approximation_spec)
 
     def design(self, num, den):
         """``(inverse used, Pm (num, den), Q (num, den), Q·Pm⁻¹ (num, den), warnings)``."""

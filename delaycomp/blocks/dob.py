@@ -44,6 +44,33 @@ class _Coefficients(Params):
         return check_polynomial(v, info.field_name)
 
 
+_THESIS_EQUATIONS = ("5-9", "5-13", "5-14")
+
+
+def approximation_spec(v, *, allow_optimise: bool = False):
+    """Validate an ``approximation`` parameter: a thesis equation, ``{num, den}`` (or
+    ``"optimise"`` where allowed). Shared by the blocks that build an MP-approximated model."""
+    if isinstance(v, _Coefficients):
+        return v
+    if isinstance(v, dict):
+        return _Coefficients.model_validate(v)
+    if isinstance(v, str) and (v in _THESIS_EQUATIONS or (allow_optimise and v == "optimise")):
+        return v
+    choices = ", ".join(f'"{e}"' for e in _THESIS_EQUATIONS) + (', "optimise"' if allow_optimise
+                                                                else "")
+    raise ValueError(f"expected a thesis equation ({choices}) or {{num: [...], den: [...]}}, "
+                     f"found {v!r}")
+
+
+def lti_block_spec(v):
+    """Validate a nested lti block parameter (a nominal ``model``, a ``plant``); None stays."""
+    if v is None:
+        return None
+    from .spec import build_block
+
+    return build_block("lti", v)
+
+
 @register("dob", kind="compensator")
 class DisturbanceObserver(Compensator):
     summary = ("disturbance observer at the plant (Fig 2.1/5.6): classical (exact inverse) or "
@@ -76,24 +103,9 @@ class DisturbanceObserver(Compensator):
                                                        "keeps", json_schema_extra={"unit": "dB"})
         discretization: str = Field("tustin", description="discretisation of Q and Q·Pm⁻¹")
 
-        @field_validator("approximation", mode="before")
-        @classmethod
-        def _approx(cls, v):
-            if isinstance(v, dict):
-                return _Coefficients.model_validate(v)
-            if isinstance(v, str) and v in ("5-9", "5-13", "5-14", "optimise"):
-                return v
-            raise ValueError("expected a thesis equation (\"5-9\", \"5-13\", \"5-14\"), "
-                             f"\"optimise\" or {{num: [...], den: [...]}}, found {v!r}")
-
-        @field_validator("model", mode="before")
-        @classmethod
-        def _model(cls, v):
-            if v is None:
-                return None
-            from .spec import build_block
-
-            return build_block("lti", v, key="model")
+        _approx = field_validator("approximation", mode="before")(
+            lambda v: approximation_spec(v, allow_optimise=True))
+        _model = field_validator("model", mode="before")(lti_block_spec)
 
         @field_validator("q_num", "q_den", mode="before")
         @classmethod

@@ -17,7 +17,7 @@ from ..errors import DesignError
 from ..registry import register
 from ..sim.diagram import Term
 from .base import Compensator, LTIBlock, Params
-from .dob import _Coefficients
+from .dob import approximation_spec, lti_block_spec
 from .lti import tf_to_ss
 
 __all__ = ["MPInverse", "OpenLoop"]
@@ -38,22 +38,8 @@ class MPInverse(LTIBlock):
         q_order: int = Field(2, ge=1, le=8, description="binomial Q order")
         discretization: str | None = Field(None, description="discretisation (default tustin)")
 
-        @field_validator("plant", mode="before")
-        @classmethod
-        def _plant(cls, v):
-            from .spec import build_block
-
-            return build_block("lti", v, key="plant")
-
-        @field_validator("approximation", mode="before")
-        @classmethod
-        def _approx(cls, v):
-            if isinstance(v, dict):
-                return _Coefficients.model_validate(v)
-            if isinstance(v, str) and v in ("5-9", "5-13", "5-14"):
-                return v
-            raise ValueError("expected a thesis equation (\"5-9\", \"5-13\", \"5-14\") or "
-                             f"{{num: [...], den: [...]}}, found {v!r}")
+        _plant = field_validator("plant", mode="before")(lti_block_spec)
+        _approx = field_validator("approximation", mode="before")(approximation_spec)
 
     def system(self, ctx):
         from ..design import mp_approx as mpa
