@@ -110,6 +110,24 @@ def _claim(id: str, location: str, quantity: str, claim: str, wording: str,
 
 _MARGINS_53 = ("The Nyquist diagram of the nominal system is shown in Figure 5.3. The gain and "
                "phase margins of the system are calculated as 38.5 dB and 76.1 deg, respectively.")
+_FIG75_TEXT = ("Figure 7.5 shows the case where the time delay is τ = 10 s and the input "
+               "disturbance is injected to the control signal of the system. As can be seen from "
+               "the figure, the efficiency of the adaptive SP is tested design under time delay "
+               "and disturbance. Similarly, Figure 7.6 shows system response with the same time "
+               "delay and disturbance value with the presence of new controller structure. As can "
+               "be seen from the system responses, when both designs are used in combination, the "
+               "system exhibits better tracking performance with the presence of time delay and "
+               "disturbance.")
+_FIG75_CAPTION = ("Figure 7.5. Closed loop responses of the system. Blue and red curves show system "
+                  "responses in the presence and absence of new adaptive SP design, "
+                  "respectively.")
+_FIG76_CAPTION = ("Figure 7.6. Closed loop responses of the system. Blue and red curves show system "
+                  "responses in the presence and absence of new control structure, respectively.")
+_SEC73_SIGNALS = ("R(t) = step(t) is given to the system as a reference input. Artificial input "
+                  "disturbance is chosen as d = sin(t).")
+_SEC74 = ("The results show that in the presence of disturbance and time delay, adaptive SP "
+          "design alone is not sufficient, but effective time delay and disturbance elimination "
+          "can be achieved when NMP-DOB design is combined with adaptive SP.")
 _FIG66_TEXT = ("In Figure 6.6 and Figure 6.7, it is observed how robust the system is against "
                "delays in the presence of the controller designed using the H∞ synthesis method. "
                "Time delay values are chosen as τ = 0.1 s and 1 s, respectively. The reference "
@@ -298,6 +316,27 @@ _ENTRIES = (
            "inverse systems from (5-13) and (5-14)", "(5-14) closer to the reference",
            "when the modified cost function given in (5-7) is used, the response of the inverse "
            "system is closer to the reference signal."),
+    # --- Figures 7.5, 7.6: NMP-DOB and adaptive SP combined -----------------------------------
+    _number("fig7_5.tau", "Section 7.3, Figures 7.5, 7.6", "input delay", "10", "s", _FIG75_TEXT,
+            exact=True),
+    _claim("fig7_5.signals", "Section 7.3", "reference and input disturbance",
+           "r(t) = step(t), d = sin(t) injected into the control signal", _SEC73_SIGNALS),
+    _claim("fig7_5.behaviour", "Section 7.4, Figure 7.5",
+           "the adaptive SP alone under the delay and the disturbance",
+           "adaptive SP design alone is not sufficient", _SEC74 + " " + _FIG75_CAPTION,
+           note="read as: the adaptive SP case does not settle at the reference (ours: it "
+                "diverges); the thesis states no number"),
+    _claim("fig7_5.colors", "Section 7.3, Figure 7.5", "curve colours",
+           "blue: with the adaptive SP, red: without it", _FIG75_CAPTION),
+    _claim("fig7_6.behaviour", "Section 7.3, Figure 7.6",
+           "NMP-DOB and adaptive SP combined, against the adaptive SP alone",
+           "when both designs are used in combination, the system exhibits better tracking "
+           "performance", _FIG75_TEXT + " " + _FIG76_CAPTION + " " + _SEC74,
+           note="read as: the combined case is bounded where the adaptive SP alone is not, and "
+                "tracks the step (ours: tracking = y within 2 % of the unit step at the end); "
+                "no number is stated"),
+    _claim("fig7_6.colors", "Section 7.3, Figure 7.6", "curve colours",
+           "blue: with the new control structure, red: without it", _FIG76_CAPTION),
 )
 
 #: Every thesis value, keyed by id (read-only).
