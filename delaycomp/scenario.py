@@ -455,6 +455,10 @@ class SweepConfig(_Section):
     kind: Literal["time", "frequency"] = Field(
         "time", description="`time`: simulate every sample; `frequency`: Nyquist curves and "
                             "margins of the analysed loop, all samples at once")
+    figure: str | None = Field(
+        None, strict=True, pattern=r"^[A-Za-z_][A-Za-z0-9_]*$",
+        description="figure kind of the sweep file (default: nyquist_overlay for frequency, "
+                    "sweep_time for time sweeps; delay_map: the delay × uncertainty map)")
     n: int | None = Field(None, ge=1, strict=True,
                           description="Monte Carlo samples (per grid point with `grid`); "
                                       "default 100, or 1 with `grid`")

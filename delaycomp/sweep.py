@@ -200,9 +200,10 @@ def _complete_match(target: Path, plan: SweepPlan) -> bool:
     return data.complete and data.attrs.get("digest") == plan.digest
 
 
-def _figure(sc, kind: str) -> dict:
+def _figure(sc, kind: str, chosen: str | None = None) -> dict:
     fig = sc.figure.model_dump(mode="json")
-    fig["kind"] = "nyquist_overlay" if kind == "frequency" else "sweep_time"
+    # sweep.figure picks another registered kind (e.g. delay_map); default by the sweep's kind
+    fig["kind"] = chosen or ("nyquist_overlay" if kind == "frequency" else "sweep_time")
     return fig
 
 
@@ -212,12 +213,12 @@ def _plot(path: Path, out: Path) -> list[Path]:
     return plot_traces(path, out)
 
 
-def _sim_result(sc, cases: dict, kind: str):
+def _sim_result(sc, cases: dict, kind: str, chosen: str | None = None):
     from .results import SimResult
 
     # "<name>_sweep": the figure (named after it) must not overwrite the run's figure
     return SimResult(scenario=f"{sc.name}_sweep", resolved_yaml=sc.resolved_yaml(),
-                     seed=sc.seed, cases=cases, figure=_figure(sc, kind),
+                     seed=sc.seed, cases=cases, figure=_figure(sc, kind, chosen),
                      source=str(sc.file) if sc.file else None)
 
 
@@ -258,7 +259,7 @@ def _run_time(sc, plan, target, out, *, workers, scheduler, resume, plot, progre
     partial = partial_path(target)
     if not (resume and partial.exists()):
         cases, layout = _nominal_time(plan, cache_dir)
-        nominal = _sim_result(sc, cases, "time")
+        nominal = _sim_result(sc, cases, "time", plan.config.figure)
         writer = SweepWriter(target, plan, nominal=nominal, case_layout=layout)
     else:
         writer = SweepWriter(target, plan, resume=True)
@@ -360,7 +361,7 @@ def _run_frequency(sc, plan, target, out, *, plot, timing, t0, cache_dir,
                                                  for r in results.values()), el,
                           plan.n / el if el else 0.0))
     tw = time.perf_counter()
-    writer = SweepWriter(target, plan, nominal=_sim_result(sc, cases, "frequency"))
+    writer = SweepWriter(target, plan, nominal=_sim_result(sc, cases, "frequency", plan.config.figure))
     try:
         for name, res in results.items():
             writer.write_frequency(name, res)

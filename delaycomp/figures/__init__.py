@@ -6,7 +6,10 @@ each line is drawn from, for tests and for checking a figure against its trace f
 
 from __future__ import annotations
 
-from . import sweep_plots  # noqa: F401 - registers the sweep figure kinds
+from . import (
+    map_plots,  # noqa: F401 - registers the delay × uncertainty map
+    sweep_plots,  # noqa: F401 - registers the sweep figure kinds
+)
 from .plots import (
     FIGURE_KINDS,
     FORMATS,

@@ -1,0 +1,61 @@
+"""The delay × uncertainty map (configs/maps.yaml, figure kind delay_map), fast mode."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from delaycomp.figures import figure_data
+from delaycomp.figures.map_plots import CATEGORIES
+from delaycomp.sweep import read_sweep, run_sweep
+
+CONFIG = Path(__file__).resolve().parents[1] / "configs" / "maps.yaml"
+SCHEMES = ("none", "sp", "sp_wrong", "cdob", "asp", "dob", "dob_sp", "dob_asp")
+
+
+@pytest.fixture(scope="module")
+def fast_map(tmp_path_factory):
+    out = tmp_path_factory.mktemp("maps")
+    res = run_sweep(CONFIG, fast=True, out_dir=out, workers=1)
+    return res
+
+
+def test_fast_map_renders_and_matches_statuses(fast_map):
+    assert fast_map.complete
+    assert any(str(f).endswith("maps_sweep.png") for f in fast_map.figures)
+    data = read_sweep(fast_map.path)
+    fig = figure_data(fast_map.path)
+    assert fig["sweep_kind"] == "delay_map"
+    assert {a["id"] for a in fig["axes"]} == set(SCHEMES)
+    level = data.parameters["uncertainty.relative"]
+    cells = fig["cells"]
+    assert len(cells) == len(data.cases) * len(set(level.tolist()))
+    for c in cells:
+        st = data.cases[c["case"]].status[np.isclose(level, c["uncertainty"])]
+        assert c["n"] == st.size
+        assert c["n_ok"] == int(np.sum(st == "ok"))
+        assert c["n_diverged"] == int(np.sum(st == "diverged"))
+        assert c["stable_share"] == pytest.approx(c["n_ok"] / c["n"])
+        # the cell is drawn in its category's colour
+        colors = {ln["color"] for ln in fig["lines"]
+                  if ln["role"] == "cell" and ln["case"] == c["case"]}
+        assert dict((k, v) for k, v, _ in CATEGORIES)[c["category"]] in colors
+
+
+def test_every_scheme_stable_without_delay_or_error(fast_map):
+    cells = figure_data(fast_map.path)["cells"]
+    zero = {c["scheme"]: c for c in cells if c["tau"] == 0.0 and c["uncertainty"] == 0.0}
+    assert set(zero) == set(SCHEMES)
+    for scheme, c in zero.items():
+        assert c["n_ok"] == c["n"] > 0, scheme
+
+
+def test_no_compensator_unstable_at_10s(fast_map):
+    # thesis Fig 6.8: the H∞ loop alone diverges at τ = 10 s
+    cells = figure_data(fast_map.path)["cells"]
+    none10 = [c for c in cells if c["scheme"] == "none" and c["tau"] == 10.0]
+    assert none10
+    assert all(c["n_ok"] == 0 and c["category"] == "unstable" for c in none10)
+    sp10 = [c for c in cells if c["scheme"] == "sp" and c["tau"] == 10.0]
+    assert sp10
+    assert all(c["n_ok"] == c["n"] for c in sp10)
