@@ -173,11 +173,13 @@ class DisturbanceObserver(Compensator):
 
         return mpa.rhp_factor(num).n_p
 
-    # -- the loop ------------------------------------------------------------------------------
-    def build(self, loop) -> None:
-        from ..design import qfilter
-        from ..loop import LoopSpec
+    def designed(self, loop, name: str):
+        """Design against the case (or ``model``), report warnings, check Q·Pm⁻¹ is proper.
 
+        Returns ``(plant (num, den), model num, Pm (num, den) arrays, Q (num, den) arrays,
+        relative degree of Pm, description, (N_approx, D_approx) or None)``; shared by the DOB
+        placements (``dob``, ``dob_delayed``).
+        """
         p = self.params
         ctx = loop.ctx
         plant_num, plant_den = loop.case.plant.coefficients(ctx)
@@ -186,14 +188,27 @@ class DisturbanceObserver(Compensator):
         pm, q, description, warnings, approx_nd = self.design(model_num, model_den,
                                                               cache_dir=ctx.cache_dir)
         for w in warnings:
-            ctx.warn(w)
+            ctx.warn(w if name == "dob" else f"{name}: {w}")
         nq, dq = np.asarray(q[0], float), np.asarray(q[1], float)
         n_pm, d_pm = np.asarray(pm[0], float), np.asarray(pm[1], float)
         r_pm = len(np.trim_zeros(d_pm, "f")) - len(np.trim_zeros(n_pm, "f"))
         r_q = len(np.trim_zeros(dq, "f")) - len(np.trim_zeros(nq, "f"))
         if r_q < r_pm:
-            raise DesignError(f"dob: Q·Pm⁻¹ is improper: Pm has relative degree {r_pm}, so Q "
+            raise DesignError(f"{name}: Q·Pm⁻¹ is improper: Pm has relative degree {r_pm}, so Q "
                               f"needs relative degree ≥ {r_pm} (found {r_q})")
+        return ((plant_num, plant_den), model_num, (n_pm, d_pm), (nq, dq), r_pm, description,
+                approx_nd)
+
+    # -- the loop ------------------------------------------------------------------------------
+    def build(self, loop) -> None:
+        from ..design import qfilter
+        from ..loop import LoopSpec
+
+        p = self.params
+        ctx = loop.ctx
+        ((plant_num, plant_den), model_num, (n_pm, d_pm), (nq, dq), r_pm, description,
+         approx_nd) = self.designed(loop, "dob")
+        pm, q = (tuple(n_pm), tuple(d_pm)), (tuple(nq), tuple(dq))
         # Q·Pm⁻¹ formed by polynomial products: for the classical DOB on an NMP plant this
         # keeps the unstable poles in (the point of that case), so no minimum-phase check here
         q_inv = tf_to_ss(np.polymul(nq, d_pm), np.polymul(dq, n_pm))

@@ -43,7 +43,7 @@ from typing import Any
 import numpy as np
 from pydantic import Field, field_validator
 
-from ..errors import DesignError, TopologyError
+from ..errors import TopologyError
 from ..registry import register
 from ..sim.diagram import DelayElement, LTIElement, Term, signal_sum, summing_element
 from .dob import DisturbanceObserver
@@ -80,20 +80,9 @@ class DelayedDisturbanceObserver(DisturbanceObserver):
 
         p = self.params
         ctx = loop.ctx
-        plant_num, plant_den = loop.case.plant.coefficients(ctx)
-        model_num, model_den = (p.model.coefficients(ctx) if p.model is not None
-                                else (plant_num, plant_den))
-        pm, q, description, warnings, _ = self.design(model_num, model_den,
-                                                      cache_dir=ctx.cache_dir)
-        for w in warnings:
-            ctx.warn(f"dob_delayed: {w}")
-        nq, dq = np.asarray(q[0], float), np.asarray(q[1], float)
-        n_pm, d_pm = np.asarray(pm[0], float), np.asarray(pm[1], float)
-        r_pm = len(np.trim_zeros(d_pm, "f")) - len(np.trim_zeros(n_pm, "f"))
-        r_q = len(np.trim_zeros(dq, "f")) - len(np.trim_zeros(nq, "f"))
-        if r_q < r_pm:
-            raise DesignError(f"dob_delayed: Q·Pm⁻¹ is improper: Pm has relative degree {r_pm}, "
-                              f"so Q needs relative degree ≥ {r_pm} (found {r_q})")
+        (plant_num, plant_den), _, (n_pm, d_pm), (nq, dq), r_pm, description, _ = \
+            self.designed(loop, "dob_delayed")
+        pm, q = (tuple(n_pm), tuple(d_pm)), (tuple(nq), tuple(dq))
         tau_m = p.tau if p.tau is not None else _constant_loop_delay(loop, "dob_delayed")
         if tau_m < loop.dt:
             raise TopologyError(f"dob_delayed: the model delay {tau_m:g} s is shorter than one "
