@@ -24,7 +24,7 @@ import numpy as np
 from ..errors import TraceError
 from ..traces import TraceFile
 from . import plots
-from .plots import register_kind
+from .plots import _padded, _pair, register_kind
 
 __all__ = ["MAX_CURVES", "OVERLAY_LAYOUT", "histogram_outline"]
 
@@ -227,14 +227,3 @@ def _sweep_time(tf: TraceFile) -> dict[str, Any]:
             "texts": [], "title": f"{title}\n{'; '.join(parts)}"}
 
 
-def _padded(values: np.ndarray, pad: float = 0.08) -> tuple[float, float]:
-    lo, hi = float(np.min(values)), float(np.max(values))
-    span = hi - lo or 1.0
-    return (lo - pad * span, hi + pad * span)
-
-
-def _pair(value: Any) -> tuple[float, float] | None:
-    if value is None:
-        return None
-    lo, hi = value
-    return (float(lo), float(hi))

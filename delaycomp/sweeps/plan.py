@@ -421,16 +421,6 @@ def _get(spec: Any, path: Sequence[str]) -> tuple[bool, Any, str]:
     return True, node, ""
 
 
-def _set(spec: dict, path: Sequence[str], value: Any) -> None:
-    node: Any = spec
-    for seg in path[:-1]:
-        node = node[int(seg)] if isinstance(node, list) else node[seg]
-    if isinstance(node, list):
-        node[int(path[-1])] = value
-    else:
-        node[path[-1]] = value
-
-
 def _is_number(v: Any) -> bool:
     return isinstance(v, int | float) and not isinstance(v, bool)
 
