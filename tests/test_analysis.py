@@ -244,6 +244,31 @@ class TestNyquist:
         assert nyquist_data(0.99 * kc / (s + 1), delay=tau).closed_loop_unstable == 0
         assert nyquist_data(1.01 * kc / (s + 1), delay=tau).closed_loop_unstable == 2
 
+    def test_long_delay_against_critical_gain(self):
+        # K e^{-10s}/(s + 1)²: critical at 10ω + 2 atan ω = π, K_c = 1 + ω². The delay spins
+        # L for ever, the count only needs dense samples where |L| is not small.
+        tau = 10.0
+        wc = brentq(lambda w: w * tau + 2 * np.arctan(w) - np.pi, 1e-3, 1.0)
+        kc = 1.0 + wc**2
+        assert nyquist_data(0.99 * kc / (s + 1) ** 2, delay=tau).closed_loop_unstable == 0
+        assert nyquist_data(1.01 * kc / (s + 1) ** 2, delay=tau).closed_loop_unstable == 2
+        assert loop_margins(0.99 * kc / (s + 1) ** 2, delay=tau).stable
+        assert not loop_margins(1.01 * kc / (s + 1) ** 2, delay=tau).stable
+
+    def test_loud_at_high_frequency_with_delay(self):
+        # |L(∞)| = 0.8 < 1: 1 + L e^{-sτ} never reaches 0 (stable for every τ), but L keeps
+        # a modulus above 1/2 for ever, where each turn of the delay must be followed
+        L = 0.8 * (s + 0.1) / (s + 1)
+        for tau in (0.3, 10.0):
+            assert nyquist_data(L, delay=tau).closed_loop_unstable == 0
+        # and one a delay does destabilise: 0.9(s+3)/(s+1) crosses |L| = 1 at
+        # ω² = (9·0.81 - 1)/(1 - 0.81), phase there atan(ω/3) - atan(ω) - ωτ
+        wg = math.sqrt((9 * 0.81 - 1) / (1 - 0.81))
+        tau_c = (math.pi + math.atan(wg / 3) - math.atan(wg)) / wg
+        L2 = 0.9 * (s + 3) / (s + 1)
+        assert loop_margins(L2, delay=0.95 * tau_c).stable
+        assert not loop_margins(L2, delay=1.05 * tau_c).stable
+
     def test_delay_against_pade_approximation(self):
         L = 8 / (s * (s + 2) * (s + 4))
         for tau in (0.05, 0.3, 1.0):

@@ -624,6 +624,26 @@ def _branch_near(delta: float, target: float) -> float:
     return target + float(_wrap(delta - target))
 
 
+def _delay_spacing(w: np.ndarray, v: np.ndarray, tau: float) -> np.ndarray:
+    """``w`` with every interval where |L| > 0.5 cut into pieces of at most (π/4)/τ rad/s.
+
+    The delay turns the phase by ω·τ, so that spacing is what :func:`_winding`'s refinement
+    asks for there; inserting the points in one pass (evenly spaced) gives the same grid the
+    bisection would reach, without its dozen rounds over a grid of 1e5 points.
+    """
+    a = np.abs(v)
+    loud = np.maximum(a[:-1], a[1:]) > 0.5
+    with np.errstate(invalid="ignore"):
+        pieces = np.where(loud, np.ceil(np.diff(w) * tau / _MAX_PHASE_STEP), 1.0)
+    pieces = np.clip(np.nan_to_num(pieces, nan=1.0), 1.0, _MAX_REFINE_POINTS).astype(np.int64)
+    if not np.any(pieces > 1) or int(pieces.sum()) > _MAX_REFINE_POINTS:
+        return w
+    start = np.repeat(w[:-1], pieces)
+    step = np.repeat(np.diff(w) / pieces, pieces)
+    k = np.arange(start.size) - np.repeat(np.cumsum(pieces) - pieces, pieces)
+    return np.append(start + k * step, w[-1])
+
+
 def _winding(loop: _Loop, omega: np.ndarray) -> tuple[int, bool]:
     """Clockwise encirclements N of -1 over the full indented contour, and a marginal flag."""
     feats = loop.features()
@@ -694,11 +714,16 @@ def _winding(loop: _Loop, omega: np.ndarray) -> tuple[int, bool]:
         f = 1.0 + v
         with np.errstate(invalid="ignore"):
             big = np.abs(_wrap(np.diff(np.angle(f)))) > _MAX_PHASE_STEP
-            big |= np.abs(_wrap(np.diff(np.angle(v)))) > _MAX_PHASE_STEP
+            turn = np.abs(_wrap(np.diff(np.angle(v)))) > _MAX_PHASE_STEP
         if tau > 0.0:
+            # Where |L| <= 0.5 at both ends, F = 1 + L stays in the disc |F - 1| <= 1/2 and
+            # arg F moves by less than 60°: the F test alone follows it. The delay spins L
+            # itself (ω·τ) without bound, so L's own turning only matters where it is loud.
             a = np.abs(v)
             loud = np.maximum(a[:-1], a[1:]) > 0.5
-            big |= loud & (np.diff(w) * tau > _MAX_PHASE_STEP)
+            big |= loud & (turn | (np.diff(w) * tau > _MAX_PHASE_STEP))
+        else:
+            big |= turn
         return big
 
     total = 0.0
@@ -708,6 +733,8 @@ def _winding(loop: _Loop, omega: np.ndarray) -> tuple[int, bool]:
     for a, b in segs:
         w = base[(base > a) & (base < b)]
         w = np.concatenate([[a], w, [b]])
+        if tau > 0.0:
+            w = _delay_spacing(w, loop.full(w), tau)
         w, v = _refine(w, loop.full, needs_split)
         f = 1.0 + v
         if np.nanmin(np.abs(f)) < 1e-9:

@@ -4,7 +4,7 @@ The thesis reports the margins of the H∞ loop (GM 38.5 dB, PM 76.1°) and of t
 loop (GM ∞, PM 90°), then repeats the analysis over 100 Monte Carlo plants. This module gives
 
 * :func:`loop_margins` -- every phase and gain crossover of one loop, found on a dense grid and
-  refined with :func:`scipy.optimize.brentq` on the exact response, plus closed-loop stability;
+  refined by bisection on the exact response (all crossings at once), plus closed-loop stability;
 * :func:`batch_margins` -- the same margins for thousands of loops given as a response matrix
   (numba kernel, grid interpolation), for the Monte Carlo studies.
 
@@ -24,14 +24,12 @@ Definitions (units: dB, degrees, rad/s, seconds)
 
 from __future__ import annotations
 
-import itertools
 import math
 from dataclasses import dataclass
 
 import control as ct
 import numpy as np
 from numba import njit
-from scipy.optimize import brentq
 
 from .frequency import (
     _BOUNDARY_RTOL,
@@ -146,8 +144,8 @@ def loop_margins(L, *, delay: float = 0.0, omega=None, max_crossings: int = 100)
     The grid is first bisected wherever the phase of L moves by more than 45° between
     samples (light damping); the delay phase -ωτ is added analytically, so it never needs
     unwrapping. A crossing is bracketed by a sign change of ln|L| (gain) or of
-    arg L + 180° - 360°·n (phase) between samples and solved with ``brentq`` in ln ω on the
-    exact response, to ~1e-14 relative in ω. Samples lying on a level (within 1e-12) only
+    arg L + 180° - 360°·n (phase) between samples and solved by vectorised bisection in ln ω
+    on the exact response, to ~1e-14 relative in ω. Samples lying on a level (within 1e-12) only
     touch it: a phase that sits at -180° (L = k/s²) has no crossover; nor is the 180° phase
     jump at an undamped pole on the boundary (±jω₀) a crossover.
     """
@@ -162,36 +160,33 @@ def loop_margins(L, *, delay: float = 0.0, omega=None, max_crossings: int = 100)
     tau = loop.delay
     u = np.log(w)
 
-    def phase_at(x: float) -> float:
+    def phase_at(x: np.ndarray) -> np.ndarray:
         """Continuous phase (rad) at x rad/s: unwrapped from the grid sample at or below x."""
-        i = min(max(int(np.searchsorted(w, x, side="right")) - 1, 0), w.size - 1)
-        val = loop.value_at(complex(loop.point(x)))
-        return ph_rat[i] + float(_wrap(np.angle(val) - ph_rat[i])) - x * tau
-
-    def logmag_at(x: float) -> float:
-        return math.log(abs(loop.value_at(complex(loop.point(x)))))
+        i = np.clip(np.searchsorted(w, x, side="right") - 1, 0, w.size - 1)
+        return ph_rat[i] + _wrap(np.angle(loop.rational(x)) - ph_rat[i]) - x * tau
 
     truncated = False
     # undamped poles on the boundary (±jω₀, z = e^{±jω₀Δt}, z = -1): the curve runs through
     # infinity there and its phase jumps by 180°, which is no crossover of the finite curve
-    pole_w = np.array([wp for wp, _ in loop.boundary_poles()])
+    pole_w = np.sort(np.array([wp for wp, _ in loop.boundary_poles()], dtype=float))
 
-    def across_pole(a: int, b: int) -> bool:
-        return bool(pole_w.size) and bool(np.any((pole_w >= w[a]) & (pole_w <= w[b])))
+    def across_pole(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Per bracket (w[a], w[b]): does a boundary pole lie in it (ends included)?"""
+        return (np.searchsorted(pole_w, w[a], side="left")
+                < np.searchsorted(pole_w, w[b], side="right"))
 
     # --- gain crossovers: sign changes of ln|L| --------------------------------------------
     with np.errstate(divide="ignore"):
         lm = np.log(np.abs(v))
-    gains: list[tuple[float, float]] = []
-    for i, j in _brackets(_strict_sign(lm, _TOUCH_TOL)):
-        if not (np.isfinite(lm[i]) and np.isfinite(lm[j])) or across_pole(i, j):
-            continue
-        if len(gains) == max_crossings:
-            truncated = True
-            break
-        uc = brentq(lambda x: logmag_at(math.exp(x)), u[i], u[j], xtol=1e-14, rtol=1e-15)
-        wc = math.exp(uc)
-        gains.append((wc, _pm_of_phase(phase_at(wc))))
+    br = np.array(_brackets(_strict_sign(lm, _TOUCH_TOL)), dtype=int).reshape(-1, 2)
+    gi, gj = br[:, 0], br[:, 1]
+    ok = np.isfinite(lm[gi]) & np.isfinite(lm[gj]) & ~across_pole(gi, gj)
+    gi, gj = gi[ok], gj[ok]
+    if gi.size > max_crossings:
+        truncated = True
+        gi, gj = gi[:max_crossings], gj[:max_crossings]
+    wc = np.exp(_bisect(lambda x: np.log(np.abs(loop.rational(np.exp(x)))), u[gi], u[gj]))
+    gains = [(float(a), _pm_of_phase(float(b))) for a, b in zip(wc, phase_at(wc), strict=True)]
     # --- phase crossovers: arg L + π = 2π·n ------------------------------------------------
     q = (ph_rat - w * tau + math.pi) / (2.0 * math.pi)
     near = np.round(q)
@@ -201,25 +196,26 @@ def loop_margins(L, *, delay: float = 0.0, omega=None, max_crossings: int = 100)
     origin_cross = _boundary_crossing(loop, 0.0)
     if origin_cross is not None:
         phases.append(origin_cross)
-    for a, b in itertools.pairwise(idx):
-        if across_pole(a, b):
-            continue
-        lo, hi = sorted((q[a], q[b]))
-        levels = np.arange(math.floor(lo) + 1, math.ceil(hi))
-        if q[b] < q[a]:
-            levels = levels[::-1]
-        for n in levels:
-            if len(phases) == max_crossings:
-                truncated = True
-                break
-            target = 2.0 * math.pi * n - math.pi
-            up = brentq(lambda x, t=target: phase_at(math.exp(x)) - t, u[a], u[b],
-                        xtol=1e-14, rtol=1e-15)
-            wp = math.exp(up)
-            mag = abs(loop.value_at(complex(loop.point(wp))))
-            phases.append((wp, _gm_db(mag)))
-        if truncated:
-            break
+    # every level n strictly between q[a] and q[b] of consecutive non-touching samples, in
+    # the order the curve passes them (brackets by frequency, levels along the bracket)
+    pa, pb = idx[:-1], idx[1:]
+    first = np.floor(np.minimum(q[pa], q[pb])) + 1.0
+    count = np.ceil(np.maximum(q[pa], q[pb])) - first
+    keep = (count > 0) & ~across_pole(pa, pb)
+    pa, pb, first, count = pa[keep], pb[keep], first[keep], count[keep].astype(np.int64)
+    room = max_crossings - len(phases)
+    total = int(count.sum())
+    if total > room:
+        truncated = True
+    n_take = min(total, room)
+    rep = np.repeat(np.arange(pa.size), count)[:n_take]
+    k = np.arange(rep.size) - np.repeat(np.cumsum(count) - count, count)[:n_take]
+    falling = q[pb[rep]] < q[pa[rep]]
+    level = np.where(falling, first[rep] + count[rep] - 1 - k, first[rep] + k)
+    target = 2.0 * math.pi * level - math.pi
+    wp = np.exp(_bisect(lambda x: phase_at(np.exp(x)) - target, u[pa[rep]], u[pb[rep]]))
+    mags = np.abs(loop.rational(wp))
+    phases += [(float(a), _gm_db(float(m))) for a, m in zip(wp, mags, strict=True)]
     if loop.discrete and not truncated:
         nyq = _boundary_crossing(loop, loop.nyquist_frequency)
         if nyq is not None:
@@ -244,6 +240,32 @@ def loop_margins(L, *, delay: float = 0.0, omega=None, max_crossings: int = 100)
                    phase_crossings=tuple((float(a), float(b)) for a, b in phases),
                    gain_crossings=tuple((float(a), float(b)) for a, b in gains),
                    truncated=truncated)
+
+
+def _bisect(f, lo, hi, *, xtol: float = 1e-14, rtol: float = 1e-15,
+            maxiter: int = 200) -> np.ndarray:
+    """Roots of the vectorised ``f`` in the brackets [lo_k, hi_k], all at once, by bisection.
+
+    ``f`` must change sign over each bracket (the callers bracket sign changes found on the
+    grid). Converges to |hi - lo| <= xtol + rtol·|x| in every bracket, as ``brentq`` with the
+    same tolerances would; one call of ``f`` per halving for all brackets together, which is
+    what makes a delayed loop's hundred phase crossings cheap.
+    """
+    lo = np.array(lo, dtype=float)
+    hi = np.array(hi, dtype=float)
+    if lo.size == 0:
+        return lo
+    flo = f(lo)
+    for _ in range(maxiter):
+        mid = 0.5 * (lo + hi)
+        if np.all(np.abs(hi - lo) <= xtol + rtol * np.abs(mid)):
+            break
+        fm = f(mid)
+        same = np.sign(fm) == np.sign(flo)
+        lo = np.where(same, mid, lo)
+        flo = np.where(same, fm, flo)
+        hi = np.where(same, hi, mid)
+    return 0.5 * (lo + hi)
 
 
 def _gm_db(mag: float) -> float:
