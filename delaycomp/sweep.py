@@ -422,6 +422,7 @@ def _case_summary(kind: str, status: np.ndarray, margins: dict, metrics: dict) -
 
 def _summary_from(writer: SweepWriter) -> dict:
     plan = writer.plan
+    writer.flush()
     cases = {}
     any_div = np.zeros(plan.n, bool)
     any_err = np.zeros(plan.n, bool)

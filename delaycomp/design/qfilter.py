@@ -458,6 +458,43 @@ def default_tau_q(P: Any, Pm: Any, order: int = 2, min_gm_db: float = 6.0,
         No candidate passes.
     """
     taus = sorted(_positive(t, "candidate tau") for t in (candidates or _DEFAULT_TAUS))
+    # the same plant/model pair is chosen for again by every case of a sweep or map (the
+    # search costs ~30 margin evaluations): remember the choice per process
+    key = _tf_key(P), _tf_key(Pm), int(order), float(min_gm_db), tuple(taus), refine, rtol
+    cacheable = key[0] is not None and key[1] is not None
+    if cacheable and key in _TAU_Q_CHOICES:
+        return _TAU_Q_CHOICES[key]
+    choice = _search_tau_q(P, Pm, order, min_gm_db, taus, refine, rtol)
+    if cacheable:
+        if len(_TAU_Q_CHOICES) >= 64:
+            _TAU_Q_CHOICES.pop(next(iter(_TAU_Q_CHOICES)))
+        _TAU_Q_CHOICES[key] = choice
+    return choice
+
+
+_TAU_Q_CHOICES: dict[tuple, TauQChoice] = {}
+
+
+def _tf_key(sys: Any) -> tuple | None:
+    """Coefficients (and sampling time) of a SISO transfer function or a (num, den) pair;
+    None for anything else (not remembered)."""
+    if isinstance(sys, control.TransferFunction):
+        if sys.ninputs != 1 or sys.noutputs != 1:
+            return None
+        num, den, dt = sys.num_array[0, 0], sys.den_array[0, 0], sys.dt
+    elif isinstance(sys, tuple | list) and len(sys) == 2:
+        (num, den), dt = sys, 0
+    else:
+        return None
+    try:
+        return (tuple(np.asarray(num, float).ravel().tolist()),
+                tuple(np.asarray(den, float).ravel().tolist()), dt)
+    except (TypeError, ValueError):
+        return None
+
+
+def _search_tau_q(P: Any, Pm: Any, order: int, min_gm_db: float, taus: list[float],
+                  refine: bool, rtol: float) -> TauQChoice:
     scanned: list[tuple[float, float, float, bool]] = []
 
     def check(tau: float) -> tuple[bool, Margins]:

@@ -18,6 +18,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -104,6 +105,9 @@ class SweepWriter:
         "units": {signal: unit}}`` (time sweeps).
     """
 
+    #: Buffered time samples are written at least this often (s).
+    FLUSH_SECONDS = 2.0
+
     def __init__(self, target, plan, *, nominal=None, resume: bool = False,
                  case_layout: dict[str, dict] | None = None):
         from ..traces import write_traces
@@ -134,6 +138,9 @@ class SweepWriter:
             self._create(case_layout or {})
         self.g = self.f["sweep"]
         self.done = np.asarray(self.g["done"][()], dtype=bool)
+        self._buffer: list[tuple[int, dict]] = []
+        self._datasets: dict[str, dict[str, h5py.Dataset]] = {}
+        self._flushed_at = time.monotonic()
 
     # -- layout ---------------------------------------------------------------------------------
     def _create(self, layout: dict[str, dict]) -> None:
@@ -208,40 +215,76 @@ class SweepWriter:
 
     # -- samples --------------------------------------------------------------------------------
     def write_time(self, indices: Sequence[int], results: Sequence[dict]) -> tuple[int, int]:
-        """Store a chunk of time-sweep samples; returns (diverged, errors) among them."""
-        from .samples import METRIC_KEYS
+        """Take a chunk of time-sweep samples; returns (diverged, errors) among them.
 
+        Chunks are buffered and written together (every :attr:`FLUSH_SECONDS`, and by
+        :meth:`flush`, :meth:`counts`, :meth:`close` and :meth:`finalize`): one h5py write per
+        dataset and consecutive run instead of one per chunk — a map sweep has ~20 datasets for
+        each of 48 cases. An interrupt loses at most the buffered seconds of work; the file on
+        disk is consistent at every moment (``done`` is set in the same write as the rows).
+        """
         idx = np.asarray(indices, dtype=np.int64)
-        sl = slice(int(idx[0]), int(idx[-1]) + 1)
-        if not np.array_equal(idx, np.arange(sl.start, sl.stop)):
+        if not np.array_equal(idx, np.arange(int(idx[0]), int(idx[-1]) + 1)):
             raise ValueError("a chunk must be consecutive indices")
         n_div = n_err = 0
         for res in results:
             states = [r["status"] for r in res.values()]
             n_div += "diverged" in states
             n_err += "error" in states
-        for cp in self.plan.cases:
-            c = self.g["cases"][cp.name]
-            rows = [res[cp.name] for res in results]
-            c["status"][sl] = [r["status"] for r in rows]
-            c["reason"][sl] = [r["reason"] for r in rows]
-            c["diverged_at"][sl] = np.array([r["diverged_at"] for r in rows], float)
-            c["plant_num"][sl] = np.stack([_pad(r["num"], len(cp.plant_num)) for r in rows])
-            c["plant_den"][sl] = np.stack([_pad(r["den"], len(cp.plant_den)) for r in rows])
-            for key in METRIC_KEYS:
-                c["metrics"][key][sl] = np.array([r["metrics"][key] for r in rows], float)
-            for sig in self.plan.record_signals:
-                c["signals"][sig][sl] = np.stack([r["signals"][sig] for r in rows])
-            if self.plan.config.margins:
-                for key in _MARGIN_UNITS:
-                    c["margins"][key][sl] = np.array(
-                        [(r["margins"] or {}).get(key, math.nan) for r in rows], float)
-                c["margins"]["stable"][sl] = np.array(
-                    [bool((r["margins"] or {}).get("stable", False)) for r in rows])
-        self.g["done"][sl] = True
-        self.done[sl] = True
-        self.f.flush()
+        self._buffer.extend(zip(idx.tolist(), results, strict=True))
+        self.done[idx] = True
+        if time.monotonic() - self._flushed_at >= self.FLUSH_SECONDS:
+            self.flush()
         return n_div, n_err
+
+    def flush(self) -> None:
+        """Write the buffered time samples (consecutive runs, one write per dataset and run)."""
+        if not self._buffer:
+            return
+        from .samples import METRIC_KEYS
+
+        buf = sorted(self._buffer, key=lambda item: item[0])
+        self._buffer = []
+        runs: list[list] = []
+        for item in buf:
+            if runs and item[0] == runs[-1][-1][0] + 1:
+                runs[-1].append(item)
+            else:
+                runs.append([item])
+        for run in runs:
+            sl = slice(run[0][0], run[-1][0] + 1)
+            results = [res for _, res in run]
+            for cp in self.plan.cases:
+                c = self._handles(cp.name)
+                rows = [res[cp.name] for res in results]
+                c["status"][sl] = [r["status"] for r in rows]
+                c["reason"][sl] = [r["reason"] for r in rows]
+                c["diverged_at"][sl] = np.array([r["diverged_at"] for r in rows], float)
+                c["plant_num"][sl] = np.stack([_pad(r["num"], len(cp.plant_num)) for r in rows])
+                c["plant_den"][sl] = np.stack([_pad(r["den"], len(cp.plant_den)) for r in rows])
+                for key in METRIC_KEYS:
+                    c["metrics/" + key][sl] = np.array([r["metrics"][key] for r in rows], float)
+                for sig in self.plan.record_signals:
+                    c["signals/" + sig][sl] = np.stack([r["signals"][sig] for r in rows])
+                if self.plan.config.margins:
+                    for key in _MARGIN_UNITS:
+                        c["margins/" + key][sl] = np.array(
+                            [(r["margins"] or {}).get(key, math.nan) for r in rows], float)
+                    c["margins/stable"][sl] = np.array(
+                        [bool((r["margins"] or {}).get("stable", False)) for r in rows])
+            self.g["done"][sl] = True
+        self.f.flush()
+        self._flushed_at = time.monotonic()
+
+    def _handles(self, case: str) -> dict[str, h5py.Dataset]:
+        """The case's datasets by relative path, looked up once (h5py lookups are slow)."""
+        if case not in self._datasets:
+            found: dict[str, h5py.Dataset] = {}
+            grp = self.g["cases"][case]
+            grp.visititems(lambda name, obj: found.__setitem__(name, obj)
+                           if isinstance(obj, h5py.Dataset) else None)
+            self._datasets[case] = found
+        return self._datasets[case]
 
     def write_frequency(self, name: str, res) -> None:
         """Store a whole frequency-sweep case (:class:`~.frequency.FrequencyCaseResult`)."""
@@ -274,7 +317,8 @@ class SweepWriter:
 
     # -- the end --------------------------------------------------------------------------------
     def counts(self) -> tuple[int, int, int]:
-        """(done, diverged, errors) over the samples stored so far."""
+        """(done, diverged, errors) over the samples stored so far (the buffer is written)."""
+        self.flush()
         done = self.done
         div = np.zeros(done.size, bool)
         err = np.zeros(done.size, bool)
@@ -285,11 +329,14 @@ class SweepWriter:
         return int(done.sum()), int((div & done).sum()), int((err & done).sum())
 
     def close(self) -> None:
+        """Write what is buffered and close the file (it stays partial: ``--resume``)."""
         if self.f:
+            self.flush()
             self.f.close()
 
     def finalize(self, summary: dict, extra: dict | None = None) -> Path:
         """Store the summary, close, flush to disk and rename the partial file over the target."""
+        self.flush()
         self.g.attrs["complete"] = True
         self.g.attrs["summary_json"] = _dumps(summary)
         for k, v in (extra or {}).items():
