@@ -36,10 +36,17 @@ def test_fast_map_renders_and_matches_statuses(fast_map):
         assert c["n_ok"] == int(np.sum(st == "ok"))
         assert c["n_diverged"] == int(np.sum(st == "diverged"))
         assert c["stable_share"] == pytest.approx(c["n_ok"] / c["n"])
-        # the cell is drawn in its category's colour
-        colors = {ln["color"] for ln in fig["lines"]
-                  if ln["role"] == "cell" and ln["case"] == c["case"]}
-        assert dict((k, v) for k, v, _ in CATEGORIES)[c["category"]] in colors
+        # the cell is drawn once per uncertainty level, in its category's colour, and says
+        # its number: the median performance, or bounded/samples where some diverged
+        drawn = [p for p in fig["patches"] if p["case"] == c["case"]
+                 and (p["y0"] + p["y1"]) / 2 == sorted(set(level.tolist())).index(
+                     c["uncertainty"])]
+        assert len(drawn) == 1
+        assert drawn[0]["color"] == dict((k, v) for k, v, _ in CATEGORIES)[c["category"]]
+        if c["category"] in ("partly", "unstable"):
+            assert drawn[0]["text"] == f"{c['n_ok']}/{c['n']}"
+        elif c["perf"] < 10:
+            assert float(drawn[0]["text"]) == pytest.approx(c["perf"], abs=0.051)
 
 
 def test_every_scheme_stable_without_delay_or_error(fast_map):

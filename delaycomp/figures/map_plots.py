@@ -13,14 +13,14 @@ The sweep is laid out as in ``configs/maps.yaml``: one case per scheme and delay
 ``uncertainty`` (``sweep/params/uncertainty.relative``; without it every sample is u = 0). The
 scheme's title is the figure label of its first case (else the scheme name).
 
-Figure data holds lines only, so a cell is drawn as one dense zig-zag line filling its rectangle
-(the renderer draws nothing else). :func:`map_cells` returns the numbers each cell is coloured
-from; ``figure_data`` carries them as ``"cells"`` (tests compare them with the file's statuses).
+Each cell is a filled rectangle (figure data ``patches``) on categorical axes, labelled with
+its median (IAE − τ)/IAE₀, or "bounded/samples" where some diverged. :func:`map_cells` returns
+the numbers each cell is coloured from; ``figure_data`` carries them as ``"cells"`` (tests
+compare them with the file's statuses).
 """
 
 from __future__ import annotations
 
-import itertools
 import json
 import math
 import re
@@ -47,7 +47,6 @@ CATEGORIES = (
 _COLOR = {k: c for k, c, _ in CATEGORIES}
 _TEXT = {k: t for k, _, t in CATEGORIES}
 _NAME = re.compile(r"^(?P<scheme>.+)_t(?P<tau>[0-9p.]+)$")
-_STROKES_PER_AXIS = 70  # zig-zag strokes per axis height: dense enough to look filled
 
 
 def scheme_of(case: str) -> str:
@@ -127,27 +126,6 @@ def map_cells(tf: TraceFile, data=None) -> list[dict[str, Any]]:
     return cells
 
 
-def _edges(values: list[float]) -> list[tuple[float, float]]:
-    """Cell extents around sorted ``values``: midpoints between neighbours, half a step out."""
-    v = sorted(values)
-    if len(v) == 1:
-        half = max(0.5, 0.5 * abs(v[0]))
-        return [(v[0] - half, v[0] + half)]
-    mids = [(a + b) / 2 for a, b in itertools.pairwise(v)]
-    lo = [v[0] - (mids[0] - v[0]), *mids]
-    hi = [*mids, v[-1] + (v[-1] - mids[-1])]
-    return list(zip(lo, hi, strict=True))
-
-
-def _fill(x0, x1, y0, y1, step):
-    k = max(2, math.ceil((y1 - y0) / step) + 1)
-    ys = np.linspace(y0, y1, k)
-    even = np.arange(k) % 2 == 0  # boustrophedon: left→right, up, right→left, up, …
-    x = np.column_stack([np.where(even, x0, x1), np.where(even, x1, x0)])
-    y = np.column_stack([ys, ys])
-    return x.ravel(), y.ravel()
-
-
 def _tolerance(cells: list[dict]) -> str:
     """"bounded up to τ = 15/15/10/5 s at u = 0/5/10/20 %" (every sample, every smaller τ)."""
     by_u: dict[float, list[dict]] = {}
@@ -166,6 +144,17 @@ def _tolerance(cells: list[dict]) -> str:
             f"{'/'.join(f'{100 * u:g}' for u in us)} %")
 
 
+def _cell_text(c: dict) -> str:
+    """What a cell says: its performance number, or how many samples stayed bounded."""
+    cat = c["category"]
+    if cat in ("partly", "unstable"):
+        return f"{c['n_ok']}/{c['n']}"
+    if cat == "error":
+        return "error"
+    perf = c["perf"]
+    return f"{perf:.1f}" if perf < 10 else ">10" if cat == "bad" else f"{perf:.0f}"
+
+
 @register_kind("delay_map")
 def _delay_map(tf: TraceFile) -> dict[str, Any]:
     from ..sweeps.store import read_sweep
@@ -179,42 +168,43 @@ def _delay_map(tf: TraceFile) -> dict[str, Any]:
     for c in cells:
         schemes.setdefault(c["scheme"], []).append(c)
         first_case.setdefault(c["scheme"], c["case"])
+    # categorical axes: one equal cell per delay and per uncertainty level (the grid is not
+    # evenly spaced; equal cells read as a table), ticks labelled with the values
     taus = sorted({c["tau"] for c in cells})
-    us = sorted({100 * c["uncertainty"] for c in cells})
-    tx, uy = dict(zip(taus, _edges(taus), strict=True)), dict(zip(us, _edges(us), strict=True))
-    x_lo, x_hi = tx[taus[0]][0], tx[taus[-1]][1]
-    y_lo, y_hi = uy[us[0]][0], uy[us[-1]][1]
-    step = (y_hi - y_lo) / _STROKES_PER_AXIS
-    axes, lines = [], []
+    us = sorted({c["uncertainty"] for c in cells})
+    tx = {t: k for k, t in enumerate(taus)}
+    uy = {u: k for k, u in enumerate(us)}
+    axes, lines, patches = [], [], []
     for scheme, sc_cells in schemes.items():
         title = str(labels.get(first_case[scheme], scheme))
         axes.append({"id": scheme, "xlabel": "delay τ [s]", "ylabel": f"{title}\nu [%]",
-                     "xscale": "linear", "xlim": (x_lo, x_hi + 1.15 * (x_hi - x_lo)),
-                     "ylim": (y_lo, y_hi), "aspect": None, "legend": True,
-                     "legend_loc": "center right"})
+                     "xscale": "linear", "xlim": (-0.5, len(taus) - 0.5),
+                     "ylim": (-0.5, len(us) - 0.5), "aspect": None, "legend": True,
+                     "legend_outside": True, "grid": False,
+                     "xticks": (list(range(len(taus))), [f"{t:g}" for t in taus]),
+                     "yticks": (list(range(len(us))), [f"{100 * u:g}" for u in us])})
         lines.append({"axis": scheme, "case": None, "role": "summary",
                       "label": _tolerance(sc_cells), "x": np.array([np.nan]),
                       "y": np.array([np.nan]), "color": "white", "linestyle": "none",
                       "marker": None})
         seen = set()
         for c in sc_cells:
-            (a, b), (lo, hi) = tx[c["tau"]], uy[100 * c["uncertainty"]]
-            gx, gy = 0.04 * (b - a), 0.04 * (hi - lo)
-            x, y = _fill(a + gx, b - gx, lo + gy, hi - gy, step)
+            x, y = tx[c["tau"]], uy[c["uncertainty"]]
             cat = c["category"]
-            lines.append({"axis": scheme, "case": c["case"], "role": "cell",
-                          "label": None, "x": x, "y": y, "color": _COLOR[cat],
-                          "linestyle": "-", "marker": None})
+            patches.append({"axis": scheme, "case": c["case"], "role": "cell",
+                            "x0": x - 0.5, "x1": x + 0.5, "y0": y - 0.5, "y1": y + 0.5,
+                            "color": _COLOR[cat], "text": _cell_text(c),
+                            "text_color": "white" if cat in ("good", "unstable") else "black"})
             seen.add(cat)
         for key, color, text in CATEGORIES:  # legend: the categories this map shows
             if key in seen:
                 lines.append({"axis": scheme, "case": None, "role": "legend",
                               "label": text, "x": np.array([np.nan]), "y": np.array([np.nan]),
-                              "color": color, "linestyle": "-", "marker": "s"})
+                              "color": color, "linestyle": "none", "marker": "s"})
     n_per = int(data.attrs.get("n_per_point", 1))
     title = str(fig.get("title") or f"{data.scenario}: delay × uncertainty")
-    sub = (f"{n_per} sample(s) per cell (u: every plant coefficient ×(1 + δ), δ ~ U(−u, u)); "
-           f"IAE₀ = IAE of the delay-free loop")
+    sub = (f"{n_per} sample(s) per cell; u: every plant coefficient ×(1 + δ), δ ~ U(−u, u)\n"
+           f"cell: median (IAE − τ)/IAE₀ (IAE₀: the delay-free loop), or bounded/samples")
     return {"kind": "time", "sweep_kind": "delay_map", "axes": axes, "lines": lines,
-            "texts": [], "title": f"{title}\n{sub}", "cells": cells,
-            "layout": {"figsize": (8.0, 1.45 * len(axes) + 0.9), "sharex": True}}
+            "patches": patches, "texts": [], "title": f"{title}\n{sub}", "cells": cells,
+            "layout": {"figsize": (10.0, 1.35 * len(axes) + 1.0), "sharex": True}}

@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.patches import Rectangle
 
 from ..errors import TraceError
 from ..traces import CaseTrace, TraceFile, read_traces
@@ -98,7 +99,11 @@ def figure_data(path: str | os.PathLike | TraceFile) -> dict[str, Any]:
         "marker"}`` where ``x``/``y`` are the float arrays handed to ``Axes.plot`` (roles:
         ``trace``, ``divergence``, ``mirror``, ``unit_circle``, ``critical_point``,
         ``reference``);
-        ``texts``: list of ``{"axis", "case", "text"}`` (margin annotations).
+        ``texts``: list of ``{"axis", "case", "text"}`` (margin annotations);
+        optional ``patches``: list of ``{"axis", "case", "x0", "x1", "y0", "y1", "color",
+        "text"}``, filled rectangles with a centred label (map cells);
+        axes may add ``xticks``/``yticks`` ``(positions, labels)``, ``grid: False`` and
+        ``legend_outside: True`` (legend right of the axis).
         Non-finite samples are NaN in ``x``/``y`` (drawn as gaps).
 
     Raises
@@ -144,8 +149,23 @@ def render_figure(data: dict[str, Any]) -> Figure:
         style = _ROLE_STYLE.get(line["role"], {})
         ax.plot(line["x"], line["y"], color=line["color"], linestyle=line["linestyle"],
                 marker=line["marker"] or "", label=line["label"] or "_nolegend_", **style)
+    for patch in data.get("patches", ()):
+        ax = by_id[patch["axis"]]
+        ax.add_patch(Rectangle((patch["x0"], patch["y0"]), patch["x1"] - patch["x0"],
+                               patch["y1"] - patch["y0"], facecolor=patch["color"],
+                               edgecolor="white", linewidth=1.5))
+        if patch.get("text"):
+            ax.text(0.5 * (patch["x0"] + patch["x1"]), 0.5 * (patch["y0"] + patch["y1"]),
+                    patch["text"], ha="center", va="center", fontsize=8,
+                    color=patch.get("text_color") or "black")
     for spec, ax in zip(axes_spec, axs, strict=True):
         ax.set_xscale(spec.get("xscale", "linear"))
+        for which in ("x", "y"):
+            ticks = spec.get(f"{which}ticks")
+            if ticks is not None:
+                getattr(ax, f"set_{which}ticks")(list(ticks[0]), [str(t) for t in ticks[1]])
+        if spec.get("grid") is False:
+            ax.grid(False)
         if spec.get("xlabel") and (kind == "nyquist" or ax is axs[-1]):
             ax.set_xlabel(spec["xlabel"])
         if spec.get("ylabel"):
@@ -159,7 +179,10 @@ def render_figure(data: dict[str, Any]) -> Figure:
         if spec.get("legend") and ax.get_legend_handles_labels()[0]:
             loc = spec.get("legend_loc") or (
                 "best" if n_points[spec["id"]] <= _BEST_LEGEND_MAX_POINTS else "upper right")
-            ax.legend(loc=loc)
+            if spec.get("legend_outside"):  # right of the axis, clear of the data
+                ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5))
+            else:
+                ax.legend(loc=loc)
     texts: dict[str, list[str]] = {}
     for item in data["texts"]:
         texts.setdefault(item["axis"], []).append(item["text"])
