@@ -16,8 +16,17 @@
 #   e = r − y beyond the dead time, (IAE − τ)/IAE₀, IAE₀ the delay-free H∞ loop's IAE (the ideal
 #   SP gives 1); its cells say how many samples stayed bounded.
 # Fast (CI): τ ∈ {0, 10}, u ∈ {0, 10 %}, 1 sample, 120 s.
+# Schemes: none; classical SP with τ_m = τ and τ_m = 1.2τ; CDOB with the (5-9) inverse; adaptive
+#   SP (RLS, λ = 0.995); NMP-DOB (5-9); NMP-DOB + classical SP; NMP-DOB + adaptive SP as the
+#   thesis builds it (Figs 6.2–6.5, λ = 0.999, P0 = 1e2 as in Fig 7.6); the same with our
+#   `identified_model` variant of the adaptive SP.
+# Measured: the thesis's adaptive SP closes the loop on the undelayed model output y_n = P_n·u,
+#   and the DOB makes the plant act as Pm = P_n·A/N_P at low frequency (eq. 5-10, Q(0) = 1), so
+#   NMP-DOB + adaptive SP settles at y = A(0)/N_P(0) = 10.431/12.449 = 0.838 for every delay and
+#   every plant (the real plant drops out); the identified-model variant, whose predictor
+#   correction has zero DC gain, reaches 1 (tests/test_maps.py checks both).
 name: maps
-description: stability / performance map over delay × plant uncertainty for 8 compensator structures
+description: stability / performance map over delay × plant uncertainty for 9 compensator structures
 time: {dt: 0.05, t_end: 200}
 plant: {type: tower_trainer_60}
 controller: {type: hinf_mixsyn}
@@ -37,6 +46,7 @@ figure:
     dob_t0: "NMP-DOB"
     dob_sp_t0: "DOB + SP"
     dob_asp_t0: "DOB + adapt. SP"
+    dob_asp_id_t0: "DOB + adapt. SP\n(ident. model)"
 
 sweep:
   kind: time
@@ -52,7 +62,7 @@ fast:
   sweep:
     n: 1
     grid: {uncertainty: [0.0, 0.1]}
-    cases: [none_t0, none_t10, sp_t0, sp_t10, sp_wrong_t0, sp_wrong_t10, cdob_t0, cdob_t10, asp_t0, asp_t10, dob_t0, dob_t10, dob_sp_t0, dob_sp_t10, dob_asp_t0, dob_asp_t10]
+    cases: [none_t0, none_t10, sp_t0, sp_t10, sp_wrong_t0, sp_wrong_t10, cdob_t0, cdob_t10, asp_t0, asp_t10, dob_t0, dob_t10, dob_sp_t0, dob_sp_t10, dob_asp_t0, dob_asp_t10, dob_asp_id_t0, dob_asp_id_t10]
 cases:
   none_t0:
     delay: {type: constant, tau: 0.0}
@@ -246,4 +256,33 @@ cases:
     compensators:
       - {type: dob, approximation: "5-9"}
       - {type: adaptive_smith, tau_max: 16.0, forgetting: 0.999, p0: 100.0}
-
+  dob_asp_id_t0:
+    delay: {type: constant, tau: 0.0}
+    compensators:
+      - {type: dob, approximation: "5-9"}
+      - {type: adaptive_smith, tau_max: 16.0, forgetting: 0.999, p0: 100.0, variant: identified_model}
+  dob_asp_id_t1:
+    delay: {type: constant, tau: 1.0}
+    compensators:
+      - {type: dob, approximation: "5-9"}
+      - {type: adaptive_smith, tau_max: 16.0, forgetting: 0.999, p0: 100.0, variant: identified_model}
+  dob_asp_id_t2:
+    delay: {type: constant, tau: 2.0}
+    compensators:
+      - {type: dob, approximation: "5-9"}
+      - {type: adaptive_smith, tau_max: 16.0, forgetting: 0.999, p0: 100.0, variant: identified_model}
+  dob_asp_id_t5:
+    delay: {type: constant, tau: 5.0}
+    compensators:
+      - {type: dob, approximation: "5-9"}
+      - {type: adaptive_smith, tau_max: 16.0, forgetting: 0.999, p0: 100.0, variant: identified_model}
+  dob_asp_id_t10:
+    delay: {type: constant, tau: 10.0}
+    compensators:
+      - {type: dob, approximation: "5-9"}
+      - {type: adaptive_smith, tau_max: 16.0, forgetting: 0.999, p0: 100.0, variant: identified_model}
+  dob_asp_id_t15:
+    delay: {type: constant, tau: 15.0}
+    compensators:
+      - {type: dob, approximation: "5-9"}
+      - {type: adaptive_smith, tau_max: 16.0, forgetting: 0.999, p0: 100.0, variant: identified_model}

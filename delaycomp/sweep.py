@@ -252,6 +252,21 @@ def _nominal_time(plan: SweepPlan, cache_dir) -> tuple[dict, dict]:
     return cases, layout
 
 
+def _distinct(values: np.ndarray, pending: np.ndarray) -> tuple[list[int], dict[int, list[int]]]:
+    """The pending samples to simulate, and for each the later ones with the same values row."""
+    first: dict[bytes, int] = {}
+    copies: dict[int, list[int]] = {}
+    todo: list[int] = []
+    for i in pending.tolist():
+        key = (np.ascontiguousarray(values[i], dtype=float) + 0.0).tobytes()  # −0.0 is 0.0
+        if key in first:
+            copies.setdefault(first[key], []).append(i)
+        else:
+            first[key] = i
+            todo.append(i)
+    return todo, copies
+
+
 def _run_time(sc, plan, target, out, *, workers, scheduler, resume, plot, progress,
               stop_after, timing, t0, cache_dir) -> SweepResult:
     t1 = time.perf_counter()
@@ -266,7 +281,9 @@ def _run_time(sc, plan, target, out, *, workers, scheduler, resume, plot, progre
     timing["nominal_s"] = time.perf_counter() - t1
     computed = 0
     try:
-        pending = np.flatnonzero(~writer.done).tolist()
+        # a sample is its row of plan.values (seeds included): samples with the same row —
+        # the n copies of an uncertainty-0 grid point — are simulated once and stored for each
+        pending, copies = _distinct(plan.values, np.flatnonzero(~writer.done))
         n_workers = 1 if scheduler is not None else (workers or default_workers())
         size = plan.config.chunk or max(1, min(64, math.ceil(len(pending) / (8 * n_workers))))
         chunks = chunked(pending, size)
@@ -279,9 +296,14 @@ def _run_time(sc, plan, target, out, *, workers, scheduler, resume, plot, progre
             for indices, results in gen:
                 tw = time.perf_counter()
                 d, e = writer.write_time(indices, results)
+                for i, res in zip(indices, results, strict=True):
+                    for j in copies.get(int(i), ()):
+                        dj, ej = writer.write_time([j], [res])
+                        d, e = d + dj, e + ej
                 t_write += time.perf_counter() - tw
-                computed += len(indices)
-                done += len(indices)
+                n_new = len(indices) + sum(len(copies.get(int(i), ())) for i in indices)
+                computed += n_new
+                done += n_new
                 n_div += d
                 n_err += e
                 if progress is not None:

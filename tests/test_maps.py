@@ -10,7 +10,7 @@ from delaycomp.figures.map_plots import CATEGORIES
 from delaycomp.sweep import read_sweep, run_sweep
 
 CONFIG = Path(__file__).resolve().parents[1] / "configs" / "maps.yaml"
-SCHEMES = ("none", "sp", "sp_wrong", "cdob", "asp", "dob", "dob_sp", "dob_asp")
+SCHEMES = ("none", "sp", "sp_wrong", "cdob", "asp", "dob", "dob_sp", "dob_asp", "dob_asp_id")
 
 
 @pytest.fixture(scope="module")
@@ -66,3 +66,24 @@ def test_no_compensator_unstable_at_10s(fast_map):
     sp10 = [c for c in cells if c["scheme"] == "sp" and c["tau"] == 10.0]
     assert sp10
     assert all(c["n_ok"] == c["n"] for c in sp10)
+
+
+def test_dob_with_thesis_adaptive_sp_settles_at_the_approximation_dc_ratio(fast_map):
+    # The thesis's adaptive SP closes the loop on y_n = P_n·u; the DOB (Q(0) = 1) makes the
+    # plant act as Pm = P_n·A/N_P at DC, so y → A(0)/N_P(0) for every delay and every plant.
+    from delaycomp.design.mp_approx import THESIS_APPROXIMATIONS
+
+    a = THESIS_APPROXIMATIONS["5-9"]
+    ratio = (a.num[-1] / a.den[-1]) / np.polyval(a.n_p, 0.0)
+    assert ratio == pytest.approx(0.838, abs=1e-3)
+    data = read_sweep(fast_map.path)
+    for name in ("dob_asp_t0", "dob_asp_t10"):
+        c = data.cases[name]
+        assert np.all(c.status == "ok")
+        y_end = 1.0 - np.asarray(c.metrics["steady_state_error"])
+        np.testing.assert_allclose(y_end, ratio, rtol=0.01)
+    for name in ("dob_asp_id_t0", "dob_asp_id_t10"):  # our variant: zero-DC correction
+        c = data.cases[name]
+        assert np.all(c.status == "ok")
+        np.testing.assert_allclose(1.0 - np.asarray(c.metrics["steady_state_error"]), 1.0,
+                                   atol=0.02)

@@ -296,6 +296,35 @@ def test_grid_studies_cross_every_axis_with_n_samples_each(tmp_path):
     assert np.all(np.abs(delta[level > 0]) <= 0.2)
 
 
+def test_identical_samples_are_simulated_once_and_stored_for_each(tmp_path, monkeypatch):
+    from delaycomp.sweeps import samples
+
+    text = SMALL.replace("""  parameters:
+    delay.tau: {dist: uniform, low: 0.0, high: 0.2}
+    noise.seed: {dist: seed}
+""", """  n: 3
+  grid:
+    uncertainty: [0.0, 0.2]
+""").replace("  n: 12\n", "")
+    cfg = _write(tmp_path, text)
+    simulated = []
+    real = samples.time_sample
+    monkeypatch.setattr(samples, "time_sample",
+                        lambda plan, cp, i: simulated.append(i) or real(plan, cp, i))
+    res = run_sweep(cfg, out_dir=tmp_path / "out", workers=1, plot=False)
+    # u = 0: the 3 samples are the nominal plant (one simulation); u = 0.2: 3 distinct plants
+    assert sorted(set(simulated)) == [0, 3, 4, 5]
+    data = read_sweep(res.path)
+    for cp in res.plan.cases:
+        c = data.cases[cp.name]
+        assert np.all(c.status == "ok")
+        again = real(res.plan, cp, 2)["metrics"]  # a copy, simulated on its own
+        for k in ("iae", "peak"):
+            m = np.asarray(c.metrics[k])
+            assert m[0] == m[1] == m[2] == again[k]
+            assert len(set(m[3:].tolist())) == 3
+
+
 def test_set_and_n_override_the_sweep(tmp_path):
     cfg = _write(tmp_path, SMALL)
     _sc, plan = load_sweep(cfg, n=3, overrides=["sweep.parameters.delay.tau.high=0.5",
