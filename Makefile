@@ -45,7 +45,15 @@ bench: setup
 $(FIGURES): setup
 	$(DC) run configs/$@.yaml $(FASTFLAG)
 
-figures: $(FIGURES) $(SWEEPS)
+# Every figure and sweep, $(JOBS) jobs at a time (the slowest first, output kept per job), after
+# one H∞ synthesis has filled the design cache they all read.
+JOBS    ?= $(shell nproc 2>/dev/null || echo 2)
+SLOWEST := maps fig5_5 fig5_3 fig5_4 sp_baselines fig7_6 fig5_8
+
+figures: setup
+	$(DC) design hinf
+	$(MAKE) --no-print-directory -j$(JOBS) --output-sync=target FAST=$(FAST) \
+	    $(SLOWEST) $(filter-out $(SLOWEST),$(FIGURES) $(SWEEPS))
 
 $(SWEEPS): setup
 	$(DC) sweep configs/$@.yaml $(FASTFLAG)
