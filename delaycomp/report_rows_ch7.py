@@ -33,7 +33,10 @@ _TRACK_WHY = ("no case tracks under d = sin t at τ = 10 s: the NMP-DOB's MP app
               "without any delay (Fig 5.10) leaves ±34–37, so the residual is the approximation's "
               "limit, not the delay; the DOB on the controller side is worse at 1 rad/s (its "
               "estimate reaches the plant τ late: |1 − Q(j)e^(−j10)| = 1.77). The combination is "
-              "better than the adaptive SP alone in being bounded where that diverges")
+              "better than the adaptive SP alone in being bounded where that diverges. The swing's "
+              "centre, 0.838, is A(0)/N_P(0) of (5-9): the thesis's SP closes the loop on "
+              "y_n = P_n·u while the DOB makes the plant act as Pm = P_n·A/N_P (the map shows it "
+              "at every delay and plant, without the disturbance)")
 _TAU_WHY = ("the adaptive SP's FIR fits y ≈ FIR(y_n) to data the disturbance moves: y − y_n is "
             "dominated by the ±27 disturbance response, which no delayed copy of y_n explains, so "
             "the taps' argmax sits at 0 or at the bound tau_max; a dead zone (30) keeps the loop "

@@ -87,3 +87,17 @@ def test_dob_with_thesis_adaptive_sp_settles_at_the_approximation_dc_ratio(fast_
         assert np.all(c.status == "ok")
         np.testing.assert_allclose(1.0 - np.asarray(c.metrics["steady_state_error"]), 1.0,
                                    atol=0.02)
+
+
+def test_thesis_adaptive_sp_turns_plant_error_into_a_gain_error(tmp_path):
+    # e = r − (y − ŷ) − y_n with ŷ ≈ y: at rest y_n = P_n·u = r, so y = (k/k_n)·r, k the
+    # perturbed plant's velocity gain (Tower Trainer 60 has one integrator)
+    from delaycomp.report_rows_maps import final_outputs, velocity_gain_ratio
+
+    res = run_sweep(CONFIG, out_dir=tmp_path, workers=1, plot=False,
+                    overrides=["sweep.cases=[asp_t10]", "sweep.grid.uncertainty=[0.2]",
+                               "sweep.n=3"])
+    data = read_sweep(res.path)
+    ratio = velocity_gain_ratio(data, "asp_t10")
+    assert np.max(np.abs(ratio - 1.0)) > 0.03  # the samples moved the gain
+    np.testing.assert_allclose(final_outputs(data, "asp_t10"), ratio, atol=0.005)
