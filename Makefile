@@ -16,7 +16,7 @@ FIGURES := fig5_3 fig5_5 fig5_7 fig5_9 fig5_10 fig5_11 dob_classical fig6_6 fig6
 # Monte Carlo sweeps (`delaycomp sweep`): results/<name>/sweep.h5 and <name>_sweep.png
 SWEEPS  := fig5_4 fig5_8 maps
 
-.PHONY: setup run test bench figures sweeps report lint clean $(FIGURES) $(SWEEPS)
+.PHONY: setup run runs test bench figures sweeps report lint clean $(FIGURES) $(SWEEPS)
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -45,15 +45,21 @@ bench: setup
 $(FIGURES): setup
 	$(DC) run configs/$@.yaml $(FASTFLAG)
 
-# Every figure and sweep, $(JOBS) jobs at a time (the slowest first, output kept per job), after
-# one H∞ synthesis has filled the design cache they all read.
+# Every figure and sweep: one H∞ synthesis first fills the design cache they all read, then the
+# three sweeps and one `delaycomp run` of every figure config (its $(JOBS) worker processes each
+# import the stack once), $(JOBS) jobs at a time, output kept per job.
 JOBS    ?= $(shell nproc 2>/dev/null || echo 2)
-SLOWEST := maps fig5_5 fig5_3 fig5_4 sp_baselines fig7_6 fig5_8
+SLOWEST := fig5_5 fig5_3 sp_baselines fig7_6 fig6_11
 
 figures: setup
 	$(DC) design hinf
-	$(MAKE) --no-print-directory -j$(JOBS) --output-sync=target FAST=$(FAST) \
-	    $(SLOWEST) $(filter-out $(SLOWEST),$(FIGURES) $(SWEEPS))
+	$(MAKE) --no-print-directory -j$(JOBS) --output-sync=target FAST=$(FAST) maps runs \
+	    $(filter-out maps,$(SWEEPS))
+
+# every run target of FIGURES in one command, the slowest first
+runs: setup
+	$(DC) run --jobs $(JOBS) $(FASTFLAG) \
+	    $(patsubst %,configs/%.yaml,$(SLOWEST) $(filter-out $(SLOWEST),$(FIGURES)))
 
 $(SWEEPS): setup
 	$(DC) sweep configs/$@.yaml $(FASTFLAG)

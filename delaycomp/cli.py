@@ -67,32 +67,114 @@ def case_table(result) -> str:
     return "\n".join(lines)
 
 
-@app.command()
-def run(scenario: ScenarioArg, set_: SetOpt = None, fast: FastOpt = False,
-        out: Annotated[Path | None, typer.Option("--out", help="Output folder "
-                                                 "(default results/<scenario>/)")] = None,
-        no_plot: Annotated[bool, typer.Option("--no-plot", help="Skip the figure")] = False):
-    """Simulate every case of SCENARIO, write traces.h5 and render the figure."""
+ScenariosArg = Annotated[list[Path], typer.Argument(help="Scenario YAML file(s)",
+                                                    dir_okay=False)]
+
+
+def _run_one(path: Path, overrides: tuple[str, ...], fast: bool, out: Path | None, plot: bool,
+             echo=None) -> tuple[bool, list[tuple[str, bool]]]:
+    """Run one scenario; its output as ``(text, to_stderr)`` lines (also echoed live if
+    ``echo``). Returns ``(ok, lines)``; a user error is a line, not an exception."""
     from .runner import run_scenario
+
+    lines: list[tuple[str, bool]] = []
+
+    def say(text: str, err: bool = False) -> None:
+        lines.append((text, err))
+        if echo is not None:
+            echo(text, err)
 
     def progress(name, res):
         extra = f" at t = {res.diverged_at:.3f} s" if res.diverged_at is not None else ""
         tm = res.timing
-        typer.echo(f"  {name}: {res.status}{extra} (build {tm['build_s']:.2f} s, compile "
-                   f"{tm['compile_s']:.3f} s + jit {tm['jit_s']:.2f} s, run {tm['run_s']:.3f} s)",
-                   err=True)
+        say(f"  {name}: {res.status}{extra} (build {tm['build_s']:.2f} s, compile "
+            f"{tm['compile_s']:.3f} s + jit {tm['jit_s']:.2f} s, run {tm['run_s']:.3f} s)", True)
         for w in res.warnings:
-            typer.echo(f"  warning [{name}]: {w}", err=True)
+            say(f"  warning [{name}]: {w}", True)
 
     try:
-        result, trace, figures = run_scenario(scenario, overrides=set_ or (), fast=fast,
-                                              out_dir=out, plot=not no_plot, progress=progress)
+        result, trace, figures = run_scenario(path, overrides=overrides, fast=fast, out_dir=out,
+                                              plot=plot, progress=progress)
     except DelaycompError as err:
-        _fail(err)
-    typer.echo(case_table(result))
-    typer.echo(f"traces: {trace}")
+        say(f"error: {err}", True)
+        return False, lines
+    say(case_table(result))
+    say(f"traces: {trace}")
     for f in figures:
-        typer.echo(f"figure: {f}")
+        say(f"figure: {f}")
+    return True, lines
+
+
+def _echo(text: str, err: bool = False) -> None:
+    typer.echo(text, err=err)
+
+
+@app.command()
+def run(scenarios: ScenariosArg, set_: SetOpt = None, fast: FastOpt = False,
+        out: Annotated[Path | None, typer.Option("--out", help="Output folder (default "
+                                                 "results/<scenario>/; with several scenarios "
+                                                 "<out>/<scenario>/)")] = None,
+        no_plot: Annotated[bool, typer.Option("--no-plot", help="Skip the figure")] = False,
+        jobs: Annotated[int, typer.Option("--jobs", "-j", min=1, help="Run several scenarios "
+                                          "in this many worker processes")] = 1):
+    """Simulate every case of SCENARIO, write traces.h5 and render the figure.
+
+    Several scenario files are all checked first (nothing runs when one is invalid), then run
+    one after the other, or in --jobs worker processes; a scenario that fails is reported and the
+    others still run (exit status 2 at the end).
+    """
+    from .scenario import load_scenario
+
+    overrides = tuple(set_ or ())
+    names = []
+    bad = False
+    for f in scenarios:
+        try:
+            names.append(load_scenario(f, overrides=overrides, fast=fast).name)
+        except DelaycompError as err:
+            typer.echo(f"error: {err}", err=True)
+            bad = True
+    if bad:
+        raise typer.Exit(2)
+    outs = ([out] if len(scenarios) == 1 else
+            [None if out is None else out / name for name in names])
+    todo = list(zip(scenarios, outs, strict=True))
+    ok = True
+    if jobs <= 1 or len(todo) <= 1:
+        for i, (f, o) in enumerate(todo):
+            if len(todo) > 1:
+                typer.echo(f"== {f}" if i == 0 else f"\n== {f}")
+            ok &= _run_one(f, overrides, fast, o, not no_plot, echo=_echo)[0]
+    else:
+        ok = _run_pool(todo, overrides, fast, not no_plot, jobs)
+    if not ok:
+        raise typer.Exit(2)
+
+
+def _run_pool(todo, overrides, fast: bool, plot: bool, jobs: int) -> bool:
+    """Scenarios in ``jobs`` spawned processes; each one's output printed when it is done."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
+
+    from .sweeps.execute import _single_threaded_children
+
+    ok = True
+    with _single_threaded_children(), ProcessPoolExecutor(
+            max_workers=min(jobs, len(todo)),
+            mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = {pool.submit(_run_one, f, overrides, fast, o, plot): f for f, o in todo}
+        for k, fut in enumerate(as_completed(futures)):
+            typer.echo(f"== {futures[fut]}" if k == 0 else f"\n== {futures[fut]}")
+            try:
+                done, lines = fut.result()
+            except BrokenProcessPool as err:  # a worker died (killed, out of memory)
+                done, lines = False, [(f"error: {futures[fut]}: the worker process died "
+                                       f"({err})", True)]
+            ok &= done
+            for text, err in lines:
+                typer.echo(text, err=err)
+    return ok
 
 
 @app.command()

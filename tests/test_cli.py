@@ -53,6 +53,41 @@ def test_run_writes_traces_and_table(runner, tmp_path):
         assert f["cases/slow"].attrs["status"] == "ok"
 
 
+def _signals(path: Path) -> dict[str, bytes]:
+    with h5py.File(path) as f:
+        return {f"{c}/{k}": f[f"cases/{c}/{k}"][()].tobytes()
+                for c in f["cases"] for k in ("t", "r", "u", "y")}
+
+
+def test_several_scenarios_are_all_checked_before_any_runs(runner, tmp_path):
+    good = tmp_path / "small.yaml"
+    good.write_text(SMALL)
+    bad = tmp_path / "broken.yaml"
+    bad.write_text(SMALL.replace("t_end: 2.0", "t_end: soon"))
+    res = runner.invoke(app, ["run", str(good), str(bad), "--out", str(tmp_path / "o")])
+    assert res.exit_code == 2
+    assert "broken.yaml" in res.output and "t_end" in res.output
+    assert "Traceback" not in res.output
+    assert not (tmp_path / "o").exists()  # nothing ran
+
+
+def test_several_scenarios_in_worker_processes_match_one_by_one(runner, tmp_path):
+    a = tmp_path / "a.yaml"
+    a.write_text(SMALL.replace("name: small", "name: first"))
+    b = tmp_path / "b.yaml"
+    b.write_text(SMALL.replace("name: small", "name: second").replace("tau: 0.05", "tau: 0.1"))
+    res = runner.invoke(app, ["run", str(a), str(b), "--jobs", "2", "--no-plot",
+                              "--out", str(tmp_path / "pool")])
+    assert res.exit_code == 0, res.output
+    assert res.output.count("== ") == 2
+    for name, cfg in (("first", a), ("second", b)):
+        one = runner.invoke(app, ["run", str(cfg), "--no-plot", "--out",
+                                  str(tmp_path / "one" / name)])
+        assert one.exit_code == 0, one.output
+        assert _signals(tmp_path / "pool" / name / "traces.h5") == _signals(
+            tmp_path / "one" / name / "traces.h5")
+
+
 def test_set_override_reaches_the_case(runner, tmp_path):
     cfg = tmp_path / "small.yaml"
     cfg.write_text(SMALL)
