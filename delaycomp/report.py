@@ -488,5 +488,5 @@ def _g(v: Any) -> str:
 
 
 # Row builders of later chapters live in their own modules; importing them registers them.
-from . import report_rows_ch5, report_rows_ch6, report_rows_ch7, report_rows_maps  # noqa: E402, F401, I001
+from . import report_rows_ch5, report_rows_ch6, report_rows_ch7, report_rows_maps  # noqa: E402, F401
 

@@ -14,8 +14,8 @@ import math
 
 import numpy as np
 
-from .figures.map_plots import map_cells
 from . import report
+from .figures.map_plots import map_cells
 from .report import DIFFERS, MATCH, MISSING, NO_COMPARISON, Row, register_rows
 from .thesis_values import THESIS_VALUES
 

@@ -66,7 +66,8 @@ def test_several_scenarios_are_all_checked_before_any_runs(runner, tmp_path):
     bad.write_text(SMALL.replace("t_end: 2.0", "t_end: soon"))
     res = runner.invoke(app, ["run", str(good), str(bad), "--out", str(tmp_path / "o")])
     assert res.exit_code == 2
-    assert "broken.yaml" in res.output and "t_end" in res.output
+    assert "broken.yaml" in res.output
+    assert "t_end" in res.output
     assert "Traceback" not in res.output
     assert not (tmp_path / "o").exists()  # nothing ran
 
