@@ -260,29 +260,29 @@ cases:
     delay: {type: constant, tau: 0.0}
     compensators:
       - {type: dob, approximation: "5-9"}
-      - {type: adaptive_smith, tau_max: 16.0, forgetting: 0.999, p0: 100.0, variant: identified_model}
+      - {type: adaptive_smith, tau_max: 16.0, forgetting: 0.999, p0: 100.0, variant: identified_model, delay_estimate: none}
   dob_asp_id_t1:
     delay: {type: constant, tau: 1.0}
     compensators:
       - {type: dob, approximation: "5-9"}
-      - {type: adaptive_smith, tau_max: 16.0, forgetting: 0.999, p0: 100.0, variant: identified_model}
+      - {type: adaptive_smith, tau_max: 16.0, forgetting: 0.999, p0: 100.0, variant: identified_model, delay_estimate: none}
   dob_asp_id_t2:
     delay: {type: constant, tau: 2.0}
     compensators:
       - {type: dob, approximation: "5-9"}
-      - {type: adaptive_smith, tau_max: 16.0, forgetting: 0.999, p0: 100.0, variant: identified_model}
+      - {type: adaptive_smith, tau_max: 16.0, forgetting: 0.999, p0: 100.0, variant: identified_model, delay_estimate: none}
   dob_asp_id_t5:
     delay: {type: constant, tau: 5.0}
     compensators:
       - {type: dob, approximation: "5-9"}
-      - {type: adaptive_smith, tau_max: 16.0, forgetting: 0.999, p0: 100.0, variant: identified_model}
+      - {type: adaptive_smith, tau_max: 16.0, forgetting: 0.999, p0: 100.0, variant: identified_model, delay_estimate: none}
   dob_asp_id_t10:
     delay: {type: constant, tau: 10.0}
     compensators:
       - {type: dob, approximation: "5-9"}
-      - {type: adaptive_smith, tau_max: 16.0, forgetting: 0.999, p0: 100.0, variant: identified_model}
+      - {type: adaptive_smith, tau_max: 16.0, forgetting: 0.999, p0: 100.0, variant: identified_model, delay_estimate: none}
   dob_asp_id_t15:
     delay: {type: constant, tau: 15.0}
     compensators:
       - {type: dob, approximation: "5-9"}
-      - {type: adaptive_smith, tau_max: 16.0, forgetting: 0.999, p0: 100.0, variant: identified_model}
+      - {type: adaptive_smith, tau_max: 16.0, forgetting: 0.999, p0: 100.0, variant: identified_model, delay_estimate: none}

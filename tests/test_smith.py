@@ -192,6 +192,22 @@ cases:
     assert abs(v.signals["smith/tau_hat"][-1] - 1.5) <= 0.05
 
 
+def test_no_delay_estimate_leaves_the_loop_unchanged():
+    """delay_estimate: none drops the variant's third (delay-only) estimator: the loop signals
+    are bit for bit those with the estimate."""
+    model = "{type: tf, num: [1.0], den: [1.0, 1.0]}"
+    base = "{type: adaptive_smith, tau_max: 3.0, model: " + model + ", variant: identified_model"
+    cases = _cases(f"""
+cases:
+  taps: {{compensators: [{base}}}]}}
+  none: {{compensators: [{base}, delay_estimate: none}}]}}
+""", t_end=20.0, plant="{type: tf, num: [1.2], den: [1.0, 1.0]}")
+    for sig in ("y", "u"):
+        assert cases["none"].signals[sig].tobytes() == cases["taps"].signals[sig].tobytes()
+    assert "smith/rls" in cases["taps"].estimates
+    assert "smith/rls" not in cases["none"].estimates
+
+
 def test_fir_u_fails_on_the_integrating_plant_fir_model_works(tmp_path):
     """FIR taps of u must hold the plant's impulse response, which for an integrator never
     decays: truncated at tau_max, the SP settles far from 1. FIR taps of y_n hold a pulse."""

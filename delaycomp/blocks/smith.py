@@ -111,7 +111,8 @@ estimator over-corrects — both estimators correct the same error — (gain_p0 
 ``smith/tau_hat`` comes from a third, plain FIR estimator on ``y_n`` (the thesis's), which does
 not act on the loop; ``smith/y_hat`` is the variant's own delayed prediction ``ŷ_c + ĝ y_n``.
 
-Delay estimate (``delay_estimate``): ``taps`` reads ``smith/tau_hat`` from the SP's own FIR on
+Delay estimate (``delay_estimate``; ``none`` records no ``smith/tau_hat`` and spares the
+identified-model variant its third estimator): ``taps`` reads ``smith/tau_hat`` from the SP's own FIR on
 ``y_n``. Under a *varying* delay that fails: the integrating plant integrates the time-warped
 input ``u(t − τ(t))``, ``y`` is no FIR of ``y_n``, and the taps fit it with large ± values whose
 argmax jumps between 0 and tau_max. ``increments`` adds a separate estimator, an FIR from
@@ -376,11 +377,12 @@ class AdaptiveSmithPredictor(Compensator):
         gain_p0: float = Field(1e-3, gt=0, allow_inf_nan=False,
                                description="identified_model: initial covariance of ĝ (small: "
                                            "ĝ adapts slowly, the taps fast)")
-        delay_estimate: Literal["taps", "increments"] = Field(
+        delay_estimate: Literal["taps", "increments", "none"] = Field(
             "taps", description="smith/tau_hat from: taps — the SP's own FIR on y_n (the "
                                 "thesis's estimator); increments — a separate FIR from Δy_n "
                                 "to Δy_meas that does not act on the loop (robust under a "
-                                "varying delay)")
+                                "varying delay); none — no delay estimate (the "
+                                "identified_model variant then runs one FIR estimator less)")
         delay_forgetting: float | None = Field(None, gt=0, le=1,
                                                description="increments: its forgetting factor "
                                                            "(default: forgetting)")
@@ -490,7 +492,8 @@ class AdaptiveSmithPredictor(Compensator):
         common = dict(every=every, forgetting=p.forgetting, trace_cap=cap,
                       dead_zone=p.dead_zone, freeze_above=p.freeze_above,
                       theta_every=p.theta_every)
-        own_tau = "smith/tau_hat" if p.delay_estimate == "taps" else "smith/tau_hat_taps"
+        own_tau = {"taps": "smith/tau_hat", "increments": "smith/tau_hat_taps",
+                   "none": None}[p.delay_estimate]
         # the undelayed nominal model y_n = P_n u (strictly proper: no algebraic loop through it)
         loop.add(LTIElement("smith/nominal", sys, ((Term(u_src),),), ("smith/y_n",),
                             method=method, every=m_every))
@@ -537,15 +540,16 @@ class AdaptiveSmithPredictor(Compensator):
             # the thesis's FIR, for the delay estimate only (it does not act on the loop)
             # (no prior: a prior pulse survives in the directions y_n does not excite and would
             # pin the delay estimate)
-            loop.add(RLSElement("smith/rls", ((signal_sum("smith/y_n"), n),), target,
-                                "smith/y_hat_fir", tau_hat=own_tau, p0=p.p0, **common))
+            if own_tau is not None:
+                loop.add(RLSElement("smith/rls", ((signal_sum("smith/y_n"), n),), target,
+                                    "smith/y_hat_fir", tau_hat=own_tau, p0=p.p0, **common))
             loop.add(_sum("smith/y_hat", (Term("smith/y_corr"), Term("smith/y_gain"))))
             # e = r − y_meas + ŷ_c   (ŷ_c = ĝ·(y_n delayed − y_n), zero DC gain)
             slot.append(Term("smith/y_corr", 1.0))
             loop.record_signal("smith/y_corr", "smith/y_corr", "plant output units")
             loop.record_signal("smith/y_gain", "smith/y_gain", "plant output units")
             info.update({"gain_prior": p.gain_prior, "gain_p0": p.gain_p0,
-                         "n_parameters": 2 * n + 1})
+                         "n_parameters": (2 if own_tau is not None else 1) * n + 1})
         if p.delay_estimate == "increments":
             # Δy_n → Δy_meas: the same delayed taps, weighted towards the reference's edges;
             # under a varying delay Δy ≈ (1 − τ̇)·Δy_n(t − τ) stays an FIR while the levels
@@ -565,7 +569,8 @@ class AdaptiveSmithPredictor(Compensator):
             loop.record_signal("smith/tau_hat_taps", own_tau, "s")
             info["delay_forgetting"] = lam_d
         loop.record_signal("smith/y_hat", "smith/y_hat", "plant output units")
-        loop.record_signal("smith/tau_hat", "smith/tau_hat", "s")
+        if p.delay_estimate != "none":
+            loop.record_signal("smith/tau_hat", "smith/tau_hat", "s")
         loop.record_signal("smith/y_n", "smith/y_n", "plant output units")
         if p.variant == "thesis":
             loop.record_signal("smith/error", "smith/error", "plant output units")
