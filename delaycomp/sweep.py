@@ -226,32 +226,6 @@ def _sim_result(sc, cases: dict, kind: str, chosen: str | None = None):
 # Time-domain sweeps
 # ---------------------------------------------------------------------------------------------
 
-def _nominal_time(plan: SweepPlan, cache_dir) -> tuple[dict, dict]:
-    """The nominal (frozen) run of every case, decimated as the samples are; the layout."""
-    from dataclasses import replace
-
-    from .runner import simulate_case
-    from .sweeps.samples import case_from_spec
-
-    cases, layout = {}, {}
-    every = plan.record_every
-    for cp in plan.cases:
-        case = case_from_spec(cp.name, cp.spec)
-        res = simulate_case(case, cache_dir=cache_dir, band=plan.band)
-        keep = [s for s in plan.record_signals if s in res.signals] or ["y"]
-        sig = {s: res.signals[s][::every] for s in keep}
-        n_steps = case.time.n_steps
-        layout[cp.name] = {"m": len(range(0, n_steps, every)),
-                           "t": np.arange(n_steps)[::every] * case.time.dt,
-                           "units": dict(res.units)}
-        attrs = dict(res.attrs)
-        attrs.update(sweep_nominal=True, record_every=every)
-        cases[cp.name] = replace(res, t=res.t[::every], signals=sig,
-                                 units={k: v for k, v in res.units.items() if k in sig or
-                                        k == "t"}, attrs=attrs)
-    return cases, layout
-
-
 def _distinct(values: np.ndarray, pending: np.ndarray) -> tuple[list[int], dict[int, list[int]]]:
     """The pending samples to simulate, and for each the later ones with the same values row."""
     first: dict[bytes, int] = {}
@@ -272,60 +246,94 @@ def _run_time(sc, plan, target, out, *, workers, scheduler, resume, plot, progre
     t1 = time.perf_counter()
     writer = None
     partial = partial_path(target)
-    if not (resume and partial.exists()):
-        cases, layout = _nominal_time(plan, cache_dir)
-        nominal = _sim_result(sc, cases, "time", plan.config.figure)
-        writer = SweepWriter(target, plan, nominal=nominal, case_layout=layout)
+    fresh = not (resume and partial.exists())
+    if fresh:
+        # the nominal runs go to the same workers as the samples, ahead of them: the file is
+        # created once the last nominal is in; samples done before that wait in memory
+        pending_all = np.arange(plan.n)
     else:
         writer = SweepWriter(target, plan, resume=True)
-    timing["nominal_s"] = time.perf_counter() - t1
+        pending_all = np.flatnonzero(~writer.done)
+        timing["nominal_s"] = time.perf_counter() - t1
     computed = 0
     try:
         # a sample is its row of plan.values (seeds included): samples with the same row —
         # the n copies of an uncertainty-0 grid point — are simulated once and stored for each
-        pending, copies = _distinct(plan.values, np.flatnonzero(~writer.done))
+        pending, copies = _distinct(plan.values, pending_all)
         n_workers = 1 if scheduler is not None else (workers or default_workers())
         size = plan.config.chunk or max(1, min(64, math.ceil(len(pending) / (8 * n_workers))))
-        chunks = chunked(pending, size)
-        done, n_div, n_err = writer.counts()
+        tasks = [("samples", c) for c in chunked(pending, size)]
+        if fresh:
+            tasks = [("nominal", cp.name) for cp in plan.cases] + tasks
+        nominal: dict[str, Any] = {}
+        layout: dict[str, dict] = {}
+        waiting: list[tuple] = []
+        done, n_div, n_err = writer.counts() if writer is not None else (0, 0, 0)
         t_run = time.perf_counter()
         t_write = 0.0
-        gen = run_chunks(plan, chunks, fn_name="time_chunk", workers=n_workers,
+        gen = run_chunks(plan, tasks, fn_name="time_task", workers=n_workers,
                          scheduler=scheduler)
         try:
-            for indices, results in gen:
-                tw = time.perf_counter()
-                d, e = writer.write_time(indices, results)
-                for i, res in zip(indices, results, strict=True):
-                    for j in copies.get(int(i), ()):
-                        dj, ej = writer.write_time([j], [res])
-                        d, e = d + dj, e + ej
-                t_write += time.perf_counter() - tw
-                n_new = len(indices) + sum(len(copies.get(int(i), ())) for i in indices)
-                computed += n_new
-                done += n_new
-                n_div += d
-                n_err += e
-                if progress is not None:
-                    el = time.perf_counter() - t_run
-                    progress(Progress(done, plan.n, n_div, n_err, el, computed / el if el else 0))
+            for task, result in gen:
+                if task[0] == "nominal":
+                    nominal[task[1]], layout[task[1]] = result
+                    if len(nominal) < len(plan.cases):
+                        continue
+                    cases = {cp.name: nominal[cp.name] for cp in plan.cases}
+                    writer = SweepWriter(target, plan, case_layout=layout,
+                                         nominal=_sim_result(sc, cases, "time",
+                                                             plan.config.figure))
+                    timing["nominal_s"] = time.perf_counter() - t1
+                    ready, waiting = waiting, []
+                else:
+                    ready = [(task[1], result)]
+                    if writer is None:
+                        waiting.extend(ready)
+                        continue
+                for indices, results in ready:
+                    tw = time.perf_counter()
+                    d, e = writer.write_time(indices, results)
+                    for i, res in zip(indices, results, strict=True):
+                        for j in copies.get(int(i), ()):
+                            dj, ej = writer.write_time([j], [res])
+                            d, e = d + dj, e + ej
+                    t_write += time.perf_counter() - tw
+                    n_new = len(indices) + sum(len(copies.get(int(i), ())) for i in indices)
+                    computed += n_new
+                    done += n_new
+                    n_div += d
+                    n_err += e
+                    if progress is not None:
+                        el = time.perf_counter() - t_run
+                        progress(Progress(done, plan.n, n_div, n_err, el,
+                                          computed / el if el else 0))
                 if stop_after is not None and computed >= stop_after and done < plan.n:
                     break
         finally:
             gen.close()
+        if writer is None:  # interrupted before the nominal runs were in: nothing to keep
+            raise SweepError("the sweep stopped before its nominal runs finished; nothing was "
+                             "written")
         timing["samples_s"] = time.perf_counter() - t_run
         timing["write_s"] = t_write
     except KeyboardInterrupt:
+        if writer is None:
+            raise SweepInterrupted("interrupted before the nominal runs finished; nothing was "
+                                   "written") from None
         writer.close()
         raise SweepInterrupted(
             f"interrupted after {int(writer.done.sum())}/{plan.n} samples; they are kept in "
             f"{writer.path}; continue with --resume") from None
     except BrokenProcessPool as err:
+        if writer is None:
+            raise SweepError(f"a worker process died ({err}) before the nominal runs "
+                             "finished; nothing was written") from None
         writer.close()
         raise SweepError(f"a worker process died ({err}); the {int(writer.done.sum())} finished "
                          f"samples are kept in {writer.path}; continue with --resume") from None
     except BaseException:
-        writer.close()
+        if writer is not None:
+            writer.close()
         raise
     if not writer.done.all():
         done, n_div, n_err = writer.counts()

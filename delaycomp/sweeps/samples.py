@@ -26,9 +26,11 @@ __all__ = [
     "case_for_sample",
     "case_from_spec",
     "frequency_sample",
+    "nominal_case",
     "plant_coefficients",
     "time_chunk",
     "time_sample",
+    "time_task",
 ]
 
 _BY_NAME = {k.name: k for k in KEYS if k.scope == "case"}
@@ -284,6 +286,40 @@ def _margins_of(built, loop: str) -> dict[str, float]:
     m = loop_margins(spec.system, delay=spec.delay)
     return {"gm_db": m.gm_db, "pm_deg": m.pm_deg, "wgc": m.wgc, "wpc": m.wpc, "dm_s": m.dm_s,
             "stable": bool(m.stable)}
+
+
+def nominal_case(plan, name: str, *, cache_dir=None):
+    """The nominal (frozen) run of case ``name``, decimated as the samples are.
+
+    Returns ``(CaseResult, layout)``, layout ``{"m": decimated length, "t": decimated time,
+    "units": {signal: unit}}`` (what the sweep file's per-sample arrays are sized from).
+    """
+    from ..runner import simulate_case
+
+    cp = plan.case(name)
+    case = case_from_spec(cp.name, cp.spec)
+    res = simulate_case(case, cache_dir=plan.cache_dir if cache_dir is None else cache_dir,
+                        band=plan.band)
+    every = plan.record_every
+    keep = [s for s in plan.record_signals if s in res.signals] or ["y"]
+    sig = {s: res.signals[s][::every] for s in keep}
+    n_steps = case.time.n_steps
+    layout = {"m": len(range(0, n_steps, every)), "t": np.arange(n_steps)[::every] * case.time.dt,
+              "units": dict(res.units)}
+    attrs = dict(res.attrs)
+    attrs.update(sweep_nominal=True, record_every=every)
+    return dataclasses.replace(res, t=res.t[::every], signals=sig,
+                               units={k: v for k, v in res.units.items() if k in sig or k == "t"},
+                               attrs=attrs), layout
+
+
+def time_task(plan, task):
+    """One task of a time sweep: ``("nominal", case)`` → :func:`nominal_case`, or
+    ``("samples", indices)`` → :func:`time_chunk`."""
+    kind, arg = task
+    if kind == "nominal":
+        return nominal_case(plan, arg)
+    return time_chunk(plan, arg)
 
 
 def time_chunk(plan, indices) -> list[dict[str, dict[str, Any]]]:
