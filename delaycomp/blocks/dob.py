@@ -279,10 +279,8 @@ class DisturbanceObserver(Compensator):
                                       "L_outer = C·P·Pm/(Pm(1−Q) + P·Q)·e^(−sτ) (eq. 5-11), DOB "
                                       f"inside the delay; {description}")
         # warn before simulating: an unstable or fragile inner loop (issue: < 3 dB)
-        from ..analysis.margins import loop_margins
-
         try:
-            m = loop_margins(inner_tf)
+            m = _inner_margins(inner_tf)
         except (ValueError, ArithmeticError) as err:  # analysis must not stop the build
             ctx.warn(f"dob: inner-loop margins could not be computed ({err})")
             return
@@ -294,3 +292,21 @@ class DisturbanceObserver(Compensator):
                      f"{m.pm_deg:.1f}°) with the real plant; ±10 % plant error may destabilise "
                      f"it; {description}")
 
+
+# the same inner loop is checked by every case of a sweep sample that has a DOB (a map: 24 of
+# them per plant): remember the margins of the last few loops, by coefficients
+_INNER_MARGINS: dict[tuple, object] = {}
+
+
+def _inner_margins(inner_tf):
+    from ..analysis.margins import loop_margins
+    from ..design.qfilter import tf_key
+
+    key = tf_key(inner_tf)
+    if key is None:
+        return loop_margins(inner_tf)
+    if key not in _INNER_MARGINS:
+        if len(_INNER_MARGINS) >= 64:
+            _INNER_MARGINS.pop(next(iter(_INNER_MARGINS)))
+        _INNER_MARGINS[key] = loop_margins(inner_tf)
+    return _INNER_MARGINS[key]

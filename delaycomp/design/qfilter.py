@@ -59,6 +59,7 @@ __all__ = [
     "nominal_inverse",
     "q_times_inverse",
     "relative_degree",
+    "tf_key",
     "user_q",
 ]
 
@@ -460,7 +461,7 @@ def default_tau_q(P: Any, Pm: Any, order: int = 2, min_gm_db: float = 6.0,
     taus = sorted(_positive(t, "candidate tau") for t in (candidates or _DEFAULT_TAUS))
     # the same plant/model pair is chosen for again by every case of a sweep or map (the
     # search costs ~30 margin evaluations): remember the choice per process
-    key = _tf_key(P), _tf_key(Pm), int(order), float(min_gm_db), tuple(taus), refine, rtol
+    key = tf_key(P), tf_key(Pm), int(order), float(min_gm_db), tuple(taus), refine, rtol
     cacheable = key[0] is not None and key[1] is not None
     if cacheable and key in _TAU_Q_CHOICES:
         return _TAU_Q_CHOICES[key]
@@ -475,7 +476,7 @@ def default_tau_q(P: Any, Pm: Any, order: int = 2, min_gm_db: float = 6.0,
 _TAU_Q_CHOICES: dict[tuple, TauQChoice] = {}
 
 
-def _tf_key(sys: Any) -> tuple | None:
+def tf_key(sys: Any) -> tuple | None:
     """Coefficients (and sampling time) of a SISO transfer function or a (num, den) pair;
     None for anything else (not remembered)."""
     if isinstance(sys, control.TransferFunction):
