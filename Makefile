@@ -45,14 +45,15 @@ bench: setup
 $(FIGURES): setup
 	$(DC) run configs/$@.yaml $(FASTFLAG)
 
-# Every figure and sweep: one H∞ synthesis first fills the design cache they all read, then the
+# Every figure and sweep: one H∞ synthesis first fills the design cache they all read (the numba
+# kernel is compiled into its cache meanwhile, once, instead of by every worker), then the
 # three sweeps and one `delaycomp run` of every figure config (its $(JOBS) worker processes each
 # import the stack once), $(JOBS) jobs at a time, output kept per job.
 JOBS    ?= $(shell nproc 2>/dev/null || echo 2)
 SLOWEST := fig5_5 fig5_3 sp_baselines fig7_6 fig6_11
 
 figures: setup
-	$(DC) design hinf
+	$(DC) design hinf & design=$$!; $(BIN)/python -m delaycomp.sim.warm; wait $$design
 	$(MAKE) --no-print-directory -j$(JOBS) --output-sync=target FAST=$(FAST) maps runs \
 	    $(filter-out maps,$(SWEEPS))
 

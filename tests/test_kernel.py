@@ -482,3 +482,14 @@ def test_rls_with_first_lag_breaks_the_loop_and_orders_its_error_after_the_targe
     s = result.signals
     np.testing.assert_array_equal(s["e"], s["y"] - s["y_hat"])  # the same step's y
     assert np.all(np.isfinite(s["u"]))
+
+
+def test_warm_runs_the_kernel_and_the_batched_frequency_kernels():
+    # `make figures` calls it to fill numba's cache once; it must exercise the real kernels
+    from delaycomp.analysis.frequency import _batch_jw_kernel
+    from delaycomp.sim import kernel
+    from delaycomp.sim.warm import warm
+
+    assert warm() > 0.0
+    assert kernel.step_loop.signatures  # compiled (or loaded) for the loop's argument types
+    assert _batch_jw_kernel.signatures
