@@ -16,7 +16,8 @@ FIGURES := fig5_3 fig5_5 fig5_7 fig5_9 fig5_10 fig5_11 dob_classical fig6_6 fig6
 # Monte Carlo sweeps (`delaycomp sweep`): results/<name>/sweep.h5 and <name>_sweep.png
 SWEEPS  := fig5_4 fig5_8 maps
 
-.PHONY: setup run runs test bench figures sweeps report lint clean $(FIGURES) $(SWEEPS)
+.PHONY: setup run runs test bench figures sweeps report lint clean maps_disturbance $(FIGURES) \
+        $(SWEEPS)
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -65,10 +66,17 @@ runs: setup
 $(SWEEPS): setup
 	$(DC) sweep configs/$@.yaml $(FASTFLAG)
 
+# The map again, under an input step disturbance of 0.01 from t = 100 s (beyond the thesis; kept
+# out of `figures` for its time budget; CI renders it in fast mode, `make report` includes it)
+maps_disturbance: setup
+	$(DC) sweep configs/maps.yaml $(FASTFLAG) --set name=maps_disturbance \
+	    --set 'disturbance={type: step, amplitude: 0.01, t0: 100}' \
+	    --set 'figure.title=Delay × plant-uncertainty map under an input step disturbance (0.01 from t = 100 s)'
+
 sweeps: $(SWEEPS)
 
 # regenerates docs/reproduction.md (and docs/figures/) from fresh traces of every figure
-report: figures
+report: figures maps_disturbance
 	$(DC) report
 
 lint: setup

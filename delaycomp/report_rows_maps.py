@@ -80,7 +80,18 @@ def _perf_text(cells: list[dict], tau: float) -> str:
     return ", ".join(parts) if parts else "not in the map"
 
 
-@register_rows("maps_sweep")
+def _disturbed(data) -> bool:
+    """Does the map's scenario inject an input disturbance (``make maps_disturbance``)?"""
+    import json
+
+    for c in data.cases.values():
+        spec = json.loads(c.attrs.get("frozen_spec_json") or "{}")
+        if spec.get("disturbance"):
+            return True
+    return False
+
+
+@register_rows("maps_sweep", "maps_disturbance_sweep")
 def _map_rows(tf) -> list[Row]:
     from .design.mp_approx import THESIS_APPROXIMATIONS
     from .sweep import read_sweep
@@ -115,8 +126,18 @@ def _map_rows(tf) -> list[Row]:
                         f"“{claim.value}” (Fig 6.8)",
                         f"{none['n_ok']}/{none['n']} samples bounded",
                         NO_COMPARISON, MATCH if ok else DIFFERS, "none"))
+    disturbed = _disturbed(data)
     asp = [c for c in cells if c["scheme"] == "asp" and c["uncertainty"] == 0.0]
-    if asp:
+    if asp and disturbed:
+        claim = THESIS_VALUES["fig7_5.behaviour"]
+        every = [c for c in cells if c["scheme"] == "asp"]
+        n_ok, n = sum(c["n_ok"] for c in every), sum(c["n"] for c in every)
+        insufficient = n_ok < n or any(c["perf"] > 1.5 for c in every)
+        rows.append(Row("maps.asp_disturbance", "adaptive SP alone under the disturbance, "
+                        "every cell", f"“{claim.value}” (Fig 7.5, d = sin t; here a step)",
+                        f"{n_ok}/{n} samples bounded", NO_COMPARISON,
+                        MATCH if insufficient else DIFFERS, "asp"))
+    elif asp:
         claim = THESIS_VALUES["fig6_9.behaviour"]
         ok = all(c["n_ok"] == c["n"] and c["perf"] <= 1.5 for c in asp)
         worst = max(c["perf"] for c in asp)
@@ -185,4 +206,5 @@ report.WHY.update({
                      "DC gain, reaches 1 (row below)"),
     "maps.asp": "the adaptive SP cannot restore the undelayed response at this delay",
     "maps.none": "the H∞ loop alone stays stable at this delay",
+    "maps.asp_disturbance": "the adaptive SP alone copes with this disturbance",
 })

@@ -101,3 +101,24 @@ def test_thesis_adaptive_sp_turns_plant_error_into_a_gain_error(tmp_path):
     ratio = velocity_gain_ratio(data, "asp_t10")
     assert np.max(np.abs(ratio - 1.0)) > 0.03  # the samples moved the gain
     np.testing.assert_allclose(final_outputs(data, "asp_t10"), ratio, atol=0.005)
+
+
+def test_under_a_step_disturbance_only_the_dob_schemes_reject_it(tmp_path):
+    # `make maps_disturbance`: an input step of 0.01 at t = 100 s. The adaptive SP alone
+    # diverges (ch. 7.4: "adaptive SP design alone is not sufficient"); the NMP-DOB with the
+    # classical SP, or with our identified-model adaptive SP, removes it at τ = 10 s
+    from delaycomp.report_rows_maps import final_outputs
+
+    res = run_sweep(CONFIG, out_dir=tmp_path, workers=1, plot=False, fast=True,
+                    overrides=["disturbance={type: step, amplitude: 0.01, t0: 100}",
+                               "time.t_end=200", "sweep.grid.uncertainty=[0.0]",
+                               "sweep.cases=[asp_t0, sp_t10, dob_sp_t10, dob_asp_id_t10]"])
+    data = read_sweep(res.path)
+    assert np.all(data.cases["asp_t0"].status == "diverged")
+    for name in ("dob_sp_t10", "dob_asp_id_t10"):
+        assert np.all(data.cases[name].status == "ok"), name
+        np.testing.assert_allclose(final_outputs(data, name), 1.0, atol=0.02)
+    # the classical SP alone keeps the integrating plant's load offset (k·d·τ at rest, and
+    # its model output ramps): bounded, but not back at the reference by the end
+    assert np.all(data.cases["sp_t10"].status == "ok")
+    assert np.all(np.abs(final_outputs(data, "sp_t10") - 1.0) > 0.05)

@@ -204,7 +204,8 @@ def _delay_map(tf: TraceFile) -> dict[str, Any]:
     n_per = int(data.attrs.get("n_per_point", 1))
     title = str(fig.get("title") or f"{data.scenario}: delay × uncertainty")
     sub = (f"{n_per} sample(s) per cell; u: every plant coefficient ×(1 + δ), δ ~ U(−u, u)\n"
-           f"cell: median (IAE − τ)/IAE₀ (IAE₀: the delay-free loop), or bounded/samples")
+           f"cell: median (IAE − τ)/IAE₀ (IAE₀: the smallest nominal IAE at τ = 0), or "
+           f"bounded/samples")
     return {"kind": "time", "sweep_kind": "delay_map", "axes": axes, "lines": lines,
             "patches": patches, "texts": [], "title": f"{title}\n{sub}", "cells": cells,
             "layout": {"figsize": (10.0, 1.35 * len(axes) + 1.0), "sharex": True}}
