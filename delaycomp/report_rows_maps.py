@@ -173,12 +173,13 @@ def _map_rows(tf) -> list[Row]:
         ys = np.concatenate([final_outputs(data, c["case"]) for c in schemes["dob_asp"]
                              if c["case"] in data.cases])
         ys = ys[np.isfinite(ys)]
+        dc_text = (f"(A(0)/N_P(0) = {ratio:.4f} without the disturbance)" if disturbed
+                   else f"(theory A(0)/N_P(0) = {ratio:.4f})")
         if ys.size:
             tracks = bool(np.all(np.abs(ys - 1.0) <= TRACK_BAND))
             rows.append(Row("maps.dob_asp", "NMP-DOB + adaptive SP (thesis structure): final y, "
                             "every cell", f"“{claim.value}” (Fig 7.6; ours: final y within 2 % of "
-                            "the step)", f"{_g(float(np.min(ys)))} … {_g(float(np.max(ys)))} "
-                            f"(theory A(0)/N_P(0) = {ratio:.4f})",
+                            "the step)", f"{_g(float(np.min(ys)))} … {_g(float(np.max(ys)))} " + dc_text,
                             f"{float(np.median(ys)) - 1.0:+.3g} (median)",
                             MATCH if tracks else DIFFERS, "dob_asp"))
         else:
