@@ -136,6 +136,15 @@ def run(scenarios: ScenariosArg, set_: SetOpt = None, fast: FastOpt = False,
             bad = True
     if bad:
         raise typer.Exit(2)
+    seen: dict[str, Path] = {}
+    for f, name in zip(scenarios, names, strict=True):
+        if name in seen:  # both would write results/<name>/ (at once, with --jobs)
+            typer.echo(f"error: {f}: scenario name {name!r} is also the name of {seen[name]}; "
+                       "give each scenario its own `name`", err=True)
+            bad = True
+        seen.setdefault(name, f)
+    if bad:
+        raise typer.Exit(2)
     outs = ([out] if len(scenarios) == 1 else
             [None if out is None else out / name for name in names])
     todo = list(zip(scenarios, outs, strict=True))
@@ -154,26 +163,35 @@ def run(scenarios: ScenariosArg, set_: SetOpt = None, fast: FastOpt = False,
 def _run_pool(todo, overrides, fast: bool, plot: bool, jobs: int) -> bool:
     """Scenarios in ``jobs`` spawned processes; each one's output printed when it is done."""
     import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures import ProcessPoolExecutor
+
+    from .sweeps.execute import single_threaded_children
+
+    with single_threaded_children():
+        pool = ProcessPoolExecutor(max_workers=min(jobs, len(todo)),
+                                   mp_context=multiprocessing.get_context("spawn"))
+        try:
+            return _collect(pool, todo, overrides, fast, plot)
+        finally:  # Ctrl-C or a bug in a worker: what has not started does not start
+            pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _collect(pool, todo, overrides, fast: bool, plot: bool) -> bool:
+    from concurrent.futures import as_completed
     from concurrent.futures.process import BrokenProcessPool
 
-    from .sweeps.execute import _single_threaded_children
-
     ok = True
-    with _single_threaded_children(), ProcessPoolExecutor(
-            max_workers=min(jobs, len(todo)),
-            mp_context=multiprocessing.get_context("spawn")) as pool:
-        futures = {pool.submit(_run_one, f, overrides, fast, o, plot): f for f, o in todo}
-        for k, fut in enumerate(as_completed(futures)):
-            typer.echo(f"== {futures[fut]}" if k == 0 else f"\n== {futures[fut]}")
-            try:
-                done, lines = fut.result()
-            except BrokenProcessPool as err:  # a worker died (killed, out of memory)
-                done, lines = False, [(f"error: {futures[fut]}: the worker process died "
-                                       f"({err})", True)]
-            ok &= done
-            for text, err in lines:
-                typer.echo(text, err=err)
+    futures = {pool.submit(_run_one, f, overrides, fast, o, plot): f for f, o in todo}
+    for k, fut in enumerate(as_completed(futures)):
+        typer.echo(f"== {futures[fut]}" if k == 0 else f"\n== {futures[fut]}")
+        try:
+            done, lines = fut.result()
+        except BrokenProcessPool as err:  # a worker died (killed, out of memory)
+            done, lines = False, [(f"error: {futures[fut]}: the worker process died ({err})",
+                                   True)]
+        ok &= done
+        for text, err in lines:
+            typer.echo(text, err=err)
     return ok
 
 

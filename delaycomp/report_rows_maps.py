@@ -140,8 +140,9 @@ def _map_rows(tf) -> list[Row]:
     elif asp:
         claim = THESIS_VALUES["fig6_9.behaviour"]
         ok = all(c["n_ok"] == c["n"] and c["perf"] <= 1.5 for c in asp)
-        worst = max(c["perf"] for c in asp)
-        held = "/".join(f"{c['tau']:g}" for c in asp)
+        perfs = [c["perf"] for c in asp if c["n_ok"] == c["n"]]
+        worst = float(np.nanmax(perfs)) if perfs and np.isfinite(perfs).any() else math.nan
+        held = "/".join(f"{c['tau']:g}" for c in asp if c["n_ok"] == c["n"]) or "no delay"
         rows.append(Row("maps.asp", "adaptive SP, nominal plant, every delay of the map",
                         f"“{claim.value}” (Fig 6.9; ours: bounded, (IAE − τ)/IAE₀ ≤ 1.5)",
                         f"bounded at τ = {held} s; worst "

@@ -255,6 +255,18 @@ class TestNyquist:
         assert loop_margins(0.99 * kc / (s + 1) ** 2, delay=tau).stable
         assert not loop_margins(1.01 * kc / (s + 1) ** 2, delay=tau).stable
 
+    @pytest.mark.parametrize(("k", "zeta", "unstable"), [(1e-3, 1e-5, 2), (1e-5, 1e-4, 0)])
+    def test_quiet_resonance_with_delay(self, k, zeta, unstable):
+        # k·ω0²/(s² + 2ζω0 s + ω0²)·e^{-sτ}, τ = (π/2)/ω0: |L| is small except on a resonance
+        # narrower than the grid. The closed-loop pair near jω0 moves by δs ≈ ω0(k/2 − ζ)
+        # (first order in k, ζ), so it is unstable iff k/2 > ζ. Regression: the count must
+        # follow the delay-free phase across the resonance even where |L| is small.
+        for w0 in (1.0, 1.0013, 1.0031):
+            L = ct.tf([k * w0**2], [1, 2 * zeta * w0, w0**2])
+            tau = (math.pi / 2) / w0
+            assert nyquist_data(L, delay=tau).closed_loop_unstable == unstable, w0
+            assert loop_margins(L, delay=tau).stable == (unstable == 0), w0
+
     def test_loud_at_high_frequency_with_delay(self):
         # |L(∞)| = 0.8 < 1: 1 + L e^{-sτ} never reaches 0 (stable for every τ), but L keeps
         # a modulus above 1/2 for ever, where each turn of the delay must be followed
@@ -341,6 +353,17 @@ class TestLoopMargins:
         capped = loop_margins(k / (s + 1), delay=tau, max_crossings=3)
         assert capped.truncated
         assert len(capped.phase_crossings) == 3
+
+    def test_gain_and_phase_crossings_are_capped_separately(self):
+        # a discrete loop with several gain crossings: capping them must not drop the phase
+        # crossing at the Nyquist frequency (which sets GM here)
+        L = ct.tf([-0.98943522, -0.58032058], [1, 0.16960353, -0.43022732, -0.46910873], 0.1)
+        full = loop_margins(L)
+        assert len(full.gain_crossings) > 2
+        capped = loop_margins(L, max_crossings=2)
+        assert capped.truncated
+        assert capped.phase_crossings == full.phase_crossings
+        assert capped.gm_db == full.gm_db
 
     def test_delay_margin_is_the_delay_that_destabilises(self):
         L = 4 * (s + 1) / (s * (s + 2) * (s + 5))

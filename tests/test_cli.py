@@ -161,3 +161,15 @@ def test_design_hinf_prints_margins_and_exports(runner, tmp_path):
     block = build_block("lti", {"type": "ss", "A": ss["A"], "B": ss["B"], "C": ss["C"],
                                 "D": ss["D"]})
     assert block.system(None).nstates == 9
+
+
+def test_two_scenarios_with_one_name_are_refused(runner, tmp_path):
+    a = tmp_path / "a.yaml"
+    a.write_text(SMALL)
+    b = tmp_path / "b.yaml"
+    b.write_text(SMALL.replace("tau: 0.05", "tau: 0.1"))
+    res = runner.invoke(app, ["run", str(a), str(b), "--out", str(tmp_path / "o")])
+    assert res.exit_code == 2
+    assert "b.yaml" in res.output
+    assert "'small'" in res.output
+    assert not (tmp_path / "o").exists()

@@ -715,13 +715,19 @@ def _winding(loop: _Loop, omega: np.ndarray) -> tuple[int, bool]:
         with np.errstate(invalid="ignore"):
             big = np.abs(_wrap(np.diff(np.angle(f)))) > _MAX_PHASE_STEP
             turn = np.abs(_wrap(np.diff(np.angle(v)))) > _MAX_PHASE_STEP
+            if tau > 0.0:
+                # the delay-free part's own turning is always followed: a resonance between
+                # two quiet samples turns it by ~180° (and can lift |L| above 1 in between)
+                spin = np.diff(w) * tau
+                big |= np.abs(_wrap(np.diff(np.angle(v)) + spin)) > _MAX_PHASE_STEP
         if tau > 0.0:
-            # Where |L| <= 0.5 at both ends, F = 1 + L stays in the disc |F - 1| <= 1/2 and
-            # arg F moves by less than 60°: the F test alone follows it. The delay spins L
-            # itself (ω·τ) without bound, so L's own turning only matters where it is loud.
+            # Where |L| <= 0.5 at both ends (and the rational part does not turn), F = 1 + L
+            # stays in the disc |F - 1| <= 1/2 and arg F moves by less than 60°: the F test
+            # alone follows it. The delay spins L itself (ω·τ) without bound, so L's turning
+            # with the delay only matters where it is loud.
             a = np.abs(v)
             loud = np.maximum(a[:-1], a[1:]) > 0.5
-            big |= loud & (turn | (np.diff(w) * tau > _MAX_PHASE_STEP))
+            big |= loud & (turn | (spin > _MAX_PHASE_STEP))
         else:
             big |= turn
         return big

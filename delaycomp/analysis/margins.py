@@ -165,7 +165,7 @@ def loop_margins(L, *, delay: float = 0.0, omega=None, max_crossings: int = 100)
         i = np.clip(np.searchsorted(w, x, side="right") - 1, 0, w.size - 1)
         return ph_rat[i] + _wrap(np.angle(loop.rational(x)) - ph_rat[i]) - x * tau
 
-    truncated = False
+    gain_truncated = phase_truncated = False  # each kind has its own cap
     # undamped poles on the boundary (±jω₀, z = e^{±jω₀Δt}, z = -1): the curve runs through
     # infinity there and its phase jumps by 180°, which is no crossover of the finite curve
     pole_w = np.sort(np.array([wp for wp, _ in loop.boundary_poles()], dtype=float))
@@ -183,7 +183,7 @@ def loop_margins(L, *, delay: float = 0.0, omega=None, max_crossings: int = 100)
     ok = np.isfinite(lm[gi]) & np.isfinite(lm[gj]) & ~across_pole(gi, gj)
     gi, gj = gi[ok], gj[ok]
     if gi.size > max_crossings:
-        truncated = True
+        gain_truncated = True
         gi, gj = gi[:max_crossings], gj[:max_crossings]
     wc = np.exp(_bisect(lambda x: np.log(np.abs(loop.rational(np.exp(x)))), u[gi], u[gj]))
     gains = [(float(a), _pm_of_phase(float(b))) for a, b in zip(wc, phase_at(wc), strict=True)]
@@ -206,7 +206,7 @@ def loop_margins(L, *, delay: float = 0.0, omega=None, max_crossings: int = 100)
     room = max_crossings - len(phases)
     total = int(count.sum())
     if total > room:
-        truncated = True
+        phase_truncated = True
     n_take = min(total, room)
     rep = np.repeat(np.arange(pa.size), count)[:n_take]
     k = np.arange(rep.size) - np.repeat(np.cumsum(count) - count, count)[:n_take]
@@ -216,11 +216,11 @@ def loop_margins(L, *, delay: float = 0.0, omega=None, max_crossings: int = 100)
     wp = np.exp(_bisect(lambda x: phase_at(np.exp(x)) - target, u[pa[rep]], u[pb[rep]]))
     mags = np.abs(loop.rational(wp))
     phases += [(float(a), _gm_db(float(m))) for a, m in zip(wp, mags, strict=True)]
-    if loop.discrete and not truncated:
+    if loop.discrete and not phase_truncated:
         nyq = _boundary_crossing(loop, loop.nyquist_frequency)
         if nyq is not None:
             if len(phases) == max_crossings:
-                truncated = True
+                phase_truncated = True
             else:
                 phases.append(nyq)
     # --- summary ---------------------------------------------------------------------------
@@ -239,7 +239,7 @@ def loop_margins(L, *, delay: float = 0.0, omega=None, max_crossings: int = 100)
                    dm_s=float(dm), stable=_closed_loop_stable(loop),
                    phase_crossings=tuple((float(a), float(b)) for a, b in phases),
                    gain_crossings=tuple((float(a), float(b)) for a, b in gains),
-                   truncated=truncated)
+                   truncated=gain_truncated or phase_truncated)
 
 
 def _bisect(f, lo, hi, *, xtol: float = 1e-14, rtol: float = 1e-15,

@@ -152,6 +152,8 @@ def _cell_text(c: dict) -> str:
     if cat == "error":
         return "error"
     perf = c["perf"]
+    if not math.isfinite(perf):
+        return "n/a"
     return f"{perf:.1f}" if perf < 10 else ">10" if cat == "bad" else f"{perf:.0f}"
 
 

@@ -31,7 +31,8 @@ from typing import Any, TextIO
 
 from .plan import SweepError
 
-__all__ = ["Progress", "chunked", "default_workers", "run_chunks", "text_progress"]
+__all__ = ["Progress", "chunked", "default_workers", "run_chunks", "single_threaded_children",
+           "text_progress"]
 
 # per worker process: the plan its initializer received
 _PLAN: Any = None
@@ -82,7 +83,7 @@ def _dask_task(plan, fn_name: str, indices: tuple[int, ...]):
 
 
 @contextlib.contextmanager
-def _single_threaded_children() -> Iterator[None]:
+def single_threaded_children() -> Iterator[None]:
     """Environment for spawned workers: one BLAS/OpenMP thread each (restored after)."""
     saved = {k: os.environ.get(k) for k in _THREAD_VARS}
     for k in _THREAD_VARS:
@@ -136,7 +137,7 @@ def _run_pool(plan, chunks, fn_name: str, workers: int):
     todo = list(chunks)
     pending: set = set()
     # workers are spawned on demand, at a submit: the environment must hold until the end
-    with _single_threaded_children():
+    with single_threaded_children():
         pool = ProcessPoolExecutor(max_workers=min(workers, len(todo)), mp_context=ctx,
                                    initializer=_init_worker, initargs=(plan,))
         try:
