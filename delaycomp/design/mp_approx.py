@@ -876,18 +876,33 @@ def _solve(params: Mapping[str, Any]) -> dict[str, Any]:
 
     cons = []
 
+    # Both root constraints ask for the same roots at the same points (their finite-difference
+    # Jacobians step through the same x): compute them once per x. Same np.roots calls, so the
+    # optimiser's path is unchanged.
+    roots_memo: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+
+    def rhos(xs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        key = np.ascontiguousarray(xs, dtype=float).tobytes()
+        hit = roots_memo.get(key)
+        if hit is None:
+            if len(roots_memo) >= 256:
+                roots_memo.clear()
+            num, den = split(xs)
+            hit = roots_memo[key] = (_reversed_roots(num, nd) * w0,
+                                     _reversed_roots(den, dd) * w0)
+        return hit
+
     def hurwitz(xs: np.ndarray) -> np.ndarray:  # E1
-        num, den = split(xs)
-        return np.concatenate((_root_margin(num, nd, margin, w0),
-                               _root_margin(den, dd, margin, w0)))
+        rn, rd = rhos(xs)
+        return np.concatenate((_root_margin_of(rn, margin, w0), _root_margin_of(rd, margin, w0)))
 
     if nd + dd > 0:
         cons.append(NonlinearConstraint(hurwitz, 0.0, np.inf))
     if min_damp is not None and nd + dd > 0:
         def damping(xs: np.ndarray) -> np.ndarray:
-            num, den = split(xs)
-            return np.concatenate((_damping_margin(num, nd, min_damp, w0),
-                                   _damping_margin(den, dd, min_damp, w0)))
+            rn, rd = rhos(xs)
+            return np.concatenate((_damping_margin_of(rn, min_damp), _damping_margin_of(rd,
+                                                                                   min_damp)))
         cons.append(NonlinearConstraint(damping, 0.0, np.inf))
     if min_lead is not None and f"n{nd}" not in fixed:
         j = free.index(f"n{nd}")
@@ -1025,14 +1040,22 @@ def _root_margin(p: np.ndarray, degree: int, margin: float, w0: float) -> np.nda
     Written on ρ̃ = w0/r (dimensionless) as −Re ρ̃ − (margin/w0)|ρ̃|² ≥ 0, which is equivalent
     (Re r = Re ρ/|ρ|²) and smooth where the leading coefficient vanishes. Sorted.
     """
-    rho = _reversed_roots(p, degree) * w0
+    return _root_margin_of(_reversed_roots(p, degree) * w0, margin, w0)
+
+
+def _root_margin_of(rho: np.ndarray, margin: float, w0: float) -> np.ndarray:
+    """:func:`_root_margin` from the scaled reversed roots ρ̃ = w0/r."""
     val = -rho.real - (margin / w0) * np.abs(rho) ** 2
     return np.sort(np.where(np.isfinite(val), val, -1e6))
 
 
 def _damping_margin(p: np.ndarray, degree: int, zeta: float, w0: float) -> np.ndarray:
     """ζ = −Re r/|r| ≥ zeta for every root, as −Re ρ̃ − zeta·|ρ̃| ≥ 0 (same ζ in ρ). Sorted."""
-    rho = _reversed_roots(p, degree) * w0
+    return _damping_margin_of(_reversed_roots(p, degree) * w0, zeta)
+
+
+def _damping_margin_of(rho: np.ndarray, zeta: float) -> np.ndarray:
+    """:func:`_damping_margin` from the scaled reversed roots ρ̃ = w0/r."""
     val = -rho.real - zeta * np.abs(rho)
     return np.sort(np.where(np.isfinite(val), val, -1e6))
 
