@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from . import report
-from .figures.map_plots import map_cells
+from .figures.map_plots import map_cells, tolerated_delays
 from .report import DIFFERS, MATCH, MISSING, NO_COMPARISON, Row, register_rows
 from .thesis_values import THESIS_VALUES
 
@@ -49,24 +49,6 @@ def velocity_gain_ratio(data, case: str) -> np.ndarray:
 
     k0 = k(c.attrs["plant_num_nominal"], c.attrs["plant_den_nominal"])
     return np.array([k(nu, de) / k0 for nu, de in zip(c.plant_num, c.plant_den, strict=True)])
-
-
-def _tolerance(cells: list[dict]) -> tuple[str, dict[float, float | None]]:
-    by_u: dict[float, list[dict]] = {}
-    for c in cells:
-        by_u.setdefault(c["uncertainty"], []).append(c)
-    best: dict[float, float | None] = {}
-    for u, cs in sorted(by_u.items()):
-        b = None
-        for c in sorted(cs, key=lambda c: c["tau"]):
-            if c["n"] and c["n_ok"] == c["n"]:
-                b = c["tau"]
-            else:
-                break
-        best[u] = b
-    text = (f"{'/'.join('–' if b is None else f'{b:g}' for b in best.values())} s at u = "
-            f"{'/'.join(f'{100 * u:g}' for u in best)} %")
-    return text, best
 
 
 def _perf_text(cells: list[dict], tau: float) -> str:
@@ -108,9 +90,8 @@ def _map_rows(tf) -> list[Row]:
     for scheme, sc in schemes.items():
         first = min(sc, key=lambda c: c["tau"])["case"]
         name = str(labels.get(first, scheme)).replace("\n", " ")
-        tol_text, _ = _tolerance(sc)
         rows.append(Row("maps.tolerance", f"every sample bounded up to τ ({name})",
-                        NO_COMPARISON, tol_text, case=scheme))
+                        NO_COMPARISON, tolerated_delays(sc), case=scheme))
         rows.append(Row("maps.performance", f"(IAE − τ)/IAE₀ at τ = {tau_ref:g} s ({name})",
                         NO_COMPARISON, _perf_text(sc, tau_ref), case=scheme))
     at = {(c["scheme"], c["tau"], c["uncertainty"]): c for c in cells}

@@ -32,7 +32,7 @@ from ..errors import TraceError
 from ..traces import TraceFile
 from .plots import register_kind
 
-__all__ = ["CATEGORIES", "map_cells", "scheme_of"]
+__all__ = ["CATEGORIES", "map_cells", "scheme_of", "tolerated_delays"]
 
 #: Cell categories, in legend order: (key, colour, legend text).
 CATEGORIES = (
@@ -126,8 +126,10 @@ def map_cells(tf: TraceFile, data=None) -> list[dict[str, Any]]:
     return cells
 
 
-def _tolerance(cells: list[dict]) -> str:
-    """"bounded up to τ = 15/15/10/5 s at u = 0/5/10/20 %" (every sample, every smaller τ)."""
+def tolerated_delays(cells: list[dict]) -> str:
+    """"15/15/10/5 s at u = 0/5/10/20 %": per uncertainty level (cells of one scheme, from
+    :func:`map_cells`), the largest τ up to which every sample at every smaller τ stayed
+    bounded ("–": not even the smallest)."""
     by_u: dict[float, list[dict]] = {}
     for c in cells:
         by_u.setdefault(c["uncertainty"], []).append(c)
@@ -140,8 +142,7 @@ def _tolerance(cells: list[dict]) -> str:
             else:
                 break
         parts.append("–" if best is None else f"{best:g}")
-    return (f"all bounded up to τ = {'/'.join(parts)} s at u = "
-            f"{'/'.join(f'{100 * u:g}' for u in us)} %")
+    return f"{'/'.join(parts)} s at u = {'/'.join(f'{100 * u:g}' for u in us)} %"
 
 
 def _cell_text(c: dict) -> str:
@@ -186,7 +187,8 @@ def _delay_map(tf: TraceFile) -> dict[str, Any]:
                      "xticks": (list(range(len(taus))), [f"{t:g}" for t in taus]),
                      "yticks": (list(range(len(us))), [f"{100 * u:g}" for u in us])})
         lines.append({"axis": scheme, "case": None, "role": "summary",
-                      "label": _tolerance(sc_cells), "x": np.array([np.nan]),
+                      "label": f"all bounded up to τ = {tolerated_delays(sc_cells)}",
+                      "x": np.array([np.nan]),
                       "y": np.array([np.nan]), "color": "white", "linestyle": "none",
                       "marker": None})
         seen = set()
