@@ -45,6 +45,7 @@ __all__ = [
     "RESERVED_GROUPS",
     "CaseTrace",
     "TraceFile",
+    "attr_value",
     "inspect_traces",
     "read_traces",
     "write_traces",
@@ -497,7 +498,7 @@ def read_traces(path: str | os.PathLike) -> TraceFile:
 
 
 def _read_file(path: Path, f: h5py.File) -> TraceFile:
-    attrs = {k: _attr(v) for k, v in f.attrs.items()}
+    attrs = {k: attr_value(v) for k, v in f.attrs.items()}
     if attrs.get("format") != FORMAT:
         raise TraceError(f"{path}: not a delaycomp trace file (root attribute 'format' is "
                          f"{attrs.get('format')!r}, expected {FORMAT!r})")
@@ -531,7 +532,7 @@ def _read_file(path: Path, f: h5py.File) -> TraceFile:
 
 
 def _read_case(g: h5py.Group) -> CaseTrace:
-    raw = {k: _attr(v) for k, v in g.attrs.items()}
+    raw = {k: attr_value(v) for k, v in g.attrs.items()}
     name = g.name.rsplit("/", 1)[-1]
     if "signal_order" in raw:
         order = json.loads(raw["signal_order"])
@@ -546,25 +547,25 @@ def _read_case(g: h5py.Group) -> CaseTrace:
 
         g.visititems(visit)
     t = g["t"][()]
-    units = {"t": _attr(g["t"].attrs.get("units", ""))}
+    units = {"t": attr_value(g["t"].attrs.get("units", ""))}
     signals: dict[str, np.ndarray] = {}
     for sig in order:
         ds = g[sig]
         signals[sig] = ds[()]
-        units[sig] = _attr(ds.attrs.get("units", ""))
+        units[sig] = attr_value(ds.attrs.get("units", ""))
 
     margins, frequency = _read_loop(g)
     estimates = {}
     if "estimates" in g:
         for sub in g["estimates"].values():
-            estimates[str(_attr(sub.attrs.get("element", sub.name.rsplit("/", 1)[-1])))] = {
+            estimates[str(attr_value(sub.attrs.get("element", sub.name.rsplit("/", 1)[-1])))] = {
                 k: ds[()] for k, ds in sub.items()}
     loops = {}
     if "loops" in g:
         for loop_name, sub in g["loops"].items():
             m, fr = _read_loop(sub)
             loops[loop_name] = {"margins": m, "frequency": fr,
-                                "description": _attr(sub.attrs.get("description", ""))}
+                                "description": attr_value(sub.attrs.get("description", ""))}
 
     diverged = float(raw.get("diverged_at", math.nan))
     return CaseTrace(
@@ -590,7 +591,7 @@ def _read_loop(g: h5py.Group):
     margins = None
     if "margins" in g:
         mg = g["margins"]
-        margins = {k: _attr(v) for k, v in mg.attrs.items()}
+        margins = {k: attr_value(v) for k, v in mg.attrs.items()}
         for k, ds in mg.items():
             margins[k] = ds[()]
     frequency = None
@@ -608,7 +609,7 @@ def _read_loop(g: h5py.Group):
     return margins, frequency
 
 
-def _attr(v: Any) -> Any:
+def attr_value(v: Any) -> Any:
     """An HDF5 attribute as a plain Python value (numpy scalars → float/int/bool, bytes → str)."""
     if isinstance(v, bytes):
         return v.decode("utf-8")

@@ -513,10 +513,9 @@ def _cache_key(params: Mapping[str, Any]) -> str:
 
 
 def _cache_path(cache_dir: str | os.PathLike[str] | None, key: str) -> Path:
-    if cache_dir is None:
-        env = os.environ.get("DELAYCOMP_CACHE")
-        cache_dir = env if env else Path.home() / ".cache" / "delaycomp"
-    return Path(cache_dir).expanduser() / f"hinf_{key}.npz"
+    from .cache import cache_root
+
+    return cache_root(cache_dir) / f"hinf_{key}.npz"
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:

@@ -1217,10 +1217,9 @@ def _cache_key(params: Mapping[str, Any]) -> str:
 
 
 def _cache_path(cache_dir: str | os.PathLike[str] | bool | None, key: str) -> Path:
-    if cache_dir is None or cache_dir is True:
-        env = os.environ.get("DELAYCOMP_CACHE")
-        cache_dir = env if env else Path.home() / ".cache" / "delaycomp"
-    return Path(cache_dir).expanduser() / f"mp_approx_{key}.json"
+    from .cache import cache_root
+
+    return cache_root(cache_dir) / f"mp_approx_{key}.json"
 
 
 def _atomic_write(path: Path, text: str) -> None:

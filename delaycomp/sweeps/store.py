@@ -28,6 +28,7 @@ import h5py
 import numpy as np
 
 from ..errors import TraceError
+from ..traces import attr_value
 from .plan import SweepError
 
 __all__ = [
@@ -446,14 +447,6 @@ class SweepData:
     attrs: dict[str, Any]
 
 
-def _attr(v: Any) -> Any:
-    if isinstance(v, bytes):
-        return v.decode("utf-8")
-    if isinstance(v, np.generic):
-        return v.item()
-    return v
-
-
 def read_sweep(path: str | os.PathLike, *, max_rows: int | None = None) -> SweepData:
     """Read a sweep file (or a partial one).
 
@@ -473,18 +466,18 @@ def read_sweep(path: str | os.PathLike, *, max_rows: int | None = None) -> Sweep
         raise TraceError(f"{path}: no such sweep file")
     try:
         with h5py.File(path, "r") as f:
-            if "sweep" not in f or _attr(f["sweep"].attrs.get("format")) != SWEEP_FORMAT:
+            if "sweep" not in f or attr_value(f["sweep"].attrs.get("format")) != SWEEP_FORMAT:
                 raise TraceError(f"{path}: not a delaycomp sweep file (no sweep group); "
                                  "`delaycomp sweep` writes results/<scenario>/sweep.h5")
             g = f["sweep"]
-            attrs = {k: _attr(v) for k, v in g.attrs.items()}
+            attrs = {k: attr_value(v) for k, v in g.attrs.items()}
             if int(attrs.get("format_version", 0)) > SWEEP_FORMAT_VERSION:
                 raise TraceError(f"{path}: sweep layout version {attrs['format_version']} is "
                                  f"newer than this delaycomp reads ({SWEEP_FORMAT_VERSION})")
             rows = slice(None) if max_rows is None else slice(0, max_rows)
             order = json.loads(attrs["parameter_order"])
             params = {k: g["params"][k][()] for k in order}
-            info = {k: {a: _attr(v) for a, v in g["params"][k].attrs.items()} for k in order}
+            info = {k: {a: attr_value(v) for a, v in g["params"][k].attrs.items()} for k in order}
             cases = {}
             for name in json.loads(attrs["case_order"]):
                 c = g["cases"][name]
@@ -492,7 +485,7 @@ def read_sweep(path: str | os.PathLike, *, max_rows: int | None = None) -> Sweep
                     name=name, status=c["status"].asstr()[()].astype(str),
                     reason=c["reason"].asstr()[()].astype(str), plant_num=c["plant_num"][()],
                     plant_den=c["plant_den"][()],
-                    attrs={k: _attr(v) for k, v in c.attrs.items()})
+                    attrs={k: attr_value(v) for k, v in c.attrs.items()})
                 if "metrics" in c:
                     cd.metrics = {k: ds[()] for k, ds in c["metrics"].items()}
                 if "diverged_at" in c:
@@ -508,7 +501,7 @@ def read_sweep(path: str | os.PathLike, *, max_rows: int | None = None) -> Sweep
                     cd.L = c["L_re"][rows] + 1j * c["L_im"][rows]
                 cases[name] = cd
             return SweepData(
-                path=path, scenario=str(_attr(f.attrs.get("scenario", ""))),
+                path=path, scenario=str(attr_value(f.attrs.get("scenario", ""))),
                 kind=str(attrs["kind"]), n=int(attrs["n"]), complete=bool(attrs["complete"]),
                 done=g["done"][()].astype(bool), parameters=params, parameter_info=info,
                 definition=json.loads(attrs.get("definition_json", "{}")),
