@@ -714,12 +714,13 @@ def _winding(loop: _Loop, omega: np.ndarray) -> tuple[int, bool]:
         f = 1.0 + v
         with np.errstate(invalid="ignore"):
             big = np.abs(_wrap(np.diff(np.angle(f)))) > _MAX_PHASE_STEP
-            turn = np.abs(_wrap(np.diff(np.angle(v)))) > _MAX_PHASE_STEP
+            dphase = np.diff(np.angle(v))
+            turn = np.abs(_wrap(dphase)) > _MAX_PHASE_STEP
             if tau > 0.0:
                 # the delay-free part's own turning is always followed: a resonance between
                 # two quiet samples turns it by ~180° (and can lift |L| above 1 in between)
                 spin = np.diff(w) * tau
-                big |= np.abs(_wrap(np.diff(np.angle(v)) + spin)) > _MAX_PHASE_STEP
+                big |= np.abs(_wrap(dphase + spin)) > _MAX_PHASE_STEP
         if tau > 0.0:
             # Where |L| <= 0.5 at both ends (and the rational part does not turn), F = 1 + L
             # stays in the disc |F - 1| <= 1/2 and arg F moves by less than 60°: the F test
