@@ -11,7 +11,7 @@ Public API: :func:`load_scenario`, :func:`simulate`, :func:`write_traces`, :func
 
 from __future__ import annotations
 
-__version__ = "0.1.0"
+from ._version import __version__
 
 __all__ = [
     "__version__",

@@ -12,6 +12,9 @@ __all__ = [
     "RegistryError",
     "ScenarioError",
     "SimulationError",
+    "SweepError",
+    "SweepInterrupted",
+    "TooManyParametersError",
     "TopologyError",
     "TraceError",
 ]
@@ -83,3 +86,18 @@ class SimulationError(DelaycompError, RuntimeError):
 
 class TraceError(DelaycompError, OSError):
     """A trace file is missing, unreadable or not a delaycomp trace."""
+
+
+class TooManyParametersError(TopologyError):
+    """An estimator needs more parameters (taps) than ``delaycomp.estimation.MAX_PARAMETERS``.
+
+    The message names the size, the covariance memory and the slower estimator rate that fits.
+    """
+
+
+class SweepError(DelaycompError, RuntimeError):
+    """A sweep cannot run or continue: a stale partial file, a missing optional dependency."""
+
+
+class SweepInterrupted(SweepError):
+    """The sweep stopped before its end; the finished samples are in the partial file."""

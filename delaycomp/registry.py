@@ -1,20 +1,25 @@
 """Block registry: configs name blocks by registry name, never by import path.
 
 >>> @register("step", kind="signal")
-... class Step(Block): ...
+... class Step(Source): ...
 
-Duplicate names are refused; an unknown name gets "did you mean …" from :mod:`difflib`.
+A leaf: it knows no block. The built-in blocks register themselves when ``delaycomp.blocks`` is
+imported (the API and the CLI do that); third-party blocks register through the entry-point
+group ``delaycomp.blocks``, loaded on the first lookup. Duplicate names are refused; an unknown
+name gets "did you mean …" from :mod:`difflib`.
 """
 
 from __future__ import annotations
 
 import difflib
+import importlib.metadata
 from collections.abc import Callable
 from typing import TypeVar
 
 from .errors import RegistryError
 
-__all__ = ["KINDS", "lookup", "names", "register", "suggest"]
+__all__ = ["ENTRY_POINT_GROUP", "KINDS", "load_plugins", "lookup", "names", "register",
+           "suggest"]
 
 #: The block families, i.e. the loop slots a block can fill.
 KINDS = (
@@ -23,16 +28,34 @@ KINDS = (
     "delay",         # tau(t)
     "noise",         # measurement noise sigma(t)
     "nonlinearity",  # saturation, ...
-    "compensator",   # DOB, Smith predictors, CDOB (later issues)
+    "compensator",   # DOB, Smith predictors, CDOB
 )
 
+#: Entry-point group of third-party blocks: each entry point names a module (importing it
+#: registers its blocks) or a callable (called once, with no arguments).
+ENTRY_POINT_GROUP = "delaycomp.blocks"
+
 _REGISTRY: dict[str, dict[str, type]] = {k: {} for k in KINDS}
+_plugins_loaded = False
 
 T = TypeVar("T", bound=type)
 
 
 def register(name: str, *, kind: str) -> Callable[[T], T]:
-    """Class decorator that registers a block class under ``name`` in family ``kind``."""
+    """Class decorator that registers a block class under ``name`` in family ``kind``.
+
+    Parameters
+    ----------
+    name : str
+        The name scenarios use (``type: name``).
+    kind : str
+        One of :data:`KINDS`.
+
+    Raises
+    ------
+    RegistryError
+        Unknown family, or ``name`` already taken by another class.
+    """
     if kind not in _REGISTRY:
         raise RegistryError(f"unknown block family {kind!r}; expected one of {', '.join(KINDS)}")
 
@@ -55,26 +78,50 @@ def suggest(word: str, choices) -> str:
     return f"; did you mean {close[0]!r}?" if close else ""
 
 
+def load_plugins() -> None:
+    """Load the blocks of the ``delaycomp.blocks`` entry-point group (once per process).
+
+    Raises
+    ------
+    RegistryError
+        An entry point cannot be loaded (its name and error are given).
+    """
+    global _plugins_loaded
+    if _plugins_loaded:
+        return
+    _plugins_loaded = True
+    for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
+        try:
+            obj = ep.load()
+        except Exception as err:  # a broken plug-in is named, not a traceback
+            raise RegistryError(f"entry point {ep.name!r} ({ep.value}) of group "
+                                f"{ENTRY_POINT_GROUP!r} cannot be loaded: "
+                                f"{type(err).__name__}: {err}") from None
+        if callable(obj) and not isinstance(obj, type):
+            obj()
+
+
 def lookup(kind: str, name: str) -> type:
-    """Return the block class registered as ``name`` in family ``kind``."""
-    _load_builtin_blocks()
+    """Return the block class registered as ``name`` in family ``kind``.
+
+    Raises
+    ------
+    RegistryError
+        No such block (with "did you mean" and the known names).
+    """
+    load_plugins()
     table = _REGISTRY[kind]
     try:
         return table[name]
     except KeyError:
-        known = ", ".join(sorted(table)) or "(none)"
+        known = ", ".join(sorted(table)) or "(none registered: import delaycomp.blocks)"
         raise RegistryError(f"unknown {kind} block {name!r}{suggest(name, table)} "
                             f"(known: {known})") from None
 
 
 def names(kind: str | None = None) -> dict[str, dict[str, type]] | dict[str, type]:
     """All registered blocks, by family (or one family's table)."""
-    _load_builtin_blocks()
+    load_plugins()
     if kind is None:
         return {k: dict(v) for k, v in _REGISTRY.items()}
     return dict(_REGISTRY[kind])
-
-
-def _load_builtin_blocks() -> None:
-    # Importing the package registers the built-in blocks (decorators run at import time).
-    from . import blocks  # noqa: F401

@@ -35,16 +35,14 @@ from typing import Any
 
 import numpy as np
 
-from .errors import DelaycompError
+from .errors import DelaycompError, SweepError, SweepInterrupted
 from .sweeps.execute import Progress, chunked, default_workers, run_chunks, text_progress
-from .sweeps.plan import SweepError, SweepPlan, resolve_plan
+from .sweeps.plan import SweepPlan, resolve_plan
 from .sweeps.store import SweepData, SweepWriter, partial_path, read_sweep
 
 __all__ = [
     "Progress",
     "SweepData",
-    "SweepError",
-    "SweepInterrupted",
     "SweepPlan",
     "SweepResult",
     "format_summary",
@@ -54,10 +52,6 @@ __all__ = [
     "summarize",
     "text_progress",
 ]
-
-
-class SweepInterrupted(SweepError):
-    """The sweep stopped before its end; the finished samples are in the partial file."""
 
 
 @dataclass(frozen=True)

@@ -35,6 +35,7 @@ from typing import Any
 import h5py
 import numpy as np
 
+from ._version import __version__
 from .errors import TraceError
 from .results import SimResult
 
@@ -256,7 +257,7 @@ def write_traces(result: SimResult, path: str | os.PathLike) -> Path:
 
 
 def _write_root(f: h5py.File, result: SimResult) -> None:
-    version = _delaycomp_version()
+    version = __version__
     a = f.attrs
     a["format"] = FORMAT
     a["format_version"] = np.int64(FORMAT_VERSION)
@@ -415,20 +416,6 @@ def _dumps(obj: Any) -> str:
     # Python's json writes NaN/Infinity tokens (not strict JSON, but exact round trips through
     # json.loads, which is what every reader here uses).
     return json.dumps(obj, default=_jsonable)
-
-
-def _delaycomp_version() -> str:
-    try:
-        import delaycomp
-        v = getattr(delaycomp, "__version__", None)
-        if v:
-            return str(v)
-    except ImportError:  # pragma: no cover - we are inside the package
-        pass
-    try:
-        return importlib.metadata.version("delaycomp")
-    except importlib.metadata.PackageNotFoundError:
-        return "unknown"
 
 
 def _dependency_versions() -> dict[str, str | None]:

@@ -17,11 +17,10 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from delaycomp.errors import DelaycompError, TopologyError
+from delaycomp.errors import DelaycompError, TooManyParametersError, TopologyError
 from delaycomp.estimation import (
     MAX_PARAMETERS,
     RLS,
-    TooManyParametersError,
     arx_regressor,
     delay_from_taps,
     fir_regressor,

@@ -11,7 +11,8 @@ from typer.testing import CliRunner
 
 from delaycomp.cli import app
 from delaycomp.errors import ScenarioError
-from delaycomp.sweep import SweepError, load_sweep, read_sweep, run_sweep
+from delaycomp.errors import SweepError
+from delaycomp.sweep import load_sweep, read_sweep, run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -422,7 +422,8 @@ class AdaptiveSmithPredictor(Compensator):
     # -- sizing --------------------------------------------------------------------------------
     def sizing(self, dt: float) -> tuple[int, float, int]:
         """``(every, T, n_taps)`` for a loop step ``dt``; clear errors for bad settings."""
-        from ..estimation.rls import MAX_PARAMETERS, TooManyParametersError, taps_for
+        from ..errors import TooManyParametersError
+        from ..estimation.rls import MAX_PARAMETERS, taps_for
 
         p = self.params
         every = round(p.sample_time / dt)

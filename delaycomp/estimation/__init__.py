@@ -10,7 +10,6 @@ from __future__ import annotations
 from delaycomp.estimation.rls import (
     MAX_PARAMETERS,
     RLS,
-    TooManyParametersError,
     arx_regressor,
     check_rls_settings,
     delay_from_taps,
@@ -22,7 +21,6 @@ from delaycomp.estimation.rls import (
 __all__ = [
     "MAX_PARAMETERS",
     "RLS",
-    "TooManyParametersError",
     "arx_regressor",
     "check_rls_settings",
     "delay_from_taps",

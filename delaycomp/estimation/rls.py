@@ -43,12 +43,11 @@ import math
 
 import numpy as np
 
-from delaycomp.errors import TopologyError
+from delaycomp.errors import TooManyParametersError
 
 __all__ = [
     "MAX_PARAMETERS",
     "RLS",
-    "TooManyParametersError",
     "arx_regressor",
     "check_rls_settings",
     "delay_from_taps",
@@ -66,15 +65,6 @@ MAX_PARAMETERS = 2000
 #: Relative distance to an integer below which ``tau_max / T`` counts as a whole number of
 #: samples in :func:`taps_for` (as the delay lines of the kernel snap their schedules).
 _SNAP_RTOL = 1e-9
-
-
-class TooManyParametersError(TopologyError):
-    """An estimator needs more than :data:`MAX_PARAMETERS` parameters (taps).
-
-    A :class:`~delaycomp.errors.TopologyError`, hence a
-    :class:`~delaycomp.errors.DelaycompError`: the CLI prints the message and exits 2. The
-    message names the size, the covariance memory and the slower estimator rate that fits.
-    """
 
 
 def max_parameters_message(n: int, T: float | None = None, *, what: str = "the estimator",

@@ -29,7 +29,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass
 from typing import Any, TextIO
 
-from .plan import SweepError
+from ..errors import SweepError
 
 __all__ = ["Progress", "chunked", "default_workers", "run_chunks", "single_threaded_children",
            "text_progress"]

@@ -40,14 +40,13 @@ import yaml
 from pydantic import ValidationError
 
 from ..blocks.spec import pydantic_error_to_scenario_error
-from ..errors import DelaycompError, ScenarioError
+from ..errors import ScenarioError
 from ..registry import suggest
 from ..scenario import KEYS, SweepConfig, SweepDistribution
 
 __all__ = [
     "CasePlan",
     "Parameter",
-    "SweepError",
     "SweepPlan",
     "freeze_case",
     "resolve_plan",
@@ -59,10 +58,6 @@ _CASE_KEYS = tuple(k.name for k in KEYS if k.scope == "case")
 #: Integers drawn by ``dist: seed`` lie in [0, 2**31): valid for every seed field.
 _SEED_LIMIT = 2**31
 _COEFF = re.compile(r"^(num|den)\.([0-9]+)$")
-
-
-class SweepError(DelaycompError, RuntimeError):
-    """A sweep cannot run or continue: a stale partial file, a missing optional dependency."""
 
 
 # ---------------------------------------------------------------------------------------------
@@ -759,7 +754,7 @@ def _jsonable(obj: Any) -> Any:
 
 
 def _digest(plan: SweepPlan) -> str:
-    from .. import __version__
+    from .._version import __version__
 
     h = hashlib.sha256()
     # how the work is cut into tasks does not change any result: a resume may use another chunk

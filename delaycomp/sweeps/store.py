@@ -27,9 +27,8 @@ from typing import Any
 import h5py
 import numpy as np
 
-from ..errors import TraceError
+from ..errors import SweepError, TraceError
 from ..traces import attr_value
-from .plan import SweepError
 
 __all__ = [
     "SWEEP_FORMAT",
