@@ -54,7 +54,7 @@ JOBS    ?= $(shell nproc 2>/dev/null || echo 2)
 SLOWEST := fig5_5 fig5_3 sp_baselines fig7_6 fig6_11
 
 figures: setup
-	$(DC) design hinf & design=$$!; $(BIN)/python -m delaycomp.sim.warm; wait $$design
+	$(DC) design hinf & design=$$!; $(DC) warm; wait $$design
 	$(MAKE) --no-print-directory -j$(JOBS) --output-sync=target FAST=$(FAST) maps runs \
 	    $(filter-out maps,$(SWEEPS))
 

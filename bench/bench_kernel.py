@@ -51,14 +51,8 @@ try:
 except ImportError:  # run from a checkout without `pip install -e .`
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from delaycomp.sim import (
-    DelayElement,
-    Diagram,
-    LTIElement,
-    compile_diagram,
-    run_compiled,
-    signal_sum,
-)
+from delaycomp.loop import DelayElement, Diagram, LTIElement, signal_sum
+from delaycomp.sim import compile_diagram, run_compiled
 from delaycomp.sim import kernel as sim_kernel
 
 __all__ = [
@@ -134,7 +128,7 @@ def _fallback_controller() -> control.StateSpace:
 
 
 def fig6_8_diagram(dt: float = DT, t_end: float = T_END, tau: float = TAU) -> Diagram:
-    """The fig. 6.8 loop as a :class:`~delaycomp.sim.diagram.Diagram` (records y and u)."""
+    """The fig. 6.8 loop as a :class:`~delaycomp.loop.Diagram` (records y and u)."""
     n = round(t_end / dt)
     K, method, _ = fig6_8_controller(dt)
     plant = control.tf(list(PLANT_NUM), list(PLANT_DEN))

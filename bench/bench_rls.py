@@ -7,8 +7,8 @@ the whole 200 × 200 covariance (40 000 doubles, 320 kB), which sets the floor.
 
 It is timed four ways, on the same data:
 
-* **ours** — the kernel running a :class:`~delaycomp.sim.diagram.Diagram` of the exogenous
-  input and target and one :class:`~delaycomp.sim.diagram.RLSElement` (``every=1``), warm;
+* **ours** — the kernel running a :class:`~delaycomp.loop.Diagram` of the exogenous
+  input and target and one :class:`~delaycomp.loop.RLSElement` (``every=1``), warm;
 * **fused** — the same update written out by hand for exactly this estimator
   (:func:`fused_rls`, numba): the tapped delay line, the prior prediction and one sweep over
   P per step (the previous step's rank-1 downdate ``P ← (P − h hᵀ)/λ`` applied while
@@ -44,7 +44,8 @@ try:
 except ImportError:  # run from a checkout without `pip install -e .`
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from delaycomp.sim import Diagram, RLSElement, compile_diagram, run_compiled, signal_sum
+from delaycomp.loop import Diagram, RLSElement, signal_sum
+from delaycomp.sim import compile_diagram, run_compiled
 
 __all__ = [
     "FORGETTING",

@@ -43,7 +43,7 @@ __all__ = ["bench_frequency", "bench_workers", "main"]
 
 
 def _plan(n: int, n_omega: int):
-    from delaycomp.sweep import load_sweep
+    from delaycomp.sweeps.study import load_sweep
 
     _sc, plan = load_sweep(ROOT / "configs" / "fig5_4.yaml", n=n,
                            overrides=[f"analysis.n_omega={n_omega}"])
@@ -132,7 +132,7 @@ def bench_frequency(n: int = 10_000, n_omega: int = 2000, subset: int = 40,
 
 def bench_workers(n: int = 2000) -> dict:
     """A time sweep in-process and on all cores: wall times and speed-up."""
-    from delaycomp.sweep import run_sweep
+    from delaycomp.api import run_sweep
     from delaycomp.sweeps.execute import default_workers
 
     cfg = ROOT / "configs" / "fig5_9.yaml"

@@ -1,12 +1,12 @@
 """delaycomp — time-delay and disturbance compensation experiments for linear NMP loops.
 
-The data flow, one stage per module::
+The data flow, one stage per package::
 
-    load_scenario(path) -> Scenario -> build_case(case) -> Diagram -> compile -> kernel
-        -> simulate(scenario) -> SimResult -> write_traces(...) -> plot / report
+    load_scenario(path) -> Scenario -> blocks -> build_case(case) -> Diagram -> compile -> kernel
+        -> simulate(scenario) -> SimResult -> write_traces(...) -> traces.h5 -> figures, report
 
 Public API: :func:`load_scenario`, :func:`simulate`, :func:`write_traces`, :func:`read_traces`,
-:func:`plot_traces`, :func:`write_report`.
+:func:`plot_traces`, :func:`run_scenario`, :func:`run_sweep`, :func:`write_report`.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ __all__ = [
     "plot_traces",
     "read_traces",
     "run_scenario",
+    "run_sweep",
     "simulate",
     "write_report",
     "write_traces",
@@ -26,21 +27,16 @@ __all__ = [
 
 
 def __getattr__(name):
-    # Lazy imports keep `import delaycomp` (and the CLI's --help) fast: numba and python-control
-    # load only when a stage that needs them is used.
-    if name == "load_scenario":
-        from .scenario import load_scenario
-        return load_scenario
-    if name in ("simulate", "run_scenario"):
-        from . import runner
-        return getattr(runner, name)
-    if name in ("write_traces", "read_traces"):
-        from . import traces
-        return getattr(traces, name)
-    if name == "plot_traces":
-        from .figures import plot_traces
-        return plot_traces
+    # Lazy: `import delaycomp` (and the CLI's --help) stays fast; numba and python-control load
+    # only when a stage that needs them is used. Everything comes through the API module, which
+    # registers the built-in blocks.
+    if name in ("load_scenario", "plot_traces", "read_traces", "run_scenario", "run_sweep",
+                "simulate", "write_traces"):
+        from . import api
+
+        return getattr(api, name)
     if name == "write_report":
         from .report import write_report
+
         return write_report
     raise AttributeError(f"module 'delaycomp' has no attribute {name!r}")

@@ -75,7 +75,7 @@ def _run_one(path: Path, overrides: tuple[str, ...], fast: bool, out: Path | Non
              echo=None) -> tuple[bool, list[tuple[str, bool]]]:
     """Run one scenario; its output as ``(text, to_stderr)`` lines (also echoed live if
     ``echo``). Returns ``(ok, lines)``; a user error is a line, not an exception."""
-    from .runner import run_scenario
+    from .api import run_scenario
 
     lines: list[tuple[str, bool]] = []
 
@@ -247,9 +247,18 @@ def inspect(trace: Annotated[Path, typer.Argument(help="traces.h5 written by `ru
         _fail(err)
 
 
+@app.command(hidden=True)
+def warm():
+    """Compile the simulation kernels into numba's on-disk cache (``make figures`` runs it)."""
+    from .api import warm_kernels
+
+    typer.echo(f"simulation kernel ready ({warm_kernels():.2f} s)")
+
+
 @app.command()
 def blocks():
     """List the registered blocks with their parameters and units."""
+    from . import blocks as _builtin  # noqa: F401  (registers the built-in blocks)
     from .registry import names
 
     for kind, table in names().items():
@@ -419,7 +428,9 @@ def sweep(scenario: ScenarioArg, set_: SetOpt = None, fast: FastOpt = False,
           quiet: Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar")]
           = False):
     """Monte Carlo / grid sweep of SCENARIO's `sweep:` section: results/<scenario>/sweep.h5."""
-    from .sweep import format_summary, load_sweep, run_sweep, text_progress
+    from .api import run_sweep
+    from .sweeps.execute import text_progress
+    from .sweeps.study import format_summary, load_sweep
 
     try:
         if dry_run:

@@ -191,7 +191,7 @@ WHY.update({
 
 @register_rows("fig5_4_sweep", "fig5_8_sweep")
 def _mc_rows(tf) -> list[Row]:
-    from .sweep import read_sweep
+    from .traces import read_sweep
 
     runs, unc = THESIS_VALUES["mc.runs"], THESIS_VALUES["mc.uncertainty"]
     sw = read_sweep(tf.path)

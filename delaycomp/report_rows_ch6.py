@@ -84,7 +84,7 @@ def _resolved_cases(tf: TraceFile) -> dict[str, Any]:
 def _dc_ratio(spec_a: Any, spec_b: Any) -> float | None:
     """lim_{s→0} A(s)/B(s) of two lti block specs (integrators cancel)."""
     from .blocks.base import BuildContext
-    from .blocks.spec import build_block
+    from .scenario import build_block
 
     try:
         ctx = BuildContext(0.01)
@@ -99,7 +99,7 @@ def _dc_ratio(spec_a: Any, spec_b: Any) -> float | None:
 
 def _integrator_gain(spec: Any) -> float | None:
     from .blocks.base import BuildContext
-    from .blocks.spec import build_block
+    from .scenario import build_block
 
     try:
         num, den = build_block("lti", spec).coefficients(BuildContext(0.01))

@@ -76,7 +76,7 @@ def _disturbed(data) -> bool:
 @register_rows("maps_sweep", "maps_disturbance_sweep")
 def _map_rows(tf) -> list[Row]:
     from .design.mp_approx import THESIS_APPROXIMATIONS
-    from .sweep import read_sweep
+    from .traces import read_sweep
 
     data = read_sweep(tf.path, max_rows=0)
     cells = map_cells(tf, data)

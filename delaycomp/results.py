@@ -1,7 +1,9 @@
-"""What a simulation returns: one :class:`CaseResult` per case, gathered in a :class:`SimResult`.
+"""Every result type in one place: what the kernel, a case and a scenario run return.
 
-These objects are the hand-over from simulation to the trace writer; figures and reports never
-see them — they read the HDF5 file written from them (``delaycomp.traces``).
+:class:`KernelResult` (one kernel call), :class:`CaseResult` (one simulated and analysed case),
+:class:`SimResult` (a whole scenario). These are the hand-over from simulation to the trace
+writer; figures and reports never see them — they read the HDF5 file written from them
+(:mod:`delaycomp.traces`).
 """
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["STANDARD_SIGNALS", "CaseResult", "SimResult"]
+__all__ = ["STANDARD_SIGNALS", "CaseResult", "KernelResult", "SimResult"]
 
 #: Signals every case records (trace names), with their meaning.
 STANDARD_SIGNALS = {
@@ -24,6 +26,57 @@ STANDARD_SIGNALS = {
     "noise": "measurement noise sigma",
     "tau": "input delay tau_i(t), s",
 }
+
+
+@dataclass(frozen=True, eq=False)
+class KernelResult:
+    """Result of one simulated case.
+
+    Attributes
+    ----------
+    t : ndarray
+        Time of each recorded step, s (``k·dt``; only the finished prefix when diverged).
+    signals : dict[str, ndarray]
+        Trace name (keys of :attr:`Diagram.record`) → 1-D array, same length as ``t``.
+    status : str
+        ``"ok"`` or ``"diverged"``.
+    diverged_at : float or None
+        Time of the first step at which an element output was non-finite or beyond the
+        divergence bound, s; ``None`` when ok.
+    compile_s : float
+        Wall time of :func:`~delaycomp.sim.compile.compile_diagram`, s.
+    run_s : float
+        Wall time of the kernel call, s, without ``jit_s``.
+    jit_s : float
+        Wall time spent compiling the kernel (or loading it from numba's on-disk cache) in this
+        call, s; 0 once the process has it.
+    warnings : tuple of str
+        The compiler's warnings (discretisation destabilising an element or the loop).
+    estimates : dict[str, dict[str, ndarray or int]]
+        Per RLS element (by name): ``theta_final`` (n,) and ``P_final`` (n, n), the estimate
+        and covariance after the last update; ``theta_t`` (m,), the time of each record, s;
+        ``theta_history`` (m, n), the posterior θ after the update at that time;
+        ``P_trace_history`` (m,), trace P then (records every ``theta_every`` estimator
+        samples from t = 0; m = 0 when ``theta_every`` is 0); ``n_samples`` and ``n_updates``,
+        the estimator samples run and the updates applied (the others skipped by the dead
+        zone, the freeze or a non-positive denominator). On divergence: up to the last
+        finished step.
+    """
+
+    t: np.ndarray
+    signals: dict[str, np.ndarray]
+    status: str
+    diverged_at: float | None
+    compile_s: float
+    run_s: float
+    jit_s: float
+    warnings: tuple[str, ...]
+    estimates: dict[str, dict] = field(default_factory=dict)
+
+    @property
+    def n_steps(self) -> int:
+        """Number of steps simulated (recorded)."""
+        return int(self.t.shape[0])
 
 
 @dataclass(frozen=True)

@@ -11,7 +11,6 @@ A case that diverges is a result (status ``diverged``, time kept); the other cas
 from __future__ import annotations
 
 import time
-from pathlib import Path
 
 import control
 import numpy as np
@@ -24,7 +23,7 @@ from .loop import build_case
 from .results import CaseResult, SimResult
 from .sim import compile_diagram, run_compiled
 
-__all__ = ["loop_analysis", "run_scenario", "simulate", "simulate_case"]
+__all__ = ["loop_analysis", "simulate", "simulate_case"]
 
 
 def loop_analysis(L, delay: float, analysis, *, margins: bool = True) -> tuple[dict, dict]:
@@ -133,22 +132,3 @@ def simulate(scenario, *, cache_dir: str | None = None, progress=None) -> SimRes
     return SimResult(scenario=scenario.name, resolved_yaml=scenario.resolved_yaml(),
                      seed=scenario.seed, cases=results, figure=figure,
                      source=str(scenario.file) if scenario.file else None)
-
-
-def run_scenario(path, *, overrides=(), fast: bool = False, out_dir=None, plot: bool = True,
-                 cache_dir: str | None = None, progress=None):
-    """Load, simulate, write ``results/<scenario>/traces.h5`` and render its figure.
-
-    Returns ``(result, trace_path, figure_paths)``.
-    """
-    from .figures import plot_traces
-    from .scenario import load_scenario
-    from .traces import write_traces
-
-    scenario = load_scenario(path, overrides=overrides, fast=fast)
-    result = simulate(scenario, cache_dir=cache_dir, progress=progress)
-    out = Path(out_dir) if out_dir is not None else Path("results") / scenario.name
-    out.mkdir(parents=True, exist_ok=True)
-    trace_path = write_traces(result, out / "traces.h5")
-    figures = plot_traces(trace_path, out) if plot else []
-    return result, trace_path, figures

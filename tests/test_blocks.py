@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from delaycomp.blocks.base import BuildContext
-from delaycomp.blocks.spec import build_block
 from delaycomp.errors import RegistryError, ScenarioError
 from delaycomp.registry import lookup, register
+from delaycomp.scenario import build_block
 
 RNG = np.random.default_rng(0)
 

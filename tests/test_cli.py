@@ -155,7 +155,7 @@ def test_design_hinf_prints_margins_and_exports(runner, tmp_path):
     assert "GM = 38.39 dB" in res.output
     data = yaml.safe_load((tmp_path / "hinf_controller.yaml").read_text())
     assert data  # and it loads back as an `ss` block of a scenario:
-    from delaycomp.blocks.spec import build_block
+    from delaycomp.scenario import build_block
 
     ss = data["controller"]
     block = build_block("lti", {"type": "ss", "A": ss["A"], "B": ss["B"], "C": ss["C"],

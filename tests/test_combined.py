@@ -17,8 +17,8 @@ import numpy as np
 import pytest
 
 import delaycomp.report_rows_ch7  # noqa: F401  (registers the ch. 7 report rows)
+from delaycomp.api import run_scenario, simulate
 from delaycomp.errors import TopologyError
-from delaycomp.runner import run_scenario, simulate
 from delaycomp.scenario import load_scenario
 from delaycomp.traces import read_traces
 

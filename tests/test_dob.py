@@ -12,8 +12,8 @@ import control
 import numpy as np
 import pytest
 
+from delaycomp.api import run_scenario, simulate
 from delaycomp.errors import DesignError
-from delaycomp.runner import run_scenario, simulate
 from delaycomp.scenario import parse_scenario
 from delaycomp.traces import read_traces
 

@@ -11,16 +11,8 @@ import numpy as np
 import pytest
 
 from delaycomp.errors import SimulationError, TopologyError
-from delaycomp.sim import (
-    DelayElement,
-    Diagram,
-    LTIElement,
-    StaticElement,
-    compile_diagram,
-    run_compiled,
-    signal_sum,
-    simulate_diagram,
-)
+from delaycomp.loop import DelayElement, Diagram, LTIElement, StaticElement, signal_sum
+from delaycomp.sim import compile_diagram, run_compiled, simulate_diagram
 from delaycomp.sim import kernel as sim_kernel
 
 #: Thesis eq. 5-1 (the Tower Trainer plant; an integrator, an RHP zero at ≈ 12.4 rad/s).
@@ -449,7 +441,7 @@ def test_large_exogenous_signal_is_not_a_divergence():
 
 def _adaptive_loop(first_lag: int, n: int = 300) -> Diagram:
     """u = K (r − e), e = y − ŷ from an RLS on u; K has feedthrough (Tustin)."""
-    from delaycomp.sim import RLSElement
+    from delaycomp.loop import RLSElement
 
     return Diagram(
         dt=0.01, n_steps=n, exogenous={"r": np.ones(n)},
@@ -487,9 +479,9 @@ def test_rls_with_first_lag_breaks_the_loop_and_orders_its_error_after_the_targe
 def test_warm_runs_the_kernel_and_the_batched_frequency_kernels():
     # `make figures` calls it to fill numba's cache once; it must exercise the real kernels
     from delaycomp.analysis.frequency import _batch_jw_kernel
+    from delaycomp.api import warm_kernels
     from delaycomp.sim import kernel
-    from delaycomp.sim.warm import warm
 
-    assert warm() > 0.0
+    assert warm_kernels() > 0.0
     assert kernel.step_loop.signatures  # compiled (or loaded) for the loop's argument types
     assert _batch_jw_kernel.signatures

@@ -5,9 +5,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from delaycomp.api import run_sweep
 from delaycomp.figures import figure_data
 from delaycomp.figures.map_plots import CATEGORIES
-from delaycomp.sweep import read_sweep, run_sweep
+from delaycomp.traces import read_sweep
 
 CONFIG = Path(__file__).resolve().parents[1] / "configs" / "maps.yaml"
 SCHEMES = ("none", "sp", "sp_wrong", "cdob", "asp", "dob", "dob_sp", "dob_asp", "dob_asp_id")

@@ -26,15 +26,8 @@ from delaycomp.estimation import (
     fir_regressor,
     taps_for,
 )
-from delaycomp.sim import (
-    DelayElement,
-    Diagram,
-    LTIElement,
-    RLSElement,
-    compile_diagram,
-    signal_sum,
-    simulate_diagram,
-)
+from delaycomp.loop import DelayElement, Diagram, LTIElement, RLSElement, signal_sum
+from delaycomp.sim import compile_diagram, simulate_diagram
 from delaycomp.sim import kernel as sim_kernel
 
 #: ARX test system A(q⁻¹) y = B(q⁻¹) u: poles 0.6 ± 0.37j (stable), b0 ≠ 0.

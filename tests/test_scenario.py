@@ -437,11 +437,11 @@ def test_a_yaml_tag_never_runs(tmp_path):
 
 def test_the_loader_refuses_construction_even_through_yaml_load(tmp_path):
     # defence in depth: the loader class has no constructors at all
-    from delaycomp.scenario import _Loader
+    from delaycomp.scenario.strict_yaml import Loader
 
     marker = tmp_path / "pwned"
     with pytest.raises(yaml.YAMLError):
-        yaml.load(f'!!python/object/apply:os.system ["touch {marker}"]', Loader=_Loader)
+        yaml.load(f'!!python/object/apply:os.system ["touch {marker}"]', Loader=Loader)
     assert not marker.exists()
 
 
@@ -556,17 +556,17 @@ def test_the_schema_is_documented():
 
 
 def test_committed_docs_match_the_generator():
-    from delaycomp.schema_docs import render_scenarios_md
+    from delaycomp.scenario.docs import render_scenarios_md
 
     if not DOCS.exists():
         pytest.skip("docs/scenarios.md is absent; generate it with "
-                    "`python -m delaycomp.schema_docs > docs/scenarios.md`")
+                    "`python -m delaycomp.scenario.docs > docs/scenarios.md`")
     assert DOCS.read_text(encoding="utf-8") == render_scenarios_md(), (
-        "docs/scenarios.md is stale: run `python -m delaycomp.schema_docs > docs/scenarios.md`")
+        "docs/scenarios.md is stale: run `python -m delaycomp.scenario.docs > docs/scenarios.md`")
 
 
 def test_docs_cover_keys_blocks_merge_rules_and_the_loop():
-    from delaycomp.schema_docs import render_scenarios_md
+    from delaycomp.scenario.docs import render_scenarios_md
 
     text = render_scenarios_md()
     for key in KEYS:

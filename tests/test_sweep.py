@@ -9,10 +9,11 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from delaycomp.api import run_sweep
 from delaycomp.cli import app
-from delaycomp.errors import ScenarioError
-from delaycomp.errors import SweepError
-from delaycomp.sweep import load_sweep, read_sweep, run_sweep
+from delaycomp.errors import ScenarioError, SweepError
+from delaycomp.sweeps.study import load_sweep
+from delaycomp.traces import read_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from delaycomp.runner import run_scenario
+from delaycomp.api import run_scenario
 from delaycomp.traces import read_traces
 
 CONFIGS = Path(__file__).resolve().parents[1] / "configs"

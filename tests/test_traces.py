@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import json
 import math
 import re
@@ -11,7 +13,7 @@ import h5py
 import numpy as np
 import pytest
 
-from delaycomp import traces
+from delaycomp.traces import trace_file
 from delaycomp.errors import TraceError
 from delaycomp.results import CaseResult, SimResult
 from delaycomp.traces import inspect_traces, read_traces, write_traces
@@ -88,7 +90,7 @@ def result() -> SimResult:
 @pytest.fixture
 def written(tmp_path, result, monkeypatch) -> Path:
     # A known commit, so the "when known" attribute is in the file whatever the checkout.
-    monkeypatch.setattr(traces, "_git_commit", lambda: "0123456789abcdef0123456789abcdef01234567")
+    monkeypatch.setattr(trace_file, "git_commit", lambda: "0123456789abcdef0123456789abcdef01234567")
     return write_traces(result, tmp_path / "synthetic" / "traces.h5")
 
 
@@ -112,7 +114,7 @@ def test_round_trip_equal_to_1e_15(written, result):
     assert list(tf.cases) == ["no_delay", "tau10"]
     assert tf.figure == result.figure
     assert tf.git_commit == "0123456789abcdef0123456789abcdef01234567"
-    assert set(tf.versions) == set(traces.DEPENDENCIES)
+    assert set(tf.versions) == set(trace_file.DEPENDENCIES)
     assert tf.versions["numpy"] == np.__version__
     assert tf.versions["h5py"] == h5py.__version__
     for name, case in result.cases.items():
@@ -200,7 +202,7 @@ def test_pinned_layout_with_h5py(written, result):
 
 
 def test_writing_twice_gives_identical_bytes(tmp_path, result, monkeypatch):
-    monkeypatch.setattr(traces, "_git_commit", lambda: None)
+    monkeypatch.setattr(trace_file, "git_commit", lambda: None)
     a = write_traces(result, tmp_path / "a.h5").read_bytes()
     b = write_traces(result, tmp_path / "b.h5").read_bytes()
     assert a == b
@@ -288,35 +290,28 @@ def _datasets(f: h5py.File) -> list[h5py.Dataset]:
 # Atomic writes
 # --------------------------------------------------------------------------------------------
 
-def _boom_after_first_case(monkeypatch):
-    real = traces._write_case
-    calls = []
-
-    def failing(group, name, case):
-        calls.append(name)
-        real(group, name, case)
-        if len(calls) == 1:
-            raise RuntimeError("simulated crash mid-write")
-
-    monkeypatch.setattr(traces, "_write_case", failing)
+def _broken_second_case(scenario: str = "synthetic") -> SimResult:
+    """A result whose second case cannot be written (a signal shorter than its t): the writer
+    fails after the first case is in the file."""
+    good = synthetic_result(scenario)
+    bad = dataclasses.replace(good.cases["tau10"],
+                              signals={**good.cases["tau10"].signals, "y": np.zeros(3)})
+    return dataclasses.replace(good, cases={"no_delay": good.cases["no_delay"], "tau10": bad})
 
 
-def test_crash_mid_write_leaves_no_file_and_no_litter(tmp_path, result, monkeypatch):
-    _boom_after_first_case(monkeypatch)
+def test_crash_mid_write_leaves_no_file_and_no_litter(tmp_path):
     target = tmp_path / "out" / "traces.h5"
-    with pytest.raises(RuntimeError, match="mid-write"):
-        write_traces(result, target)
+    with pytest.raises(ValueError, match="'y' has 3 samples"):
+        write_traces(_broken_second_case(), target)
     assert not target.exists()
     assert list(target.parent.iterdir()) == []
 
 
-def test_crash_mid_write_keeps_the_previous_file(tmp_path, result, monkeypatch):
+def test_crash_mid_write_keeps_the_previous_file(tmp_path, result):
     target = write_traces(result, tmp_path / "traces.h5")
     before = target.read_bytes()
-    _boom_after_first_case(monkeypatch)
-    changed = synthetic_result("other")
-    with pytest.raises(RuntimeError):
-        write_traces(changed, target)
+    with pytest.raises(ValueError, match="samples"):
+        write_traces(_broken_second_case("other"), target)
     assert target.read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["traces.h5"]
 
@@ -356,7 +351,7 @@ def test_foreign_hdf5_is_a_trace_error(tmp_path):
 
 def test_newer_layout_version_is_refused(written):
     with h5py.File(written, "a") as f:
-        f.attrs["format_version"] = traces.FORMAT_VERSION + 1
+        f.attrs["format_version"] = trace_file.FORMAT_VERSION + 1
     with pytest.raises(TraceError, match="newer"):
         read_traces(written)
 

@@ -3,7 +3,6 @@
 from . import cdob, delay, dob, dob_delayed, feedforward, lti, noise, nonlinear, smith, sources  # noqa: F401  (registration side effects)
 from .base import (
     Block,
-    BuildContext,
     Compensator,
     DelayBlock,
     LTIBlock,
@@ -14,7 +13,6 @@ from .base import (
 
 __all__ = [
     "Block",
-    "BuildContext",
     "Compensator",
     "DelayBlock",
     "LTIBlock",

@@ -11,7 +11,7 @@ Each family turns its block into what the next stage needs, and nothing more:
 * :class:`Source` (reference, disturbance, noise): ``sample(t, rng) -> ndarray`` — open-loop.
 * :class:`LTIBlock` (plant, controller, filters): ``system(ctx) -> control.StateSpace``.
 * :class:`DelayBlock`: ``schedule(t) -> tau[k]`` in seconds.
-* :class:`Nonlinearity`: a :class:`~delaycomp.sim.diagram.StaticElement`.
+* :class:`Nonlinearity`: a :class:`~delaycomp.loop.StaticElement`.
 * :class:`Compensator` (DOB, Smith predictors, CDOB): ``build(loop)`` adds elements to the loop
   builder and rewires its slot.
 """
@@ -23,9 +23,10 @@ from typing import Any, ClassVar
 import numpy as np
 from pydantic import BaseModel, ConfigDict
 
+from ..loop import BuildContext
+
 __all__ = [
     "Block",
-    "BuildContext",
     "Compensator",
     "DelayBlock",
     "LTIBlock",
@@ -100,38 +101,6 @@ def _spec_value(v: Any) -> Any:
     return v
 
 
-class BuildContext:
-    """What a block may know when it is turned into loop elements.
-
-    Attributes
-    ----------
-    dt : float
-        Loop step, seconds.
-    plant : control.StateSpace or None
-        The case's plant model (continuous), once built: a controller design needs it.
-    plant_block : LTIBlock or None
-        The plant block itself (its exact coefficients, for designs).
-    cache_dir : str or None
-        Where design steps cache their results.
-    warn : callable
-        ``warn(message)`` records a build warning shown by ``run`` and stored in the trace.
-    """
-
-    def __init__(self, dt: float, *, plant=None, plant_block=None, cache_dir: str | None = None,
-                 warn=None):
-        self.dt = dt
-        self.plant = plant
-        self.plant_block = plant_block
-        self.cache_dir = cache_dir
-        self.warnings: list[str] = []
-        self._warn = warn
-
-    def warn(self, message: str) -> None:
-        self.warnings.append(message)
-        if self._warn is not None:
-            self._warn(message)
-
-
 class Source(Block):
     """An open-loop signal: reference, disturbance or noise. Sampled before the kernel runs."""
 
@@ -146,7 +115,7 @@ class Source(Block):
 class LTIBlock(Block):
     """A linear time-invariant system: plant, controller or filter (SISO unless stated)."""
 
-    #: Default discretisation method (see ``delaycomp.sim.diagram.DISCRETISATION_METHODS``).
+    #: Default discretisation method (see ``delaycomp.loop.DISCRETISATION_METHODS``).
     default_method: ClassVar[str] = "zoh"
 
     def system(self, ctx: BuildContext):

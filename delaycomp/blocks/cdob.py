@@ -63,12 +63,11 @@ import numpy as np
 from pydantic import Field, field_validator
 
 from ..errors import DesignError
+from ..loop import LTIElement, Term, summing_element
 from ..registry import register
-from ..sim.diagram import LTIElement, Term
 from .base import Compensator, Params
 from .dob import approximation_spec, lti_block_spec
 from .lti import tf_to_ss
-from .smith import _model, _sum, _u_source, _uncompensated
 
 __all__ = ["CommunicationDisturbanceObserver"]
 
@@ -141,7 +140,7 @@ class CommunicationDisturbanceObserver(Compensator):
         from ..loop import LoopSpec
 
         p = self.params
-        sys, method, every, blk = _model(loop, p.model)
+        sys, method, every, blk = loop.model(p.model)
         tf = control.tf(sys)
         num, den = np.ravel(tf.num[0][0]), np.ravel(tf.den[0][0])
         if p.model is None:
@@ -149,18 +148,18 @@ class CommunicationDisturbanceObserver(Compensator):
         inverse, pm, q, qi, warnings = self.design(num, den)
         for w in warnings:
             loop.ctx.warn(w)
-        u_src = _u_source(loop)
+        u_src = loop.u_source
         loop.add(LTIElement("cdob/q_filter", tf_to_ss(*q), ((Term(u_src),),), ("cdob/q_u",),
                             method=p.discretization))
         loop.add(LTIElement("cdob/q_inverse", tf_to_ss(*qi), ((Term("y_meas"),),),
                             ("cdob/q_y",), method=p.discretization))
-        loop.add(_sum("cdob/nd_hat", (Term("cdob/q_u"), Term("cdob/q_y", -1.0))))
+        loop.add(summing_element("cdob/nd_hat", (Term("cdob/q_u"), Term("cdob/q_y", -1.0))))
         loop.add(LTIElement("cdob/model", sys, ((Term("cdob/nd_hat"),),), ("cdob/y_nd",),
                             method=method, every=every))
         loop.slot("feedback").append(Term("cdob/y_nd", -1.0))
         loop.record_signal("cdob/nd_hat", "cdob/nd_hat", "plant input units")
         loop.record_signal("cdob/y_nd", "cdob/y_nd", "plant output units")
-        _uncompensated(loop)
+        loop.keep_uncompensated()
         loop.loops["main"] = LoopSpec(
             control.series(loop.controller_model, sys), 0.0,
             "L = K·P_n, no delay: the CDOB's ideal limit (Q = 1, exact inverse); with the real "

@@ -26,8 +26,8 @@ import numpy as np
 from pydantic import Field, field_validator, model_validator
 
 from ..errors import DesignError
+from ..loop import LTIElement, Term, summing_element
 from ..registry import register
-from ..sim.diagram import LTIElement, Term, summing_element
 from .base import Compensator, Params
 from .lti import check_polynomial, tf_to_ss
 
@@ -66,7 +66,7 @@ def lti_block_spec(v):
     """Validate a nested lti block parameter (a nominal ``model``, a ``plant``); None stays."""
     if v is None:
         return None
-    from .spec import build_block
+    from ..scenario import build_block
 
     return build_block("lti", v)
 

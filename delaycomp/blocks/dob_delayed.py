@@ -44,8 +44,8 @@ import numpy as np
 from pydantic import Field, field_validator
 
 from ..errors import TopologyError
+from ..loop import DelayElement, LTIElement, Term, signal_sum, summing_element
 from ..registry import register
-from ..sim.diagram import DelayElement, LTIElement, Term, signal_sum, summing_element
 from .dob import DisturbanceObserver
 from .lti import tf_to_ss
 
@@ -76,21 +76,19 @@ class DelayedDisturbanceObserver(DisturbanceObserver):
             return float(v)
 
     def build(self, loop) -> None:
-        from .smith import _constant_loop_delay, _u_source
-
         p = self.params
         ctx = loop.ctx
         (plant_num, plant_den), _, (n_pm, d_pm), (nq, dq), r_pm, description, _ = \
             self.designed(loop, "dob_delayed")
         pm, q = (tuple(n_pm), tuple(d_pm)), (tuple(nq), tuple(dq))
-        tau_m = p.tau if p.tau is not None else _constant_loop_delay(loop, "dob_delayed")
+        tau_m = p.tau if p.tau is not None else loop.constant_loop_delay("dob_delayed")
         if tau_m < loop.dt:
             raise TopologyError(f"dob_delayed: the model delay {tau_m:g} s is shorter than one "
                                 f"step ({loop.dt:g} s): use the `dob` at the plant instead")
         if tau_m >= loop.case.time.t_end:
             raise TopologyError(f"dob_delayed: the model delay {tau_m:g} s is not shorter than "
                                 f"the run ({loop.case.time.t_end:g} s)")
-        u_src = _u_source(loop)
+        u_src = loop.u_source
         # u_cmd = u − d̂, and its delayed copy (the model delay breaks the loop through d̂)
         loop.add(summing_element("dob_delayed/u_cmd",
                                  (Term(u_src), Term("dob_delayed/d_hat", -1.0)),

@@ -14,8 +14,8 @@ import numpy as np
 from pydantic import Field, field_validator
 
 from ..errors import DesignError
+from ..loop import Term
 from ..registry import register
-from ..sim.diagram import Term
 from .base import Compensator, LTIBlock, Params
 from .dob import approximation_spec, lti_block_spec
 from .lti import tf_to_ss

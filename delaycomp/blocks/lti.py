@@ -14,8 +14,8 @@ import numpy as np
 import scipy.signal
 from pydantic import Field, field_validator, model_validator
 
+from ..loop import DISCRETISATION_METHODS
 from ..registry import register
-from ..sim.diagram import DISCRETISATION_METHODS
 from .base import LTIBlock, Params
 
 __all__ = [

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pydantic import Field, model_validator
 
+from ..loop import StaticElement
 from ..registry import register
-from ..sim.diagram import StaticElement
 from .base import Nonlinearity, Params
 
 __all__ = ["Saturation"]

@@ -62,7 +62,7 @@ the error signal and the nominal system output is given to the system controller
 
     e = [r − (y_meas − ŷ)] − y_n            (the classical SP with ŷ in place of P_n e^(−sτ) u)
 
-The estimator (:class:`~delaycomp.sim.diagram.RLSElement`, eq. 4-12, 4-14, 4-15) runs every
+The estimator (:class:`~delaycomp.loop.RLSElement`, eq. 4-12, 4-14, 4-15) runs every
 ``sample_time`` seconds (e.g. 50 ms); its prior prediction ``ŷ = φᵀθ(m−1)`` is held in
 between. ``trace_cap: auto`` (100·n·p0) stops the covariance wind-up at rest without cancelling
 λ (a cap at n·p0 binds every step and makes the estimator constant-trace); ``null`` is the
@@ -137,8 +137,8 @@ import numpy as np
 from pydantic import Field, field_validator, model_validator
 
 from ..errors import TopologyError
+from ..loop import DelayElement, LTIElement, RLSElement, Term, signal_sum, summing_element
 from ..registry import register
-from ..sim.diagram import DelayElement, LTIElement, RLSElement, Term, signal_sum
 from .base import Compensator, Params
 
 __all__ = ["AdaptiveSmithPredictor", "SmithPredictor"]
@@ -159,52 +159,9 @@ _OVERFLOW_GUARD = 1e6
 def _lti_block(v, key):
     if v is None:
         return None
-    from .spec import build_block
+    from ..scenario import build_block
 
     return build_block("lti", v, key=key)
-
-
-def _u_source(loop) -> str:
-    """The command the plant receives before its delay: u, or the saturated u."""
-    return "u_sat" if loop.case.saturation is not None else "u"
-
-
-def _model(loop, block):
-    """``(continuous system, method, every)`` of ``block``, default the case's plant."""
-    import control
-
-    case = loop.case
-    blk = block if block is not None else case.plant
-    sys = control.ss(blk.system(loop.ctx)) if block is not None else loop.plant_model
-    if sys.ninputs != 1 or sys.noutputs != 1:
-        raise TopologyError(f"the model must be SISO, found {sys.noutputs}×{sys.ninputs}")
-    return sys, blk.method, blk.every(loop.dt), blk
-
-
-def _constant_loop_delay(loop, what: str) -> float:
-    """τ_i + τ_o when both are constant; a clear error otherwise."""
-    case = loop.case
-    taus = []
-    for blk, key in ((case.delay, "delay"), (case.output_delay, "output_delay")):
-        sched = np.asarray(blk.schedule(loop.t), float)
-        if sched.size and np.ptp(sched) > 0.0:
-            raise TopologyError(f"{what}: the case's {key} varies ({blk.registry_name}); give "
-                                "the model delay `tau` explicitly")
-        taus.append(float(sched[0]) if sched.size else 0.0)
-    return taus[0] + taus[1]
-
-
-def _sum(name: str, terms) -> LTIElement:
-    import control
-
-    sys = control.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.ones((1, 1)))
-    return LTIElement(name, sys, (tuple(terms),), (name,))
-
-
-def _uncompensated(loop):
-    """Keep the builder's default loop L = P K e^(−sτ) under another name."""
-    if "main" in loop.loops:
-        loop.loops["uncompensated"] = loop.loops["main"]
 
 
 # --------------------------------------------------------------------------------------------
@@ -237,7 +194,7 @@ class SmithPredictor(Compensator):
                 if not math.isfinite(v) or v < 0:
                     raise ValueError(f"the model delay must be finite and >= 0 s, found {v!r}")
                 return float(v)
-            from .spec import build_block
+            from ..scenario import build_block
 
             return build_block("delay", v, key="tau")
 
@@ -252,9 +209,9 @@ class SmithPredictor(Compensator):
         from ..loop import LoopSpec
 
         p = self.params
-        sys, method, every, blk = _model(loop, p.model)
+        sys, method, every, blk = loop.model(p.model)
         if p.tau is None:
-            tau = _constant_loop_delay(loop, "smith")
+            tau = loop.constant_loop_delay("smith")
         elif isinstance(p.tau, float):
             tau = p.tau
         else:
@@ -264,13 +221,13 @@ class SmithPredictor(Compensator):
                                     f"shorter than the run ({loop.case.time.t_end:g} s)")
             if np.ptp(tau) == 0.0:
                 tau = float(tau[0])
-        u_src = _u_source(loop)
+        u_src = loop.u_source
         # the undelayed model, and the delayed one with the delay at its input, as the plant's
         # input delay (for a constant delay the same as delaying the model's output)
         loop.add(LTIElement("smith/model", sys, ((Term(u_src),),), ("smith/y_model",),
                             method=method, every=every))
         if np.isscalar(tau) and tau == 0.0:
-            loop.add(_sum("smith/y_hat", (Term("smith/y_model"),)))
+            loop.add(summing_element("smith/y_hat", (Term("smith/y_model"),)))
         else:
             loop.add(DelayElement("smith/model_delay", signal_sum(u_src), "smith/u_delayed",
                                   tau))
@@ -283,7 +240,7 @@ class SmithPredictor(Compensator):
 
         exact_model = p.model is None or _same_tf(sys, loop.plant_model)
         exact_delay = _same_delay(loop, tau)
-        _uncompensated(loop)
+        loop.keep_uncompensated()
         desc = "L = K·P_m, no delay: the SP loop seen by the controller (eq. 3-2, 1 + P_m K)"
         if exact_model and exact_delay:
             desc += "; model and delay exact, so this is the real loop"
@@ -486,9 +443,9 @@ class AdaptiveSmithPredictor(Compensator):
         from ..loop import LoopSpec
 
         p = self.params
-        sys, method, m_every, blk = _model(loop, p.model)
+        sys, method, m_every, blk = loop.model(p.model)
         every, T, n = self.sizing(loop.dt)
-        u_src = _u_source(loop)
+        u_src = loop.u_source
         cap = _AUTO_CAP * n * p.p0 if p.trace_cap == "auto" else p.trace_cap
         common = dict(every=every, forgetting=p.forgetting, trace_cap=cap,
                       dead_zone=p.dead_zone, freeze_above=p.freeze_above,
@@ -544,7 +501,7 @@ class AdaptiveSmithPredictor(Compensator):
             if own_tau is not None:
                 loop.add(RLSElement("smith/rls", ((signal_sum("smith/y_n"), n),), target,
                                     "smith/y_hat_fir", tau_hat=own_tau, p0=p.p0, **common))
-            loop.add(_sum("smith/y_hat", (Term("smith/y_corr"), Term("smith/y_gain"))))
+            loop.add(summing_element("smith/y_hat", (Term("smith/y_corr"), Term("smith/y_gain"))))
             # e = r − y_meas + ŷ_c   (ŷ_c = ĝ·(y_n delayed − y_n), zero DC gain)
             slot.append(Term("smith/y_corr", 1.0))
             loop.record_signal("smith/y_corr", "smith/y_corr", "plant output units")
@@ -575,7 +532,7 @@ class AdaptiveSmithPredictor(Compensator):
         loop.record_signal("smith/y_n", "smith/y_n", "plant output units")
         if p.variant == "thesis":
             loop.record_signal("smith/error", "smith/error", "plant output units")
-        _uncompensated(loop)
+        loop.keep_uncompensated()
         loop.loops["main"] = LoopSpec(
             control.series(loop.controller_model, sys), 0.0,
             "L = K·P_n, no delay: the loop of the exact SP (eq. 3-2), reached once the "

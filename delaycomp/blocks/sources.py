@@ -117,7 +117,7 @@ class Sum(Source):
         @field_validator("terms", mode="before")
         @classmethod
         def _build_terms(cls, v):
-            from .spec import build_block
+            from ..scenario import build_block
 
             if not isinstance(v, list | tuple):
                 raise ValueError(f"expected a list of signal blocks, found {v!r}")

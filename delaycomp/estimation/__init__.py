@@ -2,7 +2,7 @@
 
 :mod:`delaycomp.estimation.rls` is the pure-numpy reference (:class:`RLS`, regressor builders,
 sizing and the delay read-out); the simulation kernel's
-:class:`~delaycomp.sim.diagram.RLSElement` runs the same estimator inside a loop.
+:class:`~delaycomp.loop.RLSElement` runs the same estimator inside a loop.
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Recursive least squares, plain and with a forgetting factor (thesis ch. 4.3, eq. 4-6 … 4-15).
 
 This is the pure-numpy *reference*: readable, one sample at a time, used by the tests as the
-independent computation the kernel's :class:`~delaycomp.sim.diagram.RLSElement` must equal, and
+independent computation the kernel's :class:`~delaycomp.loop.RLSElement` must equal, and
 usable on its own (offline identification, notebooks).
 
 The model is linear in the parameters, ``y(m) = φ(m)ᵀ θ + e(m)``. One update (sample ``m``)::
@@ -173,7 +173,7 @@ def arx_regressor(y_hist: np.ndarray, u_hist: np.ndarray, na: int, nb: int) -> n
 
     For ``A(q⁻¹) y = B(q⁻¹) u``, i.e. ``y(m) = Σ_i b_i u(m−i) − Σ_i a_i y(m−i)``, the parameter
     vector is ``θ = [b_0 … b_{nb−1}, a_1 … a_na]`` (the layout of the kernel's
-    :class:`~delaycomp.sim.diagram.RLSElement` with one regressor and ``ar_taps = na``).
+    :class:`~delaycomp.loop.RLSElement` with one regressor and ``ar_taps = na``).
     ``scipy.signal.lfilter(b, [1, a_1, …, a_na], u)`` generates such data.
 
     Parameters

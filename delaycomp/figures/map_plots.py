@@ -95,7 +95,7 @@ def map_cells(tf: TraceFile, data=None) -> list[dict[str, Any]]:
     ``n_diverged``, ``n_error``, ``stable_share`` (n_ok / n), ``perf`` (median over the ok
     samples of (IAE − τ)/IAE₀; NaN when none), ``category`` (a key of :data:`CATEGORIES`).
     """
-    from ..sweeps.store import read_sweep
+    from ..traces import read_sweep
 
     data = data or read_sweep(tf.path, max_rows=0)
     if data.kind != "time":
@@ -160,7 +160,7 @@ def _cell_text(c: dict) -> str:
 
 @register_kind("delay_map")
 def _delay_map(tf: TraceFile) -> dict[str, Any]:
-    from ..sweeps.store import read_sweep
+    from ..traces import read_sweep
 
     fig = tf.figure
     data = read_sweep(tf.path, max_rows=0)

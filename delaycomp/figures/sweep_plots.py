@@ -80,7 +80,7 @@ def _colors(tf: TraceFile, names) -> dict[str, str]:
 
 
 def _read(tf: TraceFile, rows: int):
-    from ..sweeps.store import read_sweep
+    from ..traces import read_sweep
 
     return read_sweep(tf.path, max_rows=rows)
 

@@ -1,40 +1,26 @@
-"""Simulation: block diagram → compiled flat loop → numba kernel.
+"""Simulation: a :class:`~delaycomp.loop.Diagram` → compiled flat arrays → one numba kernel call.
 
 >>> compiled = compile_diagram(diagram)      # discretise, order, solve algebraic loops
->>> result = run_compiled(compiled)          # one kernel call per case
+>>> result = run_compiled(compiled)          # one kernel call per case: a KernelResult
 >>> result = simulate_diagram(diagram)       # both
 >>> result.estimates["rls"]["theta_final"]   # an RLSElement's final estimate
+
+:mod:`.compile` (diagram → arrays), :mod:`.kernel` (the numba interpreter, numbers only),
+:mod:`.run` (allocate state, call the kernel, gather the result).
 """
 
 from __future__ import annotations
 
-from delaycomp.sim.compile import CompiledLoop, compile_diagram
-from delaycomp.sim.diagram import (
-    DelayElement,
-    Diagram,
-    LTIElement,
-    RLSElement,
-    StaticElement,
-    Term,
-    signal_sum,
-    summing_element,
-)
-from delaycomp.sim.kernel import KernelResult, run_compiled
+from ..loop import Diagram
+from ..results import KernelResult
+from .compile import CompiledLoop, compile_diagram
+from .run import run_compiled
 
 __all__ = [
     "CompiledLoop",
-    "DelayElement",
-    "Diagram",
-    "KernelResult",
-    "LTIElement",
-    "RLSElement",
-    "StaticElement",
-    "Term",
     "compile_diagram",
     "run_compiled",
-    "signal_sum",
     "simulate_diagram",
-    "summing_element",
 ]
 
 

@@ -1,4 +1,4 @@
-"""Compile a :class:`~delaycomp.sim.diagram.Diagram` into flat arrays for the kernel.
+"""Compile a :class:`~delaycomp.loop.Diagram` into flat arrays for the kernel.
 
 Everything that needs python-control, scipy or a decision is done here, once per case, so that
 :mod:`delaycomp.sim.kernel` only steps numbers:
@@ -20,7 +20,7 @@ Everything that needs python-control, scipy or a decision is done here, once per
    are flat arrays indexed by offsets. A stateless LTI element (a gain or summing junction of
    the loop builder) becomes a static weighted sum: same value, no state update.
 
-An :class:`~delaycomp.sim.diagram.RLSElement` enters the ordering as two nodes: the estimator
+An :class:`~delaycomp.loop.RLSElement` enters the ordering as two nodes: the estimator
 (its delay lines, ``y_hat`` and ``tau_hat``; it depends on its regressor inputs iff
 ``first_lag == 0``) and, when its ``error`` output is wired, the error ``target − y_hat``
 (depending on the target's producers and on the estimator). Its update reads the target after
@@ -56,8 +56,7 @@ from delaycomp.estimation.rls import (
     check_rls_settings,
     max_parameters_message,
 )
-from delaycomp.sim import kernel as _k
-from delaycomp.sim.diagram import (
+from delaycomp.loop.diagram import (
     DISCRETISATION_METHODS,
     DelayElement,
     Diagram,
@@ -66,6 +65,8 @@ from delaycomp.sim.diagram import (
     StaticElement,
     Term,
 )
+
+from . import kernel
 
 __all__ = [
     "RLS_HISTORY_LIMIT",
@@ -79,7 +80,7 @@ __all__ = [
 ]
 
 #: Static element kinds → kernel code and number of parameters.
-STATIC_KINDS = {"saturation": (_k.STATIC_SATURATION, 2)}
+STATIC_KINDS = {"saturation": (kernel.STATIC_SATURATION, 2)}
 
 #: Relative distance to an integer below which ``tau/dt`` is taken as a whole number of samples.
 _SNAP_RTOL = 1e-9
@@ -968,83 +969,83 @@ def _flatten(ordered: list, diagram: Diagram, names: list[str], exo: np.ndarray,
         if isinstance(el, _Lti):
             nx, nu, ny = el.A.shape[0], el.B.shape[1], el.C.shape[0]
             ft_cols = el.feedthrough_inputs()
-            row = np.zeros(_k.LTI_NCOL, np.int64)
-            row[_k.LTI_EVERY] = el.every
-            row[_k.LTI_NX], row[_k.LTI_NU], row[_k.LTI_NY] = nx, nu, ny
-            row[_k.LTI_XU] = n_xu
-            row[_k.LTI_AB] = n_mat
-            row[_k.LTI_CD] = n_mat + nx * (nx + nu)
+            row = np.zeros(kernel.LTI_NCOL, np.int64)
+            row[kernel.LTI_EVERY] = el.every
+            row[kernel.LTI_NX], row[kernel.LTI_NU], row[kernel.LTI_NY] = nx, nu, ny
+            row[kernel.LTI_XU] = n_xu
+            row[kernel.LTI_AB] = n_mat
+            row[kernel.LTI_CD] = n_mat + nx * (nx + nu)
             for m in (np.hstack([el.A, el.B]), np.hstack([el.C, el.D])):
                 lti_mat.append(np.ascontiguousarray(m, dtype=float).ravel())
                 n_mat += m.size
             ports = [add_port(p) for p in el.ports]
-            row[_k.LTI_PORT] = ports[0] if ports else len(port_ptr) - 1
-            row[_k.LTI_OUT] = len(lti_out)
-            row[_k.LTI_FT] = bool(ft_cols)
+            row[kernel.LTI_PORT] = ports[0] if ports else len(port_ptr) - 1
+            row[kernel.LTI_OUT] = len(lti_out)
+            row[kernel.LTI_FT] = bool(ft_cols)
             # inputs gathered for D u are final (their producers ran first) only on D's nonzero
             # columns; any other input is gathered again after all outputs, for the update
-            row[_k.LTI_LATE] = len(ft_cols) < nu
+            row[kernel.LTI_LATE] = len(ft_cols) < nu
             lti_out.extend(el.outputs)
             n_xu += nx + nu
-            order_kind.append(_k.KIND_LTI)
+            order_kind.append(kernel.KIND_LTI)
             order_idx.append(len(lti_rows))
             lti_rows.append(row)
         elif isinstance(el, _Delay):
-            row = np.zeros(_k.DELAY_NCOL, np.int64)
+            row = np.zeros(kernel.DELAY_NCOL, np.int64)
             length = math.ceil(float(el.samples.max())) + 2
-            row[_k.DELAY_PORT] = add_port(el.port)
-            row[_k.DELAY_OUT] = el.output
-            row[_k.DELAY_BUF], row[_k.DELAY_LEN] = n_buf, length
+            row[kernel.DELAY_PORT] = add_port(el.port)
+            row[kernel.DELAY_OUT] = el.output
+            row[kernel.DELAY_BUF], row[kernel.DELAY_LEN] = n_buf, length
             # a constant delay stores one value (stride 0): no per-step schedule to stream
             const = bool(np.all(el.samples == el.samples[0]))
-            row[_k.DELAY_S] = n_samples
-            row[_k.DELAY_STRIDE] = 0 if const else 1
-            row[_k.DELAY_FT] = el.feedthrough
+            row[kernel.DELAY_S] = n_samples
+            row[kernel.DELAY_STRIDE] = 0 if const else 1
+            row[kernel.DELAY_FT] = el.feedthrough
             n_buf += length
             dl_samples.append(el.samples[:1] if const else el.samples)
             n_samples += dl_samples[-1].size
-            order_kind.append(_k.KIND_DELAY)
+            order_kind.append(kernel.KIND_DELAY)
             order_idx.append(len(dl_rows))
             dl_rows.append(row)
         elif isinstance(el, _Rls):
             n = el.n
-            row = np.zeros(_k.RLS_NCOL, np.int64)
-            row[_k.RLS_EVERY], row[_k.RLS_N] = el.every, n
-            row[_k.RLS_TARGET] = add_port(el.target)
-            row[_k.RLS_YHAT] = el.y_hat
+            row = np.zeros(kernel.RLS_NCOL, np.int64)
+            row[kernel.RLS_EVERY], row[kernel.RLS_N] = el.every, n
+            row[kernel.RLS_TARGET] = add_port(el.target)
+            row[kernel.RLS_YHAT] = el.y_hat
             if el.tau_hat is not None:
-                row[_k.RLS_TAU], row[_k.RLS_TAU_N] = el.tau_hat, el.n_taps[0]
-            row[_k.RLS_LAG0] = el.first_lag
+                row[kernel.RLS_TAU], row[kernel.RLS_TAU_N] = el.tau_hat, el.n_taps[0]
+            row[kernel.RLS_LAG0] = el.first_lag
             # blocks and the row stride padded to 8 doubles: with a 64-byte aligned store every
             # row of P starts on a cache line
             n_pad = -(-n // 8) * 8
-            row[_k.RLS_P], row[_k.RLS_LD], row[_k.RLS_W] = n_p, n_pad, n_w
-            row[_k.RLS_REG] = len(rl_reg)
+            row[kernel.RLS_P], row[kernel.RLS_LD], row[kernel.RLS_W] = n_p, n_pad, n_w
+            row[kernel.RLS_REG] = len(rl_reg)
             # delay lines: the regressors at lags first_lag …, then −target at lags 1 … ar_taps
             lines = [(p, nt, el.first_lag) for p, nt in zip(el.ports, el.n_taps, strict=True)]
             if el.ar_taps:
                 lines.append(([(sig, -gain) for sig, gain in el.target], el.ar_taps, 1))
             phi_at = 0
             for port, taps, lag in lines:
-                reg = np.zeros(_k.REG_NCOL, np.int64)
-                reg[_k.REG_PORT] = add_port(port)
-                reg[_k.REG_N] = taps
+                reg = np.zeros(kernel.REG_NCOL, np.int64)
+                reg[kernel.REG_PORT] = add_port(port)
+                reg[kernel.REG_N] = taps
                 # lag 0: sample k is pushed before the read, window[0] = x(m);
                 # lag >= 1: pushed after the update, window[0] = x(m−1) at the read
                 length = taps if lag == 0 else taps + lag - 1
-                reg[_k.REG_LEN], reg[_k.REG_BUF] = length, n_rbuf
-                reg[_k.REG_READ] = 0 if lag == 0 else lag - 1
-                reg[_k.REG_LATE] = lag > 0
-                reg[_k.REG_PHI] = phi_at
+                reg[kernel.REG_LEN], reg[kernel.REG_BUF] = length, n_rbuf
+                reg[kernel.REG_READ] = 0 if lag == 0 else lag - 1
+                reg[kernel.REG_LATE] = lag > 0
+                reg[kernel.REG_PHI] = phi_at
                 phi_at += taps
                 n_rbuf += 2 * length
                 rl_reg.append(reg)
-            row[_k.RLS_NREG] = len(lines)
-            row[_k.RLS_PAR] = len(rl_par)
+            row[kernel.RLS_NREG] = len(lines)
+            row[kernel.RLS_PAR] = len(rl_par)
             rl_par.extend((el.forgetting, el.trace_cap, el.dead_zone, el.freeze_above,
                            el.every * dt))
-            row[_k.RLS_HIST], row[_k.RLS_HROW] = n_hist, n_hrows
-            row[_k.RLS_HEVERY], row[_k.RLS_HMAX] = el.theta_every, el.hist_rows
+            row[kernel.RLS_HIST], row[kernel.RLS_HROW] = n_hist, n_hrows
+            row[kernel.RLS_HEVERY], row[kernel.RLS_HMAX] = el.theta_every, el.hist_rows
             n_p += n * n_pad
             n_w += n_pad
             n_hist += el.hist_rows * n
@@ -1053,24 +1054,24 @@ def _flatten(ordered: list, diagram: Diagram, names: list[str], exo: np.ndarray,
             rl_p0.append(el.p0)
             rl_names.append(el.name)
             rl_row_of[el.name] = len(rl_rows)
-            order_kind.append(_k.KIND_RLS)
+            order_kind.append(kernel.KIND_RLS)
             order_idx.append(len(rl_rows))
             rl_rows.append(row)
         elif isinstance(el, _RlsError):
             j = rl_row_of[el.owner]  # ordered after its estimator (it reads y_hat)
-            rl_rows[j][_k.RLS_ERR_PORT] = add_port(el.port)
-            rl_rows[j][_k.RLS_ERR] = el.output
-            order_kind.append(_k.KIND_RLS_ERROR)
+            rl_rows[j][kernel.RLS_ERR_PORT] = add_port(el.port)
+            rl_rows[j][kernel.RLS_ERR] = el.output
+            order_kind.append(kernel.KIND_RLS_ERROR)
             order_idx.append(j)
         else:
-            row = np.zeros(_k.STATIC_NCOL, np.int64)
-            row[_k.STATIC_KIND] = (_k.STATIC_SUM if el.kind == "sum"
+            row = np.zeros(kernel.STATIC_NCOL, np.int64)
+            row[kernel.STATIC_KIND] = (kernel.STATIC_SUM if el.kind == "sum"
                                    else STATIC_KINDS[el.kind][0])
-            row[_k.STATIC_PORT] = add_port(el.port)
-            row[_k.STATIC_OUT] = el.output
-            row[_k.STATIC_PAR] = len(st_par)
+            row[kernel.STATIC_PORT] = add_port(el.port)
+            row[kernel.STATIC_OUT] = el.output
+            row[kernel.STATIC_PAR] = len(st_par)
             st_par.extend(el.params)
-            order_kind.append(_k.KIND_STATIC)
+            order_kind.append(kernel.KIND_STATIC)
             order_idx.append(len(st_rows))
             st_rows.append(row)
 
@@ -1097,12 +1098,12 @@ def _flatten(ordered: list, diagram: Diagram, names: list[str], exo: np.ndarray,
         port_ptr=np.asarray(port_ptr, np.uint64),
         term_sig=np.asarray(term_sig, np.uint64),
         term_gain=np.asarray(term_gain, np.float64),
-        lti=LTITables(table(lti_rows, _k.LTI_NCOL), floats(lti_mat),
+        lti=LTITables(table(lti_rows, kernel.LTI_NCOL), floats(lti_mat),
                       np.asarray(lti_out, np.uint64), n_xu),
-        delay=DelayTables(table(dl_rows, _k.DELAY_NCOL), floats(dl_samples), n_buf),
-        static=StaticTables(table(st_rows, _k.STATIC_NCOL), np.asarray(st_par, np.float64)),
+        delay=DelayTables(table(dl_rows, kernel.DELAY_NCOL), floats(dl_samples), n_buf),
+        static=StaticTables(table(st_rows, kernel.STATIC_NCOL), np.asarray(st_par, np.float64)),
         record_idx=record_idx,
-        rls=RLSTables(table(rl_rows, _k.RLS_NCOL), table(rl_reg, _k.REG_NCOL),
+        rls=RLSTables(table(rl_rows, kernel.RLS_NCOL), table(rl_reg, kernel.REG_NCOL),
                       np.asarray(rl_par, np.float64), floats(rl_theta0),
                       np.asarray(rl_p0, np.float64), tuple(rl_names), n_p, n_w, n_rbuf, n_hist,
                       n_hrows),

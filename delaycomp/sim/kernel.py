@@ -39,7 +39,7 @@ RLS covariance: one sweep over ``P`` per update (:func:`_rls_update`). The rank-
 eq. 4-14, ``P ← c (P − h hᵀ)`` (``h = Pφ/√d``; ``c = 1/λ`` or the trace-cap scale, folded
 in; exactly symmetric since ``h_i h_j = h_j h_i``), is left pending and applied by the next
 update in the same sweep that accumulates its ``g = Pφ``; :func:`run_compiled` applies the
-last one (:func:`_rls_flush`). Same values as an immediate update; measured 1.5× faster than
+last one (:func:`rls_flush`). Same values as an immediate update; measured 1.5× faster than
 the two-sweep form (``Pφ``, then the downdate) at n = 200.
 
 The sequence of branches is the same every step, so branch prediction is perfect, and the loop
@@ -57,15 +57,9 @@ are (the RLS estimator was added this way: codes 3 and 4, tables ``RLS_*`` and `
 from __future__ import annotations
 
 import math
-import time
-from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
 
 import numba
 import numpy as np
-
-if TYPE_CHECKING:  # compile imports this module for its constants; no import cycle at run time
-    from delaycomp.sim.compile import CompiledLoop
 
 __all__ = [
     "DELAY_BUF",
@@ -143,8 +137,7 @@ __all__ = [
     "STATIC_SUM",
     "STATUS_DIVERGED",
     "STATUS_OK",
-    "KernelResult",
-    "run_compiled",
+    "rls_flush",
     "step_loop",
 ]
 
@@ -259,7 +252,7 @@ def _rls_update(P, pb, ld, theta, phi, g, h, wo, n, lam, cap, e, state, j):  # p
     ``θ += (g/d) e`` (eq. 4-12), and the downdate of eq. 4-14 for this update,
     ``P ← c (P − h hᵀ)`` with ``h = g/√d`` (``h hᵀ = g gᵀ/d = L gᵀ``) and ``c = 1/λ`` — or
     ``trace_cap / trace`` when the new trace, known from the diagonal, would exceed the cap —
-    is left pending for the next sweep (or :func:`_rls_flush` after the run). ``h_i h_j =
+    is left pending for the next sweep (or :func:`rls_flush` after the run). ``h_i h_j =
     h_j h_i`` exactly, so P stays bit-for-bit symmetric with no symmetrisation sweep. The
     values are those of an immediate update; only the write of P is deferred.
 
@@ -343,7 +336,7 @@ def _rls_update(P, pb, ld, theta, phi, g, h, wo, n, lam, cap, e, state, j):  # p
 
 
 @numba.njit(cache=True)
-def _rls_flush(P, pb, ld, h, wo, n, c):  # pragma: no cover - compiled
+def rls_flush(P, pb, ld, h, wo, n, c):  # pragma: no cover - compiled
     """Apply a pending downdate ``P ← c (P − h hᵀ)`` (after the last step of a run)."""
     nn = _u(n)
     st = _u(ld)
@@ -463,7 +456,7 @@ def step_loop(exo, order_kind, order_idx, port_ptr, term_sig, term_gain,
     rls_state, rls_cnt : float64[n_rls, RLS_S_NCOL], int64[n_rls, RLS_CNT_NCOL]
         Pending downdate scale and trace P (``[0, n·p0]`` in); estimator samples, θ records
         and updates done (zeros in). A downdate may be pending on return: see
-        :func:`_rls_flush`.
+        :func:`rls_flush`.
     rg_tab, rg_buf, rg_head : int64[n_reg, REG_NCOL], float64[:], int64[n_reg]
         Delay lines of the regressors (zeros in).
     rls_hist, rls_hist_tr, rls_hist_k : float64[:], float64[:], int64[:]
@@ -609,158 +602,3 @@ def step_loop(exo, order_kind, order_idx, port_ptr, term_sig, term_gain,
                             rls_theta, rls_P, rls_phi, rls_g, rls_h, rls_state, rls_cnt, rg_tab,
                             rg_buf, rg_head, rls_hist, rls_hist_tr, rls_hist_k)
     return STATUS_OK, n_steps
-
-
-@dataclass(frozen=True, eq=False)
-class KernelResult:
-    """Result of one simulated case.
-
-    Attributes
-    ----------
-    t : ndarray
-        Time of each recorded step, s (``k·dt``; only the finished prefix when diverged).
-    signals : dict[str, ndarray]
-        Trace name (keys of :attr:`Diagram.record`) → 1-D array, same length as ``t``.
-    status : str
-        ``"ok"`` or ``"diverged"``.
-    diverged_at : float or None
-        Time of the first step at which an element output was non-finite or beyond the
-        divergence bound, s; ``None`` when ok.
-    compile_s : float
-        Wall time of :func:`~delaycomp.sim.compile.compile_diagram`, s.
-    run_s : float
-        Wall time of the kernel call, s, without ``jit_s``.
-    jit_s : float
-        Wall time spent compiling the kernel (or loading it from numba's on-disk cache) in this
-        call, s; 0 once the process has it.
-    warnings : tuple of str
-        The compiler's warnings (discretisation destabilising an element or the loop).
-    estimates : dict[str, dict[str, ndarray or int]]
-        Per RLS element (by name): ``theta_final`` (n,) and ``P_final`` (n, n), the estimate
-        and covariance after the last update; ``theta_t`` (m,), the time of each record, s;
-        ``theta_history`` (m, n), the posterior θ after the update at that time;
-        ``P_trace_history`` (m,), trace P then (records every ``theta_every`` estimator
-        samples from t = 0; m = 0 when ``theta_every`` is 0); ``n_samples`` and ``n_updates``,
-        the estimator samples run and the updates applied (the others skipped by the dead
-        zone, the freeze or a non-positive denominator). On divergence: up to the last
-        finished step.
-    """
-
-    t: np.ndarray
-    signals: dict[str, np.ndarray]
-    status: str
-    diverged_at: float | None
-    compile_s: float
-    run_s: float
-    jit_s: float
-    warnings: tuple[str, ...]
-    estimates: dict[str, dict] = field(default_factory=dict)
-
-    @property
-    def n_steps(self) -> int:
-        """Number of steps simulated (recorded)."""
-        return int(self.t.shape[0])
-
-
-def run_compiled(compiled: CompiledLoop) -> KernelResult:
-    """Simulate a compiled loop from zero initial state.
-
-    Parameters
-    ----------
-    compiled : CompiledLoop
-        Output of :func:`~delaycomp.sim.compile.compile_diagram`; not modified.
-
-    Returns
-    -------
-    KernelResult
-        Divergence is a result (``status="diverged"``), not an exception.
-    """
-    c = compiled
-    n_rec = c.record_idx.shape[0]
-    out = np.zeros((n_rec, c.n_steps))
-    r = c.rls
-    n_rls = r.tab.shape[0]
-    rls = {
-        "theta": _aligned_zeros(r.w_size),
-        "P": _aligned_zeros(r.p_size),
-        "phi": _aligned_zeros(r.w_size),
-        "g": _aligned_zeros(r.w_size),
-        "h": _aligned_zeros(r.w_size),  # pending downdate vectors
-        "state": np.zeros((n_rls, RLS_S_NCOL)),
-        "cnt": np.zeros((n_rls, RLS_CNT_NCOL), np.int64),
-        "hist": np.zeros(r.hist_size),
-        "hist_tr": np.zeros(r.hist_rows),
-        "hist_k": np.zeros(r.hist_rows, np.int64),
-    }
-    rls["theta"][:] = r.theta0
-    for j in range(n_rls):
-        n, pb, ld = int(r.tab[j, RLS_N]), int(r.tab[j, RLS_P]), int(r.tab[j, RLS_LD])
-        rls["P"][pb:pb + n * ld:ld + 1] = r.p0[j]  # P(0) = p0 · I
-        rls["state"][j, RLS_S_TR] = n * r.p0[j]
-    args = (c.exo, c.order_kind, c.order_idx, c.port_ptr, c.term_sig, c.term_gain,
-            c.lti.tab, c.lti.mat, c.lti.out, np.zeros(2 * c.lti.n_xu),
-            c.delay.tab, c.delay.samples, np.zeros(c.delay.buffer_size),
-            np.zeros(c.delay.tab.shape[0], np.int64),
-            c.static.tab, c.static.par,
-            r.tab, r.par, rls["theta"], rls["P"], rls["phi"], rls["g"], rls["h"],
-            rls["state"], rls["cnt"],
-            r.reg, np.zeros(r.buf_size), np.zeros(r.reg.shape[0], np.int64),
-            rls["hist"], rls["hist_tr"], rls["hist_k"],
-            np.zeros(len(c.signal_names)), c.record_idx, out, c.divergence_bound)
-    t0 = time.perf_counter()
-    if not step_loop.signatures:
-        # compile (or load from cache) explicitly so run_s is the stepping alone
-        step_loop.compile(tuple(numba.typeof(a) for a in args))
-    if n_rls and not _rls_flush.signatures:
-        _rls_flush.compile((numba.typeof(rls["P"]), numba.uint64, numba.int64,
-                            numba.typeof(rls["h"]), numba.uint64, numba.int64, numba.float64))
-    t1 = time.perf_counter()
-    status, k_done = step_loop(*args)
-    for j in range(n_rls):  # the last update's downdate of P is still pending
-        pending = rls["state"][j, RLS_S_C]
-        if pending != 0.0:
-            _rls_flush(rls["P"], _u(r.tab[j, RLS_P]), np.int64(r.tab[j, RLS_LD]), rls["h"],
-                       _u(r.tab[j, RLS_W]), np.int64(r.tab[j, RLS_N]), float(pending))
-            rls["state"][j, RLS_S_C] = 0.0
-    t2 = time.perf_counter()
-    diverged = status == STATUS_DIVERGED
-    return KernelResult(
-        t=np.arange(k_done) * c.dt,
-        signals={name: out[i, :k_done] for i, name in enumerate(c.record)},
-        status="diverged" if diverged else "ok",
-        diverged_at=k_done * c.dt if diverged else None,
-        compile_s=c.compile_s,
-        run_s=t2 - t1,
-        jit_s=t1 - t0,
-        warnings=c.warnings,
-        estimates=_estimates(c, rls),
-    )
-
-
-def _aligned_zeros(n: int) -> np.ndarray:
-    """``np.zeros(n)`` starting on a 64-byte boundary (the RLS sweeps' rows stay aligned: a
-    misaligned covariance measured ≈ 25 % slower)."""
-    buf = np.zeros(n + 8)
-    start = (-buf.ctypes.data % 64) // 8
-    return buf[start:start + n]
-
-
-def _estimates(c: CompiledLoop, rls: dict) -> dict[str, dict]:
-    """``KernelResult.estimates`` from the RLS state arrays after a run."""
-    r = c.rls
-    result = {}
-    for j, name in enumerate(r.names):
-        n, pb, wo = int(r.tab[j, RLS_N]), int(r.tab[j, RLS_P]), int(r.tab[j, RLS_W])
-        ld = int(r.tab[j, RLS_LD])
-        rows = int(rls["cnt"][j, RLS_CNT_REC])
-        ho, hr = int(r.tab[j, RLS_HIST]), int(r.tab[j, RLS_HROW])
-        result[name] = {
-            "theta_final": rls["theta"][wo:wo + n].copy(),
-            "P_final": rls["P"][pb:pb + n * ld].reshape(n, ld)[:, :n].copy(),
-            "theta_t": rls["hist_k"][hr:hr + rows] * c.dt,
-            "theta_history": rls["hist"][ho:ho + rows * n].reshape(rows, n).copy(),
-            "P_trace_history": rls["hist_tr"][hr:hr + rows].copy(),
-            "n_samples": int(rls["cnt"][j, RLS_CNT_M]),
-            "n_updates": int(rls["cnt"][j, RLS_CNT_UPD]),
-        }
-    return result

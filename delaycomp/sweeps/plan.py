@@ -39,10 +39,9 @@ import numpy as np
 import yaml
 from pydantic import ValidationError
 
-from ..blocks.spec import pydantic_error_to_scenario_error
 from ..errors import ScenarioError
 from ..registry import suggest
-from ..scenario import KEYS, SweepConfig, SweepDistribution
+from ..scenario import KEYS, SweepConfig, SweepDistribution, pydantic_error_to_scenario_error
 
 __all__ = [
     "CasePlan",
@@ -247,17 +246,17 @@ def sweep_config(scenario, *, overrides: Sequence[str] = (), fast: bool = False)
 def _nested_error(err: ValidationError, raw: Any) -> ScenarioError | None:
     """An error inside one ``parameters``/``grid`` entry, re-validated against its own model
     (so that a misspelt key gets its "did you mean")."""
-    from ..scenario import _AXIS_KEYS, _DIST_KEYS, SweepGridAxis, _flatten_paths, _grid_axis
+    from ..scenario.sections import AXIS_KEYS, DIST_KEYS, SweepGridAxis, flatten_paths, grid_axis
 
     loc = err.errors(include_url=False)[0]["loc"]
     if len(loc) < 2 or loc[0] not in ("parameters", "grid") or not isinstance(raw, dict):
         return None
     section, name = loc[0], str(loc[1])
     model = SweepDistribution if section == "parameters" else SweepGridAxis
-    flat = _flatten_paths(raw.get(section), _DIST_KEYS if section == "parameters" else _AXIS_KEYS)
+    flat = flatten_paths(raw.get(section), DIST_KEYS if section == "parameters" else AXIS_KEYS)
     if not isinstance(flat, dict) or name not in flat:
         return None
-    value = flat[name] if section == "parameters" else _grid_axis(flat[name])
+    value = flat[name] if section == "parameters" else grid_axis(flat[name])
     try:
         model.model_validate(value)
     except ValidationError as sub:

@@ -16,9 +16,8 @@ from typing import Any
 import numpy as np
 from pydantic import ValidationError
 
-from ..blocks.spec import build_block, pydantic_error_to_scenario_error
 from ..errors import ScenarioError
-from ..scenario import KEYS, CaseConfig
+from ..scenario import KEYS, CaseConfig, build_block, pydantic_error_to_scenario_error
 
 __all__ = [
     "MARGIN_KEYS",

@@ -30,6 +30,7 @@ __all__ = [
     "DISCRETISATION_METHODS",
     "DelayElement",
     "Diagram",
+    "Element",
     "LTIElement",
     "RLSElement",
     "StaticElement",
@@ -63,11 +64,12 @@ def signal_sum(*terms: str | tuple[str, float] | Term) -> tuple[Term, ...]:
     return tuple(out)
 
 
-def summing_element(name: str, terms: tuple[Term, ...], output: str) -> LTIElement:
-    """A stateless element whose output is the sum of ``terms``: lets a sum be a named signal
-    (to record it, or to feed several elements); the compiler turns it into a static sum."""
+def summing_element(name: str, terms: tuple[Term, ...], output: str | None = None) -> LTIElement:
+    """A stateless element whose output (default: a signal named like the element) is the sum of
+    ``terms``: lets a sum be a named signal (to record it, or to feed several elements); the
+    compiler turns it into a static sum."""
     sys = control.ss(np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.ones((1, 1)))
-    return LTIElement(name, sys, (tuple(terms),), (output,))
+    return LTIElement(name, sys, (tuple(terms),), (output if output is not None else name,))
 
 
 @dataclass(frozen=True)

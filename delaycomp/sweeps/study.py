@@ -1,6 +1,6 @@
 """Monte Carlo and grid studies of a scenario: ``delaycomp sweep SCENARIO``.
 
->>> from delaycomp.sweep import run_sweep
+>>> from delaycomp.api import run_sweep
 >>> res = run_sweep("configs/fig5_4.yaml")            # 100 plants ±10 %, Nyquist + margins
 >>> res.summary["cases"]["nominal"]["unstable_share"]
 0.0
@@ -35,22 +35,18 @@ from typing import Any
 
 import numpy as np
 
-from .errors import DelaycompError, SweepError, SweepInterrupted
-from .sweeps.execute import Progress, chunked, default_workers, run_chunks, text_progress
-from .sweeps.plan import SweepPlan, resolve_plan
-from .sweeps.store import SweepData, SweepWriter, partial_path, read_sweep
+from ..errors import DelaycompError, SweepError, SweepInterrupted
+from ..traces import read_sweep
+from .execute import Progress, chunked, default_workers, run_chunks
+from .plan import SweepPlan, resolve_plan
+from .store import SweepWriter, partial_path
 
 __all__ = [
-    "Progress",
-    "SweepData",
-    "SweepPlan",
     "SweepResult",
     "format_summary",
     "load_sweep",
-    "read_sweep",
     "run_sweep",
     "summarize",
-    "text_progress",
 ]
 
 
@@ -67,7 +63,7 @@ class SweepResult:
     summary : dict
         :func:`summarize` of the file (complete sweeps), else counts so far.
     figures : tuple of Path
-        Figures rendered from the file.
+        Figures rendered from the file (by :func:`delaycomp.api.run_sweep`; empty here).
     plan : SweepPlan
     computed : int
         Samples evaluated by this call (a resumed sweep skips the finished ones).
@@ -82,6 +78,12 @@ class SweepResult:
     plan: SweepPlan = field(repr=False)
     computed: int = 0
     timing: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def drawable(self) -> bool:
+        """The file has a figure: a complete frequency sweep, or a time sweep that stored
+        signals (with none stored, the metrics are the result)."""
+        return self.complete and (self.plan.kind == "frequency" or bool(self.plan.record_signals))
 
 
 def load_sweep(scenario, *, overrides: Sequence[str] = (), fast: bool = False,
@@ -110,7 +112,7 @@ def load_sweep(scenario, *, overrides: Sequence[str] = (), fast: bool = False,
     ScenarioError
         A bad scenario or sweep section, located at its key path.
     """
-    from .scenario import load_scenario
+    from ..scenario import load_scenario
 
     overrides = list(overrides)
     if n is not None:
@@ -121,10 +123,11 @@ def load_sweep(scenario, *, overrides: Sequence[str] = (), fast: bool = False,
 
 def run_sweep(scenario, *, overrides: Sequence[str] = (), fast: bool = False,
               n: int | None = None, out_dir=None, workers: int | None = None,
-              scheduler: Any = None, resume: bool = False, plot: bool = True,
+              scheduler: Any = None, resume: bool = False,
               progress: Callable[[Progress], None] | None = None,
               stop_after: int | None = None, cache_dir: str | None = None) -> SweepResult:
-    """Run the scenario's sweep and write ``<out_dir>/sweep.h5`` (and its figure).
+    """Run the scenario's sweep and write ``<out_dir>/sweep.h5`` (no figure: see
+    :func:`delaycomp.api.run_sweep`).
 
     Parameters
     ----------
@@ -143,8 +146,6 @@ def run_sweep(scenario, *, overrides: Sequence[str] = (), fast: bool = False,
         Continue the partial file of an interrupted sweep (when it was started with the same
         definition) instead of starting over; a complete ``sweep.h5`` of the same definition is
         returned as it is.
-    plot : bool
-        Render the figure.
     progress : callable, optional
         Called with a :class:`Progress` after each finished chunk (:func:`text_progress`
         prints a bar).
@@ -174,13 +175,12 @@ def run_sweep(scenario, *, overrides: Sequence[str] = (), fast: bool = False,
     timing = {"plan_s": time.perf_counter() - t0}
     if resume and not partial_path(target).exists() and _complete_match(target, plan):
         summary = summarize(target)
-        figures = tuple(_plot(target, out)) if plot else ()
-        return SweepResult(target, True, summary, figures, plan, 0, timing)
+        return SweepResult(target, True, summary, (), plan, 0, timing)
     if plan.kind == "frequency":
-        return _run_frequency(sc, plan, target, out, plot=plot, timing=timing, t0=t0,
+        return _run_frequency(sc, plan, target, out, timing=timing, t0=t0,
                               cache_dir=cache_dir, progress=progress)
     return _run_time(sc, plan, target, out, workers=workers, scheduler=scheduler,
-                     resume=resume, plot=plot, progress=progress, stop_after=stop_after,
+                     resume=resume, progress=progress, stop_after=stop_after,
                      timing=timing, t0=t0, cache_dir=cache_dir)
 
 
@@ -201,14 +201,8 @@ def _figure(sc, kind: str, chosen: str | None = None) -> dict:
     return fig
 
 
-def _plot(path: Path, out: Path) -> list[Path]:
-    from .figures import plot_traces
-
-    return plot_traces(path, out)
-
-
 def _sim_result(sc, cases: dict, kind: str, chosen: str | None = None):
-    from .results import SimResult
+    from ..results import SimResult
 
     # "<name>_sweep": the figure (named after it) must not overwrite the run's figure
     return SimResult(scenario=f"{sc.name}_sweep", resolved_yaml=sc.resolved_yaml(),
@@ -235,7 +229,7 @@ def _distinct(values: np.ndarray, pending: np.ndarray) -> tuple[list[int], dict[
     return todo, copies
 
 
-def _run_time(sc, plan, target, out, *, workers, scheduler, resume, plot, progress,
+def _run_time(sc, plan, target, out, *, workers, scheduler, resume, progress,
               stop_after, timing, t0, cache_dir) -> SweepResult:
     t1 = time.perf_counter()
     writer = None
@@ -342,9 +336,7 @@ def _run_time(sc, plan, target, out, *, workers, scheduler, resume, plot, progre
                                       "chunk": size, "resumed": writer.resumed}),
              "timing_json": _json(timing)}
     path = writer.finalize(summary, extra)
-    # no stored signal, nothing to draw: the metrics are the result
-    figures = tuple(_plot(path, out)) if plot and plan.record_signals else ()
-    return SweepResult(path, True, summary, figures, plan, computed, timing)
+    return SweepResult(path, True, summary, (), plan, computed, timing)
 
 
 def _json(obj) -> str:
@@ -357,11 +349,11 @@ def _json(obj) -> str:
 # Frequency-domain sweeps
 # ---------------------------------------------------------------------------------------------
 
-def _run_frequency(sc, plan, target, out, *, plot, timing, t0, cache_dir,
+def _run_frequency(sc, plan, target, out, *, timing, t0, cache_dir,
                    progress) -> SweepResult:
-    from .results import CaseResult
-    from .runner import loop_analysis
-    from .sweeps.frequency import run_frequency_case
+    from ..results import CaseResult
+    from ..runner import loop_analysis
+    from .frequency import run_frequency_case
 
     t1 = time.perf_counter()
     results, cases = {}, {}
@@ -399,8 +391,7 @@ def _run_frequency(sc, plan, target, out, *, plot, timing, t0, cache_dir,
     extra = {"execution_json": _json({"workers": 1, "scheduler": None, "batched": {
         n: r.method for n, r in results.items()}}), "timing_json": _json(timing)}
     path = writer.finalize(summary, extra)
-    figures = tuple(_plot(path, out)) if plot else ()
-    return SweepResult(path, True, summary, figures, plan, plan.n, timing)
+    return SweepResult(path, True, summary, (), plan, plan.n, timing)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -25,11 +25,18 @@ from dataclasses import dataclass
 import control
 import numpy as np
 
-from .blocks.base import BuildContext
-from .errors import TopologyError
-from .sim.diagram import DelayElement, Diagram, LTIElement, Term, signal_sum, summing_element
+from ..errors import TopologyError
+from .diagram import DelayElement, Diagram, LTIElement, Term, signal_sum, summing_element
 
-__all__ = ["SLOTS", "STANDARD_RECORD", "BuiltLoop", "LoopBuilder", "LoopSpec", "build_case"]
+__all__ = [
+    "SLOTS",
+    "STANDARD_RECORD",
+    "BuildContext",
+    "BuiltLoop",
+    "LoopBuilder",
+    "LoopSpec",
+    "build_case",
+]
 
 #: Slots a compensator can fill, see the module docstring.
 SLOTS = ("plant_input", "feedback")
@@ -44,6 +51,38 @@ STANDARD_RECORD = {
     "noise": ("noise", "plant output units"),
     "tau": ("tau", "s"),
 }
+
+
+class BuildContext:
+    """What a block may know when it is turned into loop elements.
+
+    Attributes
+    ----------
+    dt : float
+        Loop step, seconds.
+    plant : control.StateSpace or None
+        The case's plant model (continuous), once built: a controller design needs it.
+    plant_block : LTIBlock or None
+        The plant block itself (its exact coefficients, for designs).
+    cache_dir : str or None
+        Where design steps cache their results.
+    warn : callable
+        ``warn(message)`` records a build warning shown by ``run`` and stored in the trace.
+    """
+
+    def __init__(self, dt: float, *, plant=None, plant_block=None, cache_dir: str | None = None,
+                 warn=None):
+        self.dt = dt
+        self.plant = plant
+        self.plant_block = plant_block
+        self.cache_dir = cache_dir
+        self.warnings: list[str] = []
+        self._warn = warn
+
+    def warn(self, message: str) -> None:
+        self.warnings.append(message)
+        if self._warn is not None:
+            self._warn(message)
 
 
 @dataclass(frozen=True)
@@ -117,9 +156,46 @@ class LoopBuilder:
         self.units[trace_name] = unit
 
     def slot(self, name: str) -> list[Term]:
+        """The term list of slot ``name`` (see :data:`SLOTS`), to append to or rewrite."""
         if name not in self.slots:
             raise TopologyError(f"unknown slot {name!r}; slots are {', '.join(SLOTS)}")
         return self.slots[name]
+
+    @property
+    def u_source(self) -> str:
+        """The command the plant receives before its delay: ``u``, or ``u_sat`` after a
+        saturation."""
+        return "u_sat" if self.case.saturation is not None else "u"
+
+    def model(self, block=None):
+        """``(system, method, every, block)`` of a compensator's model, default the case's plant.
+
+        ``system`` is the continuous ``control.StateSpace``; ``method`` and ``every`` are the
+        block's own discretisation and rate, so a model equal to the plant is the *same* discrete
+        system as the plant.
+        """
+        blk = block if block is not None else self.case.plant
+        sys = control.ss(blk.system(self.ctx)) if block is not None else self.plant_model
+        if sys.ninputs != 1 or sys.noutputs != 1:
+            raise TopologyError(f"the model must be SISO, found {sys.noutputs}×{sys.ninputs}")
+        return sys, blk.method, blk.every(self.dt), blk
+
+    def constant_loop_delay(self, what: str) -> float:
+        """τ_i + τ_o when both are constant over the run; a clear error naming ``what`` otherwise."""
+        taus = []
+        for blk, key in ((self.case.delay, "delay"), (self.case.output_delay, "output_delay")):
+            sched = np.asarray(blk.schedule(self.t), float)
+            if sched.size and np.ptp(sched) > 0.0:
+                raise TopologyError(f"{what}: the case's {key} varies ({blk.registry_name}); "
+                                    "give the model delay `tau` explicitly")
+            taus.append(float(sched[0]) if sched.size else 0.0)
+        return taus[0] + taus[1]
+
+    def keep_uncompensated(self) -> None:
+        """Keep the default loop L = P K e^(−sτ) as ``uncompensated`` before a compensator
+        replaces ``main``."""
+        if "main" in self.loops:
+            self.loops["uncompensated"] = self.loops["main"]
 
     # -- the standard loop ----------------------------------------------------------------------
     def build(self) -> BuiltLoop:

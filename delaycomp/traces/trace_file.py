@@ -35,9 +35,9 @@ from typing import Any
 import h5py
 import numpy as np
 
-from ._version import __version__
-from .errors import TraceError
-from .results import SimResult
+from .._version import __version__
+from ..errors import TraceError
+from ..results import SimResult
 
 __all__ = [
     "DEPENDENCIES",
@@ -47,6 +47,7 @@ __all__ = [
     "CaseTrace",
     "TraceFile",
     "attr_value",
+    "git_commit",
     "inspect_traces",
     "read_traces",
     "write_traces",
@@ -271,7 +272,7 @@ def _write_root(f: h5py.File, result: SimResult) -> None:
     a["figure_json"] = _dumps(result.figure or {})
     if result.source is not None:
         a["source"] = str(result.source)
-    commit = _git_commit()
+    commit = git_commit()
     if commit:
         a["git_commit"] = commit
 
@@ -430,8 +431,9 @@ def _dependency_versions() -> dict[str, str | None]:
     return out
 
 
-def _git_commit() -> str | None:
-    """``git rev-parse HEAD`` in the package's checkout, or None (not a checkout, no git, ...)."""
+def git_commit() -> str | None:
+    """``git rev-parse HEAD`` of the checkout delaycomp runs from, or None (not a checkout, no
+    git, ...); recorded as the trace file's ``git_commit``."""
     here = Path(__file__).resolve().parent
     try:
         out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True,

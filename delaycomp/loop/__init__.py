@@ -1,0 +1,51 @@
+"""The loop: the diagram a case becomes, and the builder (with the toolkit compensators use).
+
+:mod:`.diagram` is the intermediate representation handed to the simulator — elements wired by
+named signals; :mod:`.builder` turns one validated case into it, along the documented topology
+with its slots (``plant_input``, ``feedback``). A compensator needs only what this package
+exports.
+"""
+
+from __future__ import annotations
+
+from .builder import (
+    SLOTS,
+    STANDARD_RECORD,
+    BuildContext,
+    BuiltLoop,
+    LoopBuilder,
+    LoopSpec,
+    build_case,
+)
+from .diagram import (
+    DISCRETISATION_METHODS,
+    DelayElement,
+    Diagram,
+    Element,
+    LTIElement,
+    RLSElement,
+    StaticElement,
+    Term,
+    signal_sum,
+    summing_element,
+)
+
+__all__ = [
+    "DISCRETISATION_METHODS",
+    "SLOTS",
+    "STANDARD_RECORD",
+    "BuildContext",
+    "BuiltLoop",
+    "DelayElement",
+    "Diagram",
+    "Element",
+    "LTIElement",
+    "LoopBuilder",
+    "LoopSpec",
+    "RLSElement",
+    "StaticElement",
+    "Term",
+    "build_case",
+    "signal_sum",
+    "summing_element",
+]

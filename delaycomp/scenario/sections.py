@@ -1,0 +1,432 @@
+"""The scenario's sections other than blocks: pydantic models with units, ranges and docs."""
+
+from __future__ import annotations
+
+import math
+import re
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic_core import PydanticCustomError
+
+from ..registry import suggest
+
+__all__ = [
+    "AXIS_KEYS",
+    "DIST_KEYS",
+    "MAX_STEPS",
+    "STANDARD_SIGNALS",
+    "AnalysisConfig",
+    "DivergenceConfig",
+    "FigureConfig",
+    "MetricsConfig",
+    "RecordConfig",
+    "Section",
+    "SignalName",
+    "SweepConfig",
+    "SweepDistribution",
+    "SweepGridAxis",
+    "SweepRecordConfig",
+    "TimeConfig",
+    "UncertaintyConfig",
+    "flatten_paths",
+    "grid_axis",
+]
+
+#: Longest run, in steps (t_end / dt), a scenario may ask for.
+MAX_STEPS = 100_000_000
+
+#: Signals every case can record (``t`` is the time grid); block signals are named ``block/sig``.
+STANDARD_SIGNALS = ("t", "r", "u", "d", "y", "y_meas", "noise", "tau")
+
+_BLOCK_SIGNAL = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*(?:/[A-Za-z_][A-Za-z0-9_]*)+$")
+
+
+# ---------------------------------------------------------------------------------------------
+# Schema of the non-block sections
+# ---------------------------------------------------------------------------------------------
+
+def _signal_name(v: str) -> str:
+    if v in STANDARD_SIGNALS or _BLOCK_SIGNAL.match(v):
+        return v
+    raise ValueError(f"unknown signal: expected one of {', '.join(STANDARD_SIGNALS)} or a block "
+                     f"signal such as 'dob/d_hat', found {v!r}{suggest(v, STANDARD_SIGNALS)}")
+
+
+SignalName = Annotated[str, Field(strict=True), AfterValidator(_signal_name)]
+
+
+def _no_duplicates(v: tuple[str, ...]) -> tuple[str, ...]:
+    seen = [s for i, s in enumerate(v) if s in v[:i]]
+    if seen:
+        raise ValueError(f"signal {seen[0]!r} is listed twice, found {list(v)!r}")
+    return v
+
+
+class Section(BaseModel):
+    """Base of the section models: frozen, unknown keys refused, defaults validated."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+
+
+class TimeConfig(Section):
+    """``time``: the loop's fixed step and the run length.
+
+    The time grid is ``t_k = k·dt`` for ``k = 0 … n_steps − 1``, covering ``[0, t_end]``.
+    """
+
+    dt: float = Field(..., gt=0, strict=True, allow_inf_nan=False,
+                      description="loop sample time (fixed step of the simulation)",
+                      json_schema_extra={"unit": "s"})
+    t_end: float = Field(..., gt=0, strict=True, allow_inf_nan=False,
+                         description="run length; must exceed dt, and t_end / dt must not exceed "
+                         f"{MAX_STEPS:.0e} steps", json_schema_extra={"unit": "s"})
+
+    @model_validator(mode="after")
+    def _order(self):
+        if not self.dt < self.t_end:
+            raise PydanticCustomError(
+                "order", "dt ({dt} s) must be smaller than t_end ({t_end} s)",
+                {"dt": self.dt, "t_end": self.t_end, "fields": ("dt", "t_end")})
+        if self.t_end / self.dt > MAX_STEPS:
+            # every signal is stored per step: a typo such as dt: 1e-9 must not exhaust memory
+            raise PydanticCustomError(
+                "order", "t_end / dt = {steps} steps; expected at most {limit} (make dt larger "
+                "or t_end smaller)",
+                {"steps": f"{self.t_end / self.dt:.3g}", "limit": f"{MAX_STEPS:.0e}",
+                 "fields": ("dt", "t_end")})
+        return self
+
+    @property
+    def n_steps(self) -> int:
+        """Number of samples of the time grid, ``floor(t_end / dt) + 1`` (1e-9 tolerance)."""
+        # the tolerance keeps 30 / 0.01 = 2999.9999999999995 from losing the last sample
+        return math.floor(self.t_end / self.dt + 1e-9) + 1
+
+
+class RecordConfig(Section):
+    """``record``: which signals the trace file stores, and how often."""
+
+    signals: Annotated[tuple[SignalName, ...], AfterValidator(_no_duplicates)] = Field(
+        STANDARD_SIGNALS, min_length=1,
+        description="signals to store: " + ", ".join(STANDARD_SIGNALS)
+        + ", or block signals `block/signal` (checked when the loop is built)")
+    every: int = Field(1, ge=1, strict=True, description="store every n-th sample")
+
+
+class DivergenceConfig(Section):
+    """``divergence``: when a run counts as diverged (it stops, status ``diverged``)."""
+
+    bound: float = Field(1e6, gt=0, strict=True, allow_inf_nan=False,
+                         description="a run diverges once any loop signal exceeds this magnitude",
+                         json_schema_extra={"unit": "signal units"})
+
+
+class AnalysisConfig(Section):
+    """``analysis``: loop margins and the frequency grid of the loop's frequency response."""
+
+    margins: bool = Field(True, strict=True,
+                          description="compute gain/phase/delay margins of L = P·K·e^(−sτ)")
+    omega_min: float = Field(1e-4, gt=0, strict=True, allow_inf_nan=False,
+                             description="lowest frequency of the log-spaced grid",
+                             json_schema_extra={"unit": "rad/s"})
+    omega_max: float = Field(1e4, gt=0, strict=True, allow_inf_nan=False,
+                             description="highest frequency; must exceed omega_min",
+                             json_schema_extra={"unit": "rad/s"})
+    n_omega: int = Field(2000, ge=2, strict=True, description="number of grid frequencies")
+    loop: str = Field("main", strict=True, pattern=r"^[A-Za-z_][A-Za-z0-9_]*$",
+                      description="which analysed loop the case's `margins`/`frequency` hold: "
+                                  "`main` (the loop the controller closes) or one a compensator "
+                                  "adds (e.g. `dob_inner`); every loop is stored under `loops/`")
+
+    @model_validator(mode="after")
+    def _order(self):
+        if not self.omega_min < self.omega_max:
+            raise PydanticCustomError(
+                "order", "omega_min ({omega_min} rad/s) must be smaller than omega_max "
+                "({omega_max} rad/s)",
+                {"omega_min": self.omega_min, "omega_max": self.omega_max,
+                 "fields": ("omega_min", "omega_max")})
+        return self
+
+
+class MetricsConfig(Section):
+    """``metrics``: step-response metrics, and the case the others are compared with."""
+
+    reference_case: str | None = Field(
+        None, strict=True,
+        description="case the others are compared with (RMS of y against it); must name a case")
+    band: float = Field(0.02, gt=0, lt=1, strict=True, allow_inf_nan=False,
+                        description="settling band as a fraction of the final value (0.02 = ±2 %)",
+                        json_schema_extra={"unit": "1"})
+
+
+def _color(v: str) -> str:
+    import matplotlib.colors  # lazily: only scenarios with colours pay for matplotlib
+
+    if not matplotlib.colors.is_color_like(v):
+        raise ValueError(f"not a matplotlib colour: expected a name such as 'red', 'tab:blue' or "
+                         f"'#1f77b4', found {v!r}")
+    return v
+
+
+Color = Annotated[str, Field(strict=True), AfterValidator(_color)]
+
+
+class FigureConfig(Section):
+    """``figure``: what ``delaycomp run``/``plot`` draws from the trace file."""
+
+    kind: Literal["time", "nyquist", "bode"] = Field(
+        "time", description="time responses, Nyquist diagram or Bode diagram of the loop")
+    signals: tuple[SignalName, ...] = Field(("y",), min_length=1,
+                                            description="signals drawn by a `time` figure")
+    title: str | None = Field(None, strict=True, description="figure title")
+    colors: dict[str, Color] = Field(
+        default_factory=dict,
+        description="case → matplotlib colour, as the thesis captions say "
+                    "(e.g. {no_delay: green, tau10: red}); must name cases")
+    labels: dict[str, str] = Field(default_factory=dict,
+                                   description="case → legend label (default: the case name)")
+    xlim: tuple[float, float] | None = Field(None, description="x-axis limits")
+    ylim: tuple[float, float] | None = Field(None, description="y-axis limits (first axis)")
+    legend_loc: str | None = Field(None, strict=True, description="matplotlib legend location")
+    view_radius: float | None = Field(None, gt=0, description="Nyquist: fit the view to the "
+                                                             "part of the curve with |L| ≤ this")
+
+
+# ---------------------------------------------------------------------------------------------
+# `sweep`: Monte Carlo and grid studies (read by delaycomp.sweep, not by the loop builder)
+# ---------------------------------------------------------------------------------------------
+
+#: Keys that make a mapping under ``sweep.parameters`` one distribution (else it nests a path).
+DIST_KEYS = frozenset({"dist", "low", "high", "relative", "mean", "std", "values", "value"})
+#: Keys that make a mapping under ``sweep.grid`` one axis.
+AXIS_KEYS = frozenset({"values", "start", "stop", "num", "log"})
+
+
+def flatten_paths(value: Any, leaf_keys: frozenset) -> Any:
+    """``{delay: {tau: {...}}}`` and ``{delay.tau: {...}}`` → ``{"delay.tau": {...}}``.
+
+    Both spellings are accepted so that ``--set sweep.parameters.delay.tau.high=12`` (which
+    nests) reaches an entry the file wrote as ``delay.tau:``; for the same path, later entries
+    merge over earlier ones.
+    """
+    if value is None:
+        return {}
+    if not isinstance(value, dict):
+        return value  # pydantic reports "expected a mapping"
+    out: dict[str, Any] = {}
+
+    def walk(node: dict, prefix: str) -> None:
+        for k, v in node.items():
+            path = f"{prefix}.{k}" if prefix else str(k)
+            # a leaf names its distribution (axis), or holds only their keys with plain values:
+            # `reference: {value: {...}}` (a constant's `value`) is a path, not a leaf
+            is_leaf = (not isinstance(v, dict) or not v or "dist" in v
+                       or (set(v) <= leaf_keys and not any(isinstance(x, dict)
+                                                           for x in v.values())))
+            if is_leaf:
+                if isinstance(out.get(path), dict) and isinstance(v, dict):
+                    out[path] = {**out[path], **v}
+                else:
+                    out[path] = v
+            else:
+                walk(v, path)
+
+    walk(value, "")
+    return out
+
+
+class SweepDistribution(Section):
+    """One swept scalar: how its value is drawn per Monte Carlo sample.
+
+    ``uniform`` between ``low`` and ``high``, or ``relative`` (± fraction) around the nominal
+    value; ``normal`` with ``mean`` (default: the nominal value) and ``std``, or ``relative``
+    (standard deviation as a fraction of the nominal value); ``loguniform`` between ``low`` and
+    ``high`` (> 0); ``choice`` among ``values``; ``constant`` ``value``; ``seed``: a fresh integer
+    seed per sample from the sample's own random stream.
+    """
+
+    dist: Literal["uniform", "normal", "loguniform", "choice", "constant", "seed"] = Field(
+        "uniform", description="distribution of the value")
+    low: float | None = Field(None, strict=True, allow_inf_nan=False,
+                              description="uniform/loguniform: lower bound (absolute)")
+    high: float | None = Field(None, strict=True, allow_inf_nan=False,
+                               description="uniform/loguniform: upper bound (absolute)")
+    relative: float | None = Field(None, ge=0, strict=True, allow_inf_nan=False,
+                                   description="uniform: ± this fraction of the nominal value; "
+                                               "normal: standard deviation as a fraction of it",
+                                   json_schema_extra={"unit": "1"})
+    mean: float | None = Field(None, strict=True, allow_inf_nan=False,
+                               description="normal: mean (default: the nominal value)")
+    std: float | None = Field(None, ge=0, strict=True, allow_inf_nan=False,
+                              description="normal: standard deviation (absolute)")
+    values: tuple[float, ...] | None = Field(None, min_length=1,
+                                             description="choice: the values, equally likely")
+    value: float | None = Field(None, strict=True, allow_inf_nan=False,
+                                description="constant: the value")
+
+    @model_validator(mode="after")
+    def _complete(self):
+        d = self.dist
+        given = {k for k in ("low", "high", "relative", "mean", "std", "values", "value")
+                 if getattr(self, k) is not None}
+        allowed = {"uniform": ({"low", "high"}, {"relative"}),
+                   "normal": ({"std"}, {"mean", "std"}, {"relative"}),
+                   "loguniform": ({"low", "high"},),
+                   "choice": ({"values"},), "constant": ({"value"},), "seed": (set(),)}[d]
+        if given not in allowed:
+            spell = " or ".join("{" + ", ".join(["dist: " + d, *sorted(a)]) + "}"
+                                for a in allowed)
+            raise PydanticCustomError(
+                "order", "a {dist} distribution takes {spell}; found keys {found}",
+                {"dist": d, "spell": spell, "found": ", ".join(sorted(given)) or "none",
+                 "fields": tuple(sorted(given)) or ("dist",)})
+        if d in ("uniform", "loguniform") and self.low is not None and not self.low < self.high:
+            raise PydanticCustomError(
+                "order", "low ({low}) must be smaller than high ({high})",
+                {"low": self.low, "high": self.high, "fields": ("low", "high")})
+        if d == "loguniform" and self.low <= 0:
+            raise PydanticCustomError(
+                "order", "a loguniform distribution needs low > 0, found {low}",
+                {"low": self.low, "fields": ("low",)})
+        return self
+
+    @property
+    def is_relative(self) -> bool:
+        """The value is drawn as a relative deviation δ (value = nominal·(1 + δ))."""
+        return self.relative is not None
+
+
+class SweepGridAxis(Section):
+    """One axis of a grid study: explicit ``values``, or ``num`` points from ``start`` to
+    ``stop`` (``log: true`` for log spacing)."""
+
+    values: tuple[float, ...] | None = Field(None, min_length=1, description="the grid values")
+    start: float | None = Field(None, strict=True, allow_inf_nan=False,
+                                description="first value")
+    stop: float | None = Field(None, strict=True, allow_inf_nan=False, description="last value")
+    num: int | None = Field(None, ge=1, strict=True, description="number of values")
+    log: bool = Field(False, strict=True, description="log-spaced between start and stop (> 0)")
+
+    @model_validator(mode="after")
+    def _complete(self):
+        ranged = (self.start, self.stop, self.num)
+        if self.values is None and None in ranged:
+            raise PydanticCustomError(
+                "order", "a grid axis is a list of values, a mapping with values, or one "
+                "with start, stop and num", {"fields": ("values",)})
+        if self.values is not None and any(v is not None for v in ranged):
+            raise PydanticCustomError(
+                "order", "give either values or start/stop/num, not both",
+                {"fields": ("values",)})
+        if self.log and self.values is None and not (self.start > 0 and self.stop > 0):
+            raise PydanticCustomError(
+                "order", "log spacing needs start > 0 and stop > 0", {"fields": ("start",)})
+        return self
+
+    def points(self) -> tuple[float, ...]:
+        """The axis's values, in order."""
+        if self.values is not None:
+            return tuple(float(v) for v in self.values)
+        if self.log:
+            return tuple(np.geomspace(self.start, self.stop, self.num).tolist())
+        return tuple(np.linspace(self.start, self.stop, self.num).tolist())
+
+
+def grid_axis(v: Any) -> Any:
+    return {"values": v} if isinstance(v, list | tuple) else v
+
+
+class UncertaintyConfig(Section):
+    """``sweep.uncertainty``: relative perturbation of the plant's coefficients (figs 5.4, 5.8).
+
+    Every selected coefficient c of the plant's numerator and denominator (descending powers of
+    s, as the plant block gives them) becomes c·(1 + δ), δ ~ U(−relative, relative) (uniform) or
+    N(0, relative²) (normal), drawn independently per coefficient and sample. Zero coefficients
+    (the plant's integrator) stay zero, so the perturbed plant keeps its structure.
+    """
+
+    relative: float = Field(0.1, ge=0, strict=True, allow_inf_nan=False,
+                            description="size of the perturbation: ± fraction (uniform) or "
+                                        "standard deviation as a fraction (normal)",
+                            json_schema_extra={"unit": "1"})
+    distribution: Literal["uniform", "normal"] = Field(
+        "uniform", description="distribution of δ in c·(1 + δ)")
+    coefficients: Literal["nonzero"] | tuple[str, ...] = Field(
+        "nonzero", description="which coefficients: `nonzero` (every nonzero one of num and "
+                               "den, the monic leading 1 included) or a list such as "
+                               "[num.0, den.2] (index 0: highest power)")
+    exclude: tuple[str, ...] = Field((), description="coefficients left out, e.g. [den.0]")
+
+
+class SweepRecordConfig(Section):
+    """``sweep.record``: the signals a time-domain sweep stores per sample, decimated."""
+
+    signals: Annotated[tuple[SignalName, ...], AfterValidator(_no_duplicates)] = Field(
+        ("y",), description="signals stored per sample (`[]`: metrics only)")
+    every: int = Field(10, ge=1, strict=True, description="store every n-th sample of them")
+
+
+class SweepConfig(Section):
+    """``sweep``: a Monte Carlo or grid study of the scenario's cases (`delaycomp sweep`)."""
+
+    kind: Literal["time", "frequency"] = Field(
+        "time", description="`time`: simulate every sample; `frequency`: Nyquist curves and "
+                            "margins of the analysed loop, all samples at once")
+    figure: str | None = Field(
+        None, strict=True, pattern=r"^[A-Za-z_][A-Za-z0-9_]*$",
+        description="figure kind of the sweep file (default: nyquist_overlay for frequency, "
+                    "sweep_time for time sweeps; delay_map: the delay × uncertainty map)")
+    n: int | None = Field(None, ge=1, strict=True,
+                          description="Monte Carlo samples (per grid point with `grid`); "
+                                      "default 100, or 1 with `grid`")
+    seed: int = Field(0, ge=0, strict=True,
+                      description="root seed: sample i draws from SeedSequence(seed).spawn(n)[i]")
+    cases: tuple[str, ...] | None = Field(None, min_length=1,
+                                          description="cases to sweep (default: all)")
+    uncertainty: UncertaintyConfig | None = Field(
+        default_factory=UncertaintyConfig,
+        description="plant coefficient uncertainty (default ±10 % uniform on every nonzero "
+                    "coefficient); null for none")
+    parameters: dict[str, SweepDistribution] = Field(
+        default_factory=dict,
+        description="key path → distribution, for any scalar of the case: `delay.tau`, "
+                    "`disturbance.amplitude`, `noise.seed`, `plant.den.2`, "
+                    "`cases.<case>.<path>`; see docs/sweeps.md")
+    grid: dict[str, SweepGridAxis] = Field(
+        default_factory=dict,
+        description="key path → values (a list or {start, stop, num, log}); the sweep runs the "
+                    "full grid, `n` samples per point; `uncertainty` sets uncertainty.relative")
+    record: SweepRecordConfig = Field(default_factory=SweepRecordConfig,
+                                      description="signals stored per sample (time sweeps)")
+    loop: str | None = Field(None, strict=True, pattern=r"^[A-Za-z_][A-Za-z0-9_]*$",
+                             description="frequency sweeps: the analysed loop (default: each "
+                                         "case's analysis.loop), e.g. `main`, `dob_inner`")
+    margins: bool = Field(False, strict=True,
+                          description="time sweeps: also the loop margins of every sample "
+                                      "(per sample, slow with a delay)")
+    store_responses: int = Field(1000, ge=0, strict=True,
+                                 description="frequency sweeps: store L(jω) of at most this "
+                                             "many samples (margins are kept for all)")
+    chunk: int | None = Field(None, ge=1, strict=True,
+                              description="samples per worker task (default: chosen from n "
+                                          "and the number of workers)")
+
+    @field_validator("parameters", mode="before")
+    @classmethod
+    def _flat_parameters(cls, v):
+        return flatten_paths(v, DIST_KEYS)
+
+    @field_validator("grid", mode="before")
+    @classmethod
+    def _flat_grid(cls, v):
+        flat = flatten_paths(v, AXIS_KEYS)
+        return {k: grid_axis(x) for k, x in flat.items()} if isinstance(flat, dict) else flat
+
+    @property
+    def n_per_point(self) -> int:
+        """Samples per grid point (the whole sweep without a grid)."""
+        return self.n if self.n is not None else (1 if self.grid else 100)
+
