@@ -16,7 +16,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import delaycomp.report_rows_ch7  # noqa: F401  (registers the ch. 7 report rows)
 from delaycomp.api import run_scenario, simulate
 from delaycomp.errors import TopologyError
 from delaycomp.scenario import load_scenario

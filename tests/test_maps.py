@@ -93,7 +93,7 @@ def test_dob_with_thesis_adaptive_sp_settles_at_the_approximation_dc_ratio(fast_
 def test_thesis_adaptive_sp_turns_plant_error_into_a_gain_error(tmp_path):
     # e = r − (y − ŷ) − y_n with ŷ ≈ y: at rest y_n = P_n·u = r, so y = (k/k_n)·r, k the
     # perturbed plant's velocity gain (Tower Trainer 60 has one integrator)
-    from delaycomp.report_rows_maps import final_outputs, velocity_gain_ratio
+    from delaycomp.report.maps import final_outputs, velocity_gain_ratio
 
     res = run_sweep(CONFIG, out_dir=tmp_path, workers=1, plot=False,
                     overrides=["sweep.cases=[asp_t10]", "sweep.grid.uncertainty=[0.2]",
@@ -108,7 +108,7 @@ def test_under_a_step_disturbance_only_the_dob_schemes_reject_it(tmp_path):
     # `make maps_disturbance`: an input step of 0.01 at t = 100 s. The adaptive SP alone
     # diverges (ch. 7.4: "adaptive SP design alone is not sufficient"); the NMP-DOB with the
     # classical SP, or with our identified-model adaptive SP, removes it at τ = 10 s
-    from delaycomp.report_rows_maps import final_outputs
+    from delaycomp.report.maps import final_outputs
 
     res = run_sweep(CONFIG, out_dir=tmp_path, workers=1, plot=False, fast=True,
                     overrides=["disturbance={type: step, amplitude: 0.01, t0: 100}",

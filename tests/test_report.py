@@ -8,11 +8,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from delaycomp import report
+from delaycomp.report import rows as report_rows
 from delaycomp.figures import plot_traces
 from delaycomp.report import Row, register_rows, write_report
 from delaycomp.results import CaseResult, SimResult
-from delaycomp.thesis_values import THESIS_VALUES, ThesisValue, stated_tolerance, thesis_value
+from delaycomp.report.thesis_values import THESIS_VALUES, ThesisValue, stated_tolerance, thesis_value
 from delaycomp.traces import write_traces
 
 UNITS = {"t": "s", "r": "m", "u": "deg", "d": "deg", "y": "m", "y_meas": "m", "noise": "m",
@@ -102,14 +102,14 @@ def test_a_differing_value_gets_the_why_text(tmp_path):
 
 
 def test_a_difference_without_a_rule_says_so(tmp_path, monkeypatch):
-    monkeypatch.delitem(report.WHY, "fig5_3.gm")
+    monkeypatch.delitem(report_rows.WHY, "fig5_3.gm")
     trace = _fig5_3(tmp_path, gm=30.0, pm=76.1)
     text = write_report([trace], tmp_path / "r.md").read_text(encoding="utf-8")
-    assert _table_row(text, "gain margin")[5] == report.UNEXPLAINED.replace("|", "\\|")
+    assert _table_row(text, "gain margin")[5] == report_rows.UNEXPLAINED.replace("|", "\\|")
 
 
 def test_why_rule_may_be_computed_from_the_trace(tmp_path, monkeypatch):
-    monkeypatch.setitem(report.WHY, "fig5_3.pm",
+    monkeypatch.setitem(report_rows.WHY, "fig5_3.pm",
                         lambda tf, row: f"measured on {tf.scenario}/{row.case}: {row.ours}")
     trace = _fig5_3(tmp_path, gm=38.5, pm=70.0)
     text = write_report([trace], tmp_path / "r.md").read_text(encoding="utf-8")
@@ -176,7 +176,7 @@ def test_unknown_scenario_lists_case_statuses_only(tmp_path):
 
 
 def test_row_builders_are_extensible(tmp_path, monkeypatch):
-    monkeypatch.setattr(report, "ROW_BUILDERS", {k: list(v) for k, v in report.ROW_BUILDERS.items()})
+    monkeypatch.setitem(report_rows.ROW_BUILDERS, "my_study", [])  # removed after the test
 
     @register_rows("my_study")
     def rows(tf):

@@ -18,7 +18,6 @@ import control
 import numpy as np
 import pytest
 
-import delaycomp.report_rows_ch6  # noqa: F401  (registers the ch. 6 report rows)
 from delaycomp.api import run_scenario, simulate
 from delaycomp.errors import ScenarioError, TopologyError
 from delaycomp.scenario import parse_scenario

@@ -170,4 +170,5 @@ class CommunicationDisturbanceObserver(Compensator):
         loop.design["cdob"] = {"inverse": inverse, "pm_num": list(pm[0]), "pm_den": list(pm[1]),
                                "q_num": list(q[0]), "q_den": list(q[1]), "q_tau": p.q_tau,
                                "q_order": p.q_order, "u_source": u_src, "model": blk.spec(),
+                               "model_tf": loop.coefficients(blk),
                                "pn_over_pm_dc": pn_over_pm_dc}

@@ -254,7 +254,7 @@ class SmithPredictor(Compensator):
                                               else p.tau.spec()),
                                 "tau_case_max": loop.loop_delay, "model_exact": exact_model,
                                 "delay_exact": exact_delay, "u_source": u_src,
-                                "model": blk.spec()}
+                                "model": blk.spec(), "model_tf": loop.coefficients(blk)}
 
 
 def _same_tf(a, b) -> bool:
@@ -463,7 +463,8 @@ class AdaptiveSmithPredictor(Compensator):
                                 "forgetting": p.forgetting, "p0": p.p0,
                                 "trace_cap": cap, "prior": p.prior,
                                 "delay_estimate": p.delay_estimate,
-                                "u_source": u_src, "model": blk.spec()}
+                                "u_source": u_src, "model": blk.spec(),
+                                "model_tf": loop.coefficients(blk)}
         if p.variant == "thesis":
             if p.regressor == "fir_model":
                 regs = ((signal_sum("smith/y_n"), n),)

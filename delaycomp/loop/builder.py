@@ -180,6 +180,13 @@ class LoopBuilder:
             raise TopologyError(f"the model must be SISO, found {sys.noutputs}×{sys.ninputs}")
         return sys, blk.method, blk.every(self.dt), blk
 
+    def coefficients(self, block=None) -> dict[str, list[float]]:
+        """``{"num": [...], "den": [...]}`` of an lti block (default: the case's plant),
+        descending powers of s: what a compensator records of its model in the design."""
+        blk = block if block is not None else self.case.plant
+        num, den = blk.coefficients(self.ctx)
+        return {"num": [float(c) for c in num], "den": [float(c) for c in den]}
+
     def constant_loop_delay(self, what: str) -> float:
         """τ_i + τ_o when both are constant over the run; a clear error naming ``what`` otherwise."""
         taus = []
@@ -222,6 +229,8 @@ class LoopBuilder:
             if sys.ninputs != 1 or sys.noutputs != 1:
                 raise TopologyError(f"the {what} must be SISO, found {sys.noutputs}×{sys.ninputs}")
 
+        # the plant's coefficients, for readers of the trace (DC ratios, integrator gains)
+        self.design["plant"] = self.coefficients()
         loop_delay = float(np.max(tau_i) + np.max(tau_o))
         self.plant_model, self.controller_model, self.loop_delay = plant, controller, loop_delay
         self.loops["main"] = LoopSpec(control.series(controller, plant), loop_delay,

@@ -1,7 +1,7 @@
 """Reproduction rows for thesis ch. 7 (Figs 7.5, 7.6): NMP-DOB and adaptive SP combined.
 
 Imported by :mod:`delaycomp.report` for its registrations. The thesis states no numbers for these
-figures, only claims (ids ``fig7_5.*``, ``fig7_6.*`` in :mod:`delaycomp.thesis_values`): the adaptive
+figures, only claims (ids ``fig7_5.*``, ``fig7_6.*`` in :mod:`delaycomp.report.thesis_values`): the adaptive
 SP alone "is not sufficient", the combination "exhibits better tracking performance". The rows set
 each case's status, the swing of y under d = sin t and the delay estimate τ̂ while the disturbance
 acts beside those claims. A bounded swing of ±27 around a unit step is *bounded, not tracking*:
@@ -12,10 +12,20 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import report
-from .report import DIFFERS, MATCH, MISSING, NO_COMPARISON, Row, compare_number, register_rows
+from ..traces import CaseTrace, TraceFile
+from .rows import (
+    DIFFERS,
+    MATCH,
+    MISSING,
+    NO_COMPARISON,
+    WHY,
+    Row,
+    compare_number,
+    max_delay_of,
+    num_text,
+    register_rows,
+)
 from .thesis_values import THESIS_VALUES
-from .traces import CaseTrace, TraceFile
 
 __all__ = ["SWING_WINDOW", "TRACK_BAND", "swing"]
 
@@ -25,8 +35,6 @@ SWING_WINDOW = 50.0
 TRACK_BAND = 0.02
 #: The delay estimate is summarised from this time on (after the first τ).
 TAU_HAT_FROM = 50.0
-
-_g = report._g
 
 _TRACK_WHY = ("no case tracks under d = sin t at τ = 10 s: the NMP-DOB's MP approximation "
               "(eq. 5-9, Q = 1/(0.1683 s + 1)²) leaves a ±27 swing at 1 rad/s — the same NMP-DOB "
@@ -57,8 +65,8 @@ def swing(c: CaseTrace, window: float = SWING_WINDOW) -> tuple[float, float] | N
 
 def _status(c: CaseTrace) -> str:
     if c.status == "diverged":
-        return "diverged" + (f" at {_g(c.diverged_at)} s" if c.diverged_at is not None else "")
-    return f"{c.status} (no divergence within {_g(c.t[-1])} s)" if c.t.size else c.status
+        return "diverged" + (f" at {num_text(c.diverged_at)} s" if c.diverged_at is not None else "")
+    return f"{c.status} (no divergence within {num_text(c.t[-1])} s)" if c.t.size else c.status
 
 
 def _tracks(c: CaseTrace) -> bool:
@@ -77,14 +85,14 @@ def _swing_row(rule: str, c: CaseTrace, claim: str = NO_COMPARISON) -> Row:
         return Row(rule, f"swing of y ({c.name})", claim, "not recorded", verdict=MISSING,
                    case=c.name)
     if c.status == "diverged":
-        ours = (f"diverged at {_g(c.diverged_at)} s: no swing (peak |y| "
-                f"{_g(np.nanmax(np.abs(c.signals['y'])))} up to then)")
+        ours = (f"diverged at {num_text(c.diverged_at)} s: no swing (peak |y| "
+                f"{num_text(np.nanmax(np.abs(c.signals['y'])))} up to then)")
     else:
         y = c.signals["y"]
         after = c.t >= 20.0
         worst = float(np.nanmax(np.abs(y[after] - 1.0))) if after.any() else float("nan")
-        ours = (f"±{_g(sw[0])} around {_g(sw[1])} over the last {_g(SWING_WINDOW)} s; max "
-                f"|y − 1| after 20 s = {_g(worst)}: "
+        ours = (f"±{num_text(sw[0])} around {num_text(sw[1])} over the last {num_text(SWING_WINDOW)} s; max "
+                f"|y − 1| after 20 s = {num_text(worst)}: "
                 + ("tracking" if _tracks(c) else "bounded, not tracking"))
     return Row(rule, f"swing of y under d = sin t ({c.name})", claim, ours, case=c.name)
 
@@ -94,17 +102,17 @@ def _tau_hat_row(rule: str, c: CaseTrace) -> Row | None:
     if th is None:
         return None
     tau = c.signals.get("tau")
-    true = _g(float(np.nanmax(tau))) if tau is not None and tau.size else "?"
+    true = num_text(float(np.nanmax(tau))) if tau is not None and tau.size else "?"
     m = (c.t >= TAU_HAT_FROM) & np.isfinite(th)
     if not m.any():
-        ours = (f"run stopped before {_g(TAU_HAT_FROM)} s; last τ̂ = {_g(th[-1])} s"
+        ours = (f"run stopped before {num_text(TAU_HAT_FROM)} s; last τ̂ = {num_text(th[-1])} s"
                 if th.size else "not recorded")
         return Row(rule, f"delay estimate τ̂ under the disturbance ({c.name})", NO_COMPARISON,
                    ours, case=c.name)
     v = th[m]
     ok = bool(np.all(np.abs(v - float(true)) <= 0.1 * float(true))) if true != "?" else False
-    ours = (f"after {_g(TAU_HAT_FROM)} s: min {_g(np.min(v))}, median {_g(np.median(v))}, max "
-            f"{_g(np.max(v))}, final {_g(v[-1])} s (τ = {true} s)")
+    ours = (f"after {num_text(TAU_HAT_FROM)} s: min {num_text(np.min(v))}, median {num_text(np.median(v))}, max "
+            f"{num_text(np.max(v))}, final {num_text(v[-1])} s (τ = {true} s)")
     return Row(rule, f"delay estimate τ̂ under the disturbance ({c.name})",
                "“without the need for actual delay measurement” (ours: τ̂ within 10 % of τ)",
                ours, NO_COMPARISON if ok else f"{float(np.median(v)) - float(true):+.3g} s "
@@ -123,7 +131,7 @@ def _fig7_5_rows(tf: TraceFile) -> list[Row]:
     rows: list[Row] = []
     for name, c in cases.items():
         rows.append(compare_number("fig7_5.tau", f"input delay τ ({name})", tv,
-                                   report._max_delay(c), case=name))
+                                   max_delay_of(c), case=name))
     if "no_sp" in cases:
         rows.append(Row("fig7_5.status", "status (no_sp)",
                         "— (red; without an SP the loop loses its stability at τ = 10 s, Fig 6.8)",
@@ -183,11 +191,11 @@ def _fig7_6_rows(tf: TraceFile) -> list[Row]:
         tracks = _tracks(comb)
         sw = swing(comb)
         ours = ("diverged" if not bounded else
-                ("tracks" if tracks else f"bounded, NOT tracking: ±{_g(sw[0])} around "
-                 f"{_g(sw[1])}" if sw else "not recorded"))
+                ("tracks" if tracks else f"bounded, NOT tracking: ±{num_text(sw[0])} around "
+                 f"{num_text(sw[1])}" if sw else "not recorded"))
         rows.append(Row("fig7_6.tracking", "tracking of the unit step (dob_adaptive_sp)",
                         f"“{beh.value}” (ours: |y − 1| ≤ {TRACK_BAND * 100:g} % over the last "
-                        f"{_g(SWING_WINDOW)} s)", ours, NO_COMPARISON,
+                        f"{num_text(SWING_WINDOW)} s)", ours, NO_COMPARISON,
                         MATCH if tracks else DIFFERS, "dob_adaptive_sp"))
     for c in cases.values():
         if c.name.startswith("dob_delayed"):
@@ -202,12 +210,12 @@ def _fig7_6_rows(tf: TraceFile) -> list[Row]:
         y = c.signals.get("y")
         ok = y is not None and np.isfinite(y).any()
         rows.append(Row("fig7_6.peak", f"peak |y| ({c.name})", NO_COMPARISON,
-                        _g(float(np.nanmax(np.abs(y)))) if ok else "not recorded",
+                        num_text(float(np.nanmax(np.abs(y)))) if ok else "not recorded",
                         case=c.name))
     return rows
 
 
-report.WHY.update({
+WHY.update({
     "fig7_6.tracking": _TRACK_WHY,
     "fig7_6.tau_hat": _TAU_WHY,
     "fig7_5.tau_hat": _TAU_WHY,

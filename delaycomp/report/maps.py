@@ -5,7 +5,7 @@ measured answer to the thesis's claims about each scheme at large delays and und
 Per scheme the rows give the largest delay every sample stays bounded at (per uncertainty
 level), the median performance (IAE − τ)/IAE₀ at τ = 10 s, and where the thesis claims
 something of that scheme, the claim beside what the map shows. The numbers come from
-:func:`delaycomp.figures.map_plots.map_cells` — the same the map's cells are coloured from.
+:func:`delaycomp.analysis.maps.map_cells` — the same the map's cells are coloured from.
 """
 
 from __future__ import annotations
@@ -14,9 +14,16 @@ import math
 
 import numpy as np
 
-from . import report
-from .figures.map_plots import map_cells, tolerated_delays
-from .report import DIFFERS, MATCH, MISSING, NO_COMPARISON, Row, register_rows
+from ..analysis.maps import map_cells, tolerated_delays
+from .rows import (
+    DIFFERS,
+    MATCH,
+    MISSING,
+    NO_COMPARISON,
+    WHY,
+    Row,
+    register_rows,
+)
 from .thesis_values import THESIS_VALUES
 
 __all__ = ["TRACK_BAND", "final_outputs", "velocity_gain_ratio"]
@@ -75,8 +82,8 @@ def _disturbed(data) -> bool:
 
 @register_rows("maps_sweep", "maps_disturbance_sweep")
 def _map_rows(tf) -> list[Row]:
-    from .design.mp_approx import THESIS_APPROXIMATIONS
-    from .traces import read_sweep
+    from ..design.mp_approx import THESIS_APPROXIMATIONS
+    from ..traces import read_sweep
 
     data = read_sweep(tf.path, max_rows=0)
     cells = map_cells(tf, data)
@@ -179,7 +186,7 @@ def _map_rows(tf) -> list[Row]:
     return rows
 
 
-report.WHY.update({
+WHY.update({
     "maps.dob_asp": ("the thesis's adaptive SP (Figs 6.2–6.5) closes the loop on the undelayed "
                      "model output y_n = P_n·u; with the NMP-DOB in the loop (Q(0) = 1) the plant "
                      "acts as the modified model Pm = P_n·A/N_P at low frequency (eq. 5-10), so "

@@ -2,7 +2,7 @@
 
 Imported by :mod:`delaycomp.report` for its registrations: each builder reads one trace file and
 returns :class:`~delaycomp.report.Row` s — stable or not, peak, settling, the delay estimate —
-beside what the thesis states (:mod:`delaycomp.thesis_values`, ids ``fig6_9.*``, ``fig6_10.*``,
+beside what the thesis states (:mod:`delaycomp.report.thesis_values`, ids ``fig6_9.*``, ``fig6_10.*``,
 ``fig6_11.*``). The thesis states no numbers for these figures, only claims, so most rows compare
 a claim with a measured reading of it; where the reading is ours (e.g. "settles" = within 2 % of
 the unit step) the thesis column says so.
@@ -20,10 +20,27 @@ from typing import Any
 import numpy as np
 import yaml
 
-from . import report
-from .report import DIFFERS, MATCH, MISSING, NO_COMPARISON, Row, compare_number, register_rows
+from ..traces import CaseTrace, TraceFile
+from .rows import (
+    CLOSE_RATIO_TOL,
+    DIFFERS,
+    MATCH,
+    MISSING,
+    NO_COMPARISON,
+    WHY,
+    Row,
+    compare_number,
+    max_delay_of,
+    maybe_float,
+    num_text,
+    peak_of,
+    ratio_claim,
+    register_rows,
+    settling_time_of,
+    split_by_delay,
+    status_row,
+)
 from .thesis_values import THESIS_VALUES
-from .traces import CaseTrace, TraceFile
 
 __all__ = ["SETTLE_BAND", "TAU_HAT_TOL"]
 
@@ -34,7 +51,6 @@ TAU_HAT_TOL = 0.10
 #: Delay-tracking rows look at t ≥ this (s): the first edges of the reference come first.
 TRACK_FROM = 60.0
 
-_g = report._g
 
 
 def _final(c: CaseTrace) -> float | None:
@@ -46,22 +62,22 @@ def _final(c: CaseTrace) -> float | None:
 
 def _status_text(c: CaseTrace) -> str:
     if c.status == "diverged":
-        return "diverged" + (f" at {_g(c.diverged_at)} s" if c.diverged_at is not None else "")
-    return f"{c.status} (no divergence within {_g(c.t[-1])} s)" if c.t.size else c.status
+        return "diverged" + (f" at {num_text(c.diverged_at)} s" if c.diverged_at is not None else "")
+    return f"{c.status} (no divergence within {num_text(c.t[-1])} s)" if c.t.size else c.status
 
 
 def _peak_row(rule: str, c: CaseTrace) -> Row:
-    peak = report._peak(c)
-    ours = "not recorded" if peak is None else _g(peak)
+    peak = peak_of(c)
+    ours = "not recorded" if peak is None else num_text(peak)
     if peak is not None and c.status == "diverged":
-        ours += f" (up to divergence at {_g(c.diverged_at)} s)"
+        ours += f" (up to divergence at {num_text(c.diverged_at)} s)"
     return Row(rule, f"peak of y ({c.name})", NO_COMPARISON, ours, case=c.name)
 
 
 def _settling_row(rule: str, c: CaseTrace) -> Row:
-    ts = report._settling(c)
+    ts = settling_time_of(c)
     ours = "not recorded" if ts is None else ("never (not within ±2 %)" if math.isinf(ts)
-                                              else f"{_g(ts)} s")
+                                              else f"{num_text(ts)} s")
     return Row(rule, f"settling time, ±2 % ({c.name})", NO_COMPARISON, ours, case=c.name)
 
 
@@ -81,33 +97,21 @@ def _resolved_cases(tf: TraceFile) -> dict[str, Any]:
         return {}
 
 
-def _dc_ratio(spec_a: Any, spec_b: Any) -> float | None:
-    """lim_{s→0} A(s)/B(s) of two lti block specs (integrators cancel)."""
-    from .blocks.base import BuildContext
-    from .scenario import build_block
-
-    try:
-        ctx = BuildContext(0.01)
-        na, da = build_block("lti", spec_a).coefficients(ctx)
-        nb, db = build_block("lti", spec_b).coefficients(ctx)
-    except Exception:  # a spec we cannot rebuild: no theory row
+def _dc_ratio(a: dict | None, b: dict | None) -> float | None:
+    """lim_{s→0} A(s)/B(s) of two recorded transfer functions ``{num, den}`` (integrators
+    cancel); None when one is not recorded."""
+    if not a or not b:
         return None
-    s = 1e-9
-    return float(np.real(np.polyval(na, s) * np.polyval(db, s)
-                         / (np.polyval(da, s) * np.polyval(nb, s))))
+    s0 = 1e-9
+    return float(np.real(np.polyval(a["num"], s0) * np.polyval(b["den"], s0)
+                         / (np.polyval(a["den"], s0) * np.polyval(b["num"], s0))))
 
 
-def _integrator_gain(spec: Any) -> float | None:
-    from .blocks.base import BuildContext
-    from .scenario import build_block
-
-    try:
-        num, den = build_block("lti", spec).coefficients(BuildContext(0.01))
-    except Exception:
+def _integrator_gain(tf: dict | None) -> float | None:
+    """k of a recorded transfer function k/s·(…) with a pure integrator; None otherwise."""
+    if not tf or tf["den"][-1] != 0.0:
         return None
-    if den[-1] != 0.0:
-        return None
-    return float(num[-1] / den[-2])
+    return float(tf["num"][-1] / tf["den"][-2])
 
 
 def _tau_hat_rows(rule: str, c: CaseTrace, *, claim: str) -> list[Row]:
@@ -118,15 +122,91 @@ def _tau_hat_rows(rule: str, c: CaseTrace, *, claim: str) -> list[Row]:
     m = (c.t >= TRACK_FROM) & np.isfinite(th) & (tau > 0)
     if not m.any():
         return [Row(rule, f"delay estimate τ̂ ({c.name})", claim, "run shorter than "
-                    f"{_g(TRACK_FROM)} s", verdict=MISSING, case=c.name)]
+                    f"{num_text(TRACK_FROM)} s", verdict=MISSING, case=c.name)]
     rel = np.abs(th[m] - tau[m]) / tau[m]
     frac = float(np.mean(rel <= TAU_HAT_TOL))
     ours = (f"within {TAU_HAT_TOL * 100:g} % of τ(t) {frac * 100:.0f} % of the time after "
-            f"{_g(TRACK_FROM)} s; "
-            f"median |τ̂ − τ|/τ = {np.median(rel):.3f}; final τ̂ = {_g(th[-1])} s (τ = "
-            f"{_g(tau[-1])} s)")
+            f"{num_text(TRACK_FROM)} s; "
+            f"median |τ̂ − τ|/τ = {np.median(rel):.3f}; final τ̂ = {num_text(th[-1])} s (τ = "
+            f"{num_text(tau[-1])} s)")
     return [Row(rule, f"delay estimate τ̂ against τ(t) ({c.name})", claim, ours,
                 NO_COMPARISON, MATCH if frac == 1.0 else NO_COMPARISON, c.name)]
+
+
+# --------------------------------------------------------------------------------------------
+# Figs 6.6–6.8: the H∞ loop with and without an input delay
+# --------------------------------------------------------------------------------------------
+
+# scenario → (thesis delay id, thesis behaviour id, delayed loop stable per the thesis,
+#             "close to undelayed" claimed)
+_DELAY_FIGURES = {
+    "fig6_6": ("fig6_6.tau", "fig6_6.behaviour", True, True),
+    "fig6_7": ("fig6_7.tau", "fig6_7.behaviour", True, False),
+    "fig6_8": ("fig6_8.tau", "fig6_8.behaviour", False, False),
+}
+
+
+@register_rows(*_DELAY_FIGURES)
+def _delay_figure_rows(tf: TraceFile) -> list[Row]:
+    name = tf.scenario
+    tau_id, behaviour_id, delayed_stable, close = _DELAY_FIGURES[name]
+    tau_tv, behaviour = THESIS_VALUES[tau_id], THESIS_VALUES[behaviour_id]
+    refs, delayed = split_by_delay(tf)
+    ref_names = {c.name for c in refs}
+    rows: list[Row] = []
+    for c in delayed:
+        rows.append(compare_number(f"{name}.tau", f"input delay τ ({c.name})", tau_tv,
+                                   max_delay_of(c), case=c.name))
+    for c in tf.cases.values():
+        expect_stable = c.name in ref_names or delayed_stable
+        claim = ("stable" if c.name in ref_names else
+                 f"{'stable' if delayed_stable else 'unstable'} (“{behaviour.value}”)")
+        rows.append(status_row(f"{name}.status", c, claim, expect_stable))
+        if c.margins is not None and "stable" in c.margins:
+            ours_stable = bool(c.margins["stable"])
+            rows.append(Row(f"{name}.loop_stable", f"closed loop stable, loop analysis ({c.name})",
+                            claim, "yes" if ours_stable else "no", NO_COMPARISON,
+                            MATCH if ours_stable == expect_stable else DIFFERS, c.name))
+    for c in refs:
+        dm = maybe_float((c.margins or {}).get("dm_s"))
+        if dm is not None:
+            # The undelayed loop's delay margin decides stability under τ: a consistency check
+            # of the thesis's claim that does not depend on the simulated horizon.
+            want = f"{'>' if delayed_stable else '<'} {tau_tv.stated} s (implied)"
+            ok = dm > tau_tv.value if delayed_stable else dm < tau_tv.value
+            rows.append(Row(f"{name}.delay_margin", f"delay margin of the undelayed loop "
+                            f"({c.name})", want, f"{num_text(dm)} s", NO_COMPARISON,
+                            MATCH if ok else DIFFERS, c.name))
+    peaks = {c.name: peak_of(c) for c in tf.cases.values()}
+    for c in tf.cases.values():
+        unit = c.units.get("y", "")
+        peak = peaks[c.name]
+        ours = "not recorded" if peak is None else f"{num_text(peak)}{' ' + unit if unit else ''}"
+        if peak is not None and c.status == "diverged" and c.diverged_at is not None:
+            ours += f" (up to divergence at {num_text(c.diverged_at)} s)"
+        rows.append(Row(f"{name}.peak", f"peak of y ({c.name})", NO_COMPARISON, ours,
+                        case=c.name))
+        ts = settling_time_of(c)
+        rows.append(Row(f"{name}.settling", f"settling time ({c.name})", NO_COMPARISON,
+                        "not recorded" if ts is None else f"{num_text(ts)} s", case=c.name))
+    ref_peak = peaks[refs[0].name] if refs else None
+    for c in delayed:
+        peak = peaks[c.name]
+        if ref_peak is None or peak is None or ref_peak == 0:
+            rows.append(Row(f"{name}.peak_ratio", f"peak ratio delayed/undelayed ({c.name})",
+                            ratio_claim(close, delayed_stable), "not available",
+                            verdict=MISSING, case=c.name))
+            continue
+        ratio = peak / ref_peak
+        if close:
+            verdict = MATCH if abs(ratio - 1.0) <= CLOSE_RATIO_TOL else DIFFERS
+            diff = f"{ratio - 1.0:+.1%}"
+        else:
+            verdict, diff = NO_COMPARISON, NO_COMPARISON
+        rows.append(Row(f"{name}.peak_ratio", f"peak ratio delayed/undelayed ({c.name})",
+                        ratio_claim(close, delayed_stable), f"{ratio:.3f}", diff, verdict,
+                        c.name))
+    return rows
 
 
 # --------------------------------------------------------------------------------------------
@@ -142,19 +222,19 @@ def _fig6_9_rows(tf: TraceFile) -> list[Row]:
     for name in ("no_sp", "adaptive_sp"):
         if name in cases:
             rows.append(compare_number("fig6_9.tau", f"input delay τ ({name})", tau_tv,
-                                       report._max_delay(cases[name]), case=name))
+                                       max_delay_of(cases[name]), case=name))
     if "no_sp" in cases:
-        rows.append(report._status_row("fig6_9.status", cases["no_sp"],
+        rows.append(status_row("fig6_9.status", cases["no_sp"],
                                        f"unstable: {without.value}", False))
     asp = cases.get("adaptive_sp")
     if asp is not None:
-        rows.append(report._status_row("fig6_9.status", asp, f"stable (“{beh.value}”)", True))
+        rows.append(status_row("fig6_9.status", asp, f"stable (“{beh.value}”)", True))
         final = _final(asp)
         ok = final is not None and asp.status != "diverged" and abs(final - 1.0) <= SETTLE_BAND
         rows.append(Row("fig6_9.settles", "final value of y (adaptive_sp)",
                         f"stable response (ours: within ±{SETTLE_BAND * 100:g} % of the unit "
                         "step)",
-                        "not recorded" if final is None else _g(final),
+                        "not recorded" if final is None else num_text(final),
                         NO_COMPARISON if final is None else f"{final - 1.0:+.2g}",
                         MATCH if ok else DIFFERS, "adaptive_sp"))
         d = _design(asp, "smith")
@@ -165,10 +245,10 @@ def _fig6_9_rows(tf: TraceFile) -> list[Row]:
             rows.append(Row("fig6_9.tau_hat", "online delay estimate τ̂ at the end (adaptive_sp)",
                             "“without the need for the actual delay information” (ours: τ̂ "
                             "within one estimator sample of τ)",
-                            f"{th[-1]:.3f} s from the bound tau_max = {_g(d.get('tau_max'))} s "
-                            f"({_g(d.get('n_taps'))} taps at {_g(T)} s)", f"{err:+.2g} s",
+                            f"{th[-1]:.3f} s from the bound tau_max = {num_text(d.get('tau_max'))} s "
+                            f"({num_text(d.get('n_taps'))} taps at {num_text(T)} s)", f"{err:+.2g} s",
                             MATCH if abs(err) <= T else DIFFERS, "adaptive_sp"))
-        rms = report._maybe_float(asp.metrics.get("rms_vs_ideal_sp"))
+        rms = maybe_float(asp.metrics.get("rms_vs_ideal_sp"))
         if rms is not None:
             rows.append(Row("fig6_9.rms_ideal", "RMS of y against the classical SP with the "
                             "exact delay (adaptive_sp)", NO_COMPARISON, f"{rms:.2g}",
@@ -202,7 +282,7 @@ def _fig6_10_rows(tf: TraceFile) -> list[Row]:
         tau = c.signals.get("tau")
         if tau is not None and tau.size:
             rows.append(Row("fig6_10.profile", f"the varying delay ({c.name})", prof.value,
-                            f"τ(t) from {_g(np.min(tau))} to {_g(np.max(tau))} s "
+                            f"τ(t) from {num_text(np.min(tau))} to {num_text(np.max(tau))} s "
                             "(8 + 2 sin(2πt/80) s, our choice)", case=c.name))
             break
     for c in tf.cases.values():
@@ -212,8 +292,8 @@ def _fig6_10_rows(tf: TraceFile) -> list[Row]:
             per = (2.0 * float(np.median(np.diff(c.t[edges]))) if edges.size > 1
                    else float("nan"))
             rows.append(Row("fig6_10.excitation", "reference (excitation of the estimator)",
-                            "not stated", f"square wave {_g(np.min(r))} … {_g(np.max(r))}, "
-                            f"period {_g(per)} s", case=c.name))
+                            "not stated", f"square wave {num_text(np.min(r))} … {num_text(np.max(r))}, "
+                            f"period {num_text(per)} s", case=c.name))
             break
     for c in tf.cases.values():
         d = _design(c, "smith")
@@ -250,14 +330,14 @@ def _fig6_11_rows(tf: TraceFile) -> list[Row]:
     cases = tf.cases
     rows: list[Row] = []
     if "no_sp" in cases:
-        rows.append(report._status_row("fig6_11.status", cases["no_sp"],
+        rows.append(status_row("fig6_11.status", cases["no_sp"],
                                        "unstable (red: “radically different”)", False))
     for c in cases.values():
         if c.name == "no_sp":
             continue
         claim = ("stable (reference: the SP given the true τ(t))" if c.name == "oracle_sp"
                  else f"stable (“{beh.value}”)")
-        rows.append(report._status_row("fig6_11.status", c, claim, True))
+        rows.append(status_row("fig6_11.status", c, claim, True))
     ref = cases.get("oracle_sp")
     for c in cases.values():
         y, r = c.signals.get("y"), c.signals.get("r")
@@ -288,7 +368,7 @@ def _fig6_11_rows(tf: TraceFile) -> list[Row]:
             rows.append(Row("fig6_11.windup", f"largest trace P of {name} ({c.name})",
                             NO_COMPARISON, f"{float(np.max(tr)):.3g} (updates applied "
                             f"{int(est.get('n_updates', 0))}/{int(est.get('n_samples', 0))}; "
-                            f"trace cap {_g(_design(c, 'smith').get('trace_cap'))})",
+                            f"trace cap {num_text(_design(c, 'smith').get('trace_cap'))})",
                             case=c.name))
     for c in cases.values():
         rows.append(_peak_row("fig6_11.peak", c))
@@ -315,7 +395,7 @@ BASELINE_CLAIMS = {
 def _classify(c: CaseTrace, expect: float) -> tuple[str, bool]:
     """``(text, holds)``: diverged, settled at ``expect`` (±2 %), or not."""
     if c.status == "diverged":
-        return f"breaks: diverged at {_g(c.diverged_at)} s", False
+        return f"breaks: diverged at {num_text(c.diverged_at)} s", False
     final = _final(c)
     if final is None:
         return "not recorded", False
@@ -325,8 +405,8 @@ def _classify(c: CaseTrace, expect: float) -> tuple[str, bool]:
     at = abs(final - expect) <= SETTLE_BAND * max(1.0, abs(expect))
     holds = at and swing <= 0.02
     head = ("holds" if holds else "not at rest" if swing > 0.02 else "settles elsewhere")
-    return (f"{head}: final y = {_g(final)} (expected {_g(expect)}), swing over the last 10 % "
-            f"of the run {_g(swing)}; no divergence within {_g(c.t[-1])} s"), holds
+    return (f"{head}: final y = {num_text(final)} (expected {num_text(expect)}), swing over the last 10 % "
+            f"of the run {num_text(swing)}; no divergence within {num_text(c.t[-1])} s"), holds
 
 
 @register_rows("sp_baselines")
@@ -344,44 +424,44 @@ def _baseline_rows(tf: TraceFile) -> list[Row]:
             claim, expect_stable = "unstable at τ = 10 s (Fig 6.8)", False
         elif kind == "smith":
             tau_m = comp.get("tau")
-            exact_tau = tau_m is None or tau_m == report._max_delay(c)
-            model = comp.get("model") or spec.get("plant")
-            ratio = _dc_ratio(spec.get("plant"), model)
+            exact_tau = tau_m is None or tau_m == max_delay_of(c)
+            model = _design(c, "smith").get("model_tf")
+            ratio = _dc_ratio(_design(c, "plant"), model)
             if dist is not None:
                 k = _integrator_gain(model)
-                tau_v = report._max_delay(c) if tau_m is None else float(tau_m)
+                tau_v = max_delay_of(c) if tau_m is None else float(tau_m)
                 if k is not None:
                     off = k * float(dist.get("amplitude", 0.0)) * float(tau_v)
                     expect = 1.0 + off
-                    claim = (f"theory: offset k·d·τ = {_g(k)}·{_g(dist.get('amplitude'))}·"
-                             f"{_g(tau_v)} = {_g(off)} at rest (integrating plant)")
+                    claim = (f"theory: offset k·d·τ = {num_text(k)}·{num_text(dist.get('amplitude'))}·"
+                             f"{num_text(tau_v)} = {num_text(off)} at rest (integrating plant)")
             elif exact_tau and ratio is not None and abs(ratio - 1.0) < 1e-9:
                 claim = "eq. 3-2: the undelayed response, shifted by τ"
             elif ratio is not None and abs(ratio - 1.0) >= 1e-9:
-                claim = (f"eq. 3-4 with a gain error ×{_g(ratio)}: the mismatch reaches the "
+                claim = (f"eq. 3-4 with a gain error ×{num_text(ratio)}: the mismatch reaches the "
                          "controller, y settles at 1")
             else:
-                claim = f"eq. 3-4 with τ_m = {_g(tau_m)} s; {BASELINE_CLAIMS['sp']}"
+                claim = f"eq. 3-4 with τ_m = {num_text(tau_m)} s; {BASELINE_CLAIMS['sp']}"
                 expect_stable = None  # the thesis says "depends"; the row reports what happens
         elif kind == "cdob":
             d = _design(c, "cdob")
             if d.get("inverse") == "exact":
                 claim, expect_stable = BASELINE_CLAIMS["cdob"], False
             else:
-                ratio = report._maybe_float(d.get("pn_over_pm_dc"))
+                ratio = maybe_float(d.get("pn_over_pm_dc"))
                 if ratio is not None:
                     expect = 1.0 / (2.0 - ratio)
                     claim = (f"with the MP-approximation inverse: y → 1/(2 − P_n/Pm(0)) = "
                              f"1/(2 − {ratio:.4g}) = {expect:.4g}")
         elif kind == "adaptive_smith":
-            ratio = _dc_ratio(spec.get("plant"), comp.get("model") or spec.get("plant"))
+            ratio = _dc_ratio(_design(c, "plant"), _design(c, "smith").get("model_tf"))
             variant = comp.get("variant", "thesis")
             if ratio is not None and abs(ratio - 1.0) >= 1e-9:
                 expect = ratio if variant == "thesis" else 1.0
-                claim = (f"gain error ×{_g(ratio)}: the thesis structure settles at the gain "
-                         f"ratio {_g(ratio)} (ŷ → y, the controller sees r − y_n)"
+                claim = (f"gain error ×{num_text(ratio)}: the thesis structure settles at the gain "
+                         f"ratio {num_text(ratio)} (ŷ → y, the controller sees r − y_n)"
                          if variant == "thesis" else
-                         f"gain error ×{_g(ratio)}: identified_model settles at 1 (zero-DC "
+                         f"gain error ×{num_text(ratio)}: identified_model settles at 1 (zero-DC "
                          "correction)")
             elif dist is not None:
                 claim, expect_stable = ("a step input disturbance: the estimator fits data the "
@@ -410,19 +490,19 @@ def _baseline_rows(tf: TraceFile) -> list[Row]:
                         else f"{(_final(c) or 0.0) - expect:+.3g}",
                         verdict, c.name, why))
         rows.append(_peak_row("sp_baselines.peak", c))
-        rms = report._maybe_float(c.metrics.get("rms_vs_ideal_sp"))
+        rms = maybe_float(c.metrics.get("rms_vs_ideal_sp"))
         if rms is not None:
             rows.append(Row("sp_baselines.rms_ideal", f"RMS of y against the exact SP ({c.name})",
                             NO_COMPARISON, f"{rms:.3g}", case=c.name))
         if "smith/tau_hat" in c.signals:
             th = c.signals["smith/tau_hat"]
             rows.append(Row("sp_baselines.tau_hat", f"final delay estimate τ̂ ({c.name})",
-                            NO_COMPARISON, f"{_g(th[-1])} s (τ = "
-                            f"{_g(report._max_delay(c))} s)", case=c.name))
+                            NO_COMPARISON, f"{num_text(th[-1])} s (τ = "
+                            f"{num_text(max_delay_of(c))} s)", case=c.name))
     return rows
 
 
-report.WHY.update({
+WHY.update({
     "fig6_11.tracking": _FIG611_WHY,
     "fig6_10.tau_hat": _TRACK_WHY,
 })

@@ -1,30 +1,41 @@
-"""Reproduction rows for thesis ch. 5 (NMP disturbance observer): figs 5.5, 5.7, 5.9–5.11.
+"""Reproduction rows for thesis ch. 5: the H∞ loop (fig 5.3) and the NMP disturbance observer
+(figs 5.4, 5.5, 5.7–5.11).
 
 Every *ours* value is read from the trace file (the DOB stores its design under the case's
 ``attrs_json["design"]["dob"]`` and its loops under ``loops/``); the thesis values come from
-:mod:`delaycomp.thesis_values`. Importing this module registers the rows.
+:mod:`delaycomp.report.thesis_values`. Importing this module registers the rows.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .report import (
+from ..traces import TraceFile
+from .rows import (
     DIFFERS,
     MATCH,
     MISSING,
     NO_COMPARISON,
     WHY,
     Row,
-    _g,
     compare_number,
+    maybe_float,
+    num_text,
     register_rows,
 )
 from .thesis_values import THESIS_VALUES
 
 __all__: list[str] = []
 
+_FIG5_3_WHY = ("the thesis's W_T has a pole at +0.001 which no controller stabilises; we use "
+               "s²/(5(s+0.001)). γ_opt = 1.00554 is degenerate (GM 43.3 dB at the optimum, the "
+               "controller is not unique) and the thesis does not give its γ; backed off 0.13 % "
+               "we get the thesis's margins to 0.11 dB / 0.16°, and a 5e-4 relative change of γ "
+               "moves GM by ≈ 1.3 dB, so the last digit cannot be pinned without the thesis's γ")
+
 WHY.update({
+    "fig5_3.gm": _FIG5_3_WHY,
+    "fig5_3.pm": _FIG5_3_WHY,
     "fig5_5.cost": ("the thesis's cost (2-17/5-7) is ambiguous and degenerate: every reading has "
                     "an optimum with the s² and s coefficients → 0 (causal); under the reading we "
                     "default to (|e|² + wrapped phase difference², x_amp = exp(−10ω), x_phase = "
@@ -49,7 +60,7 @@ def _design(case) -> dict:
 
 @register_rows("fig5_5")
 def _fig5_5_rows(tf) -> list[Row]:
-    from .design.mp_approx import THESIS_APPROXIMATIONS, score
+    from ..design.mp_approx import THESIS_APPROXIMATIONS, score
 
     rows: list[Row] = []
     eq59 = THESIS_APPROXIMATIONS["5-9"]
@@ -63,8 +74,8 @@ def _fig5_5_rows(tf) -> list[Row]:
         if key in seen:  # several cases draw the same design (Fig 5.5's three curves)
             continue
         seen.add(key)
-        num = ", ".join(_g(x) for x in d["approx_num"])
-        den = ", ".join(_g(x) for x in d["approx_den"])
+        num = ", ".join(num_text(x) for x in d["approx_num"])
+        den = ", ".join(num_text(x) for x in d["approx_den"])
         is59 = np.allclose(d["approx_num"], eq59.num) and np.allclose(d["approx_den"], eq59.den)
         rows.append(Row("fig5_5.coefficients", f"N_approx / D_approx ({c.name})",
                         "(−0.183, −5.486, −72.63) / (1, 6.963)" if is59 else "— (ours)",
@@ -83,7 +94,7 @@ def _fig5_5_rows(tf) -> list[Row]:
         if "approx_dc" in d and "n_p_dc" in d:
             err = d["approx_dc"] / d["n_p_dc"] - 1.0
             rows.append(Row("fig5_5.dc", f"A(0) against N_P(0) ({c.name})",
-                            "— (not stated)", f"{_g(d['approx_dc'])} vs {_g(d['n_p_dc'])}",
+                            "— (not stated)", f"{num_text(d['approx_dc'])} vs {num_text(d['n_p_dc'])}",
                             f"{err:+.1%}", DIFFERS if is59 and abs(err) > 0.01 else
                             NO_COMPARISON, c.name))
     return rows
@@ -105,8 +116,8 @@ def _fig5_7_rows(tf) -> list[Row]:
         if c.attrs.get("analysed_loop") == "dob_inner" and real:
             d = _design(c)
             rows.append(Row("fig5_7.real", "inner-loop GM / PM with the real NMP plant",
-                            "— (not examined)", f"{_g(real['gm_db'])} dB / "
-                            f"{_g(real['pm_deg'])} deg, "
+                            "— (not examined)", f"{num_text(real['gm_db'])} dB / "
+                            f"{num_text(real['pm_deg'])} deg, "
                             f"{'stable' if real['stable'] else 'UNSTABLE'}; "
                             f"{d.get('description', '')}", case=c.name))
     if not rows:
@@ -125,7 +136,7 @@ def _fig5_10_rows(tf) -> list[Row]:
     rms = {c.name: c.metrics.get(key) for c in tf.cases.values() if key in c.metrics}
     for name, value in rms.items():
         rows.append(Row(f"{tf.scenario}.rms", f"RMS(y − y_nominal) ({name})", NO_COMPARISON,
-                        _g(value), case=name))
+                        num_text(value), case=name))
     if "controller" in rms and "dob" in rms and rms["dob"]:
         ratio = rms["controller"] / rms["dob"]
         rows.append(Row("fig5_10.reduction", "disturbance reduction by the NMP-DOB "
@@ -136,7 +147,7 @@ def _fig5_10_rows(tf) -> list[Row]:
         inner = ((dob.loops or {}).get("dob_inner") or {}).get("margins")
         if inner:
             rows.append(Row("fig5_10.inner", "inner-loop GM with the real plant (dob)",
-                            "— (ours: ≥ 6 dB by the choice of τ_Q)", f"{_g(inner['gm_db'])} dB",
+                            "— (ours: ≥ 6 dB by the choice of τ_Q)", f"{num_text(inner['gm_db'])} dB",
                             NO_COMPARISON, MATCH if inner["gm_db"] >= 6.0 - 1e-3 else DIFFERS,
                             "dob"))
             rows.append(Row("fig5_10.design", "NMP-DOB design (dob)", NO_COMPARISON,
@@ -147,14 +158,14 @@ def _fig5_10_rows(tf) -> list[Row]:
             tail = osc[osc.size // 2:]
             rows.append(Row(f"{tf.scenario}.oscillation", "amplitude of y in the second half "
                             "(controller)", f"“{THESIS_VALUES['fig5_9.behaviour'].value}”",
-                            f"±{_g(float(np.max(np.abs(tail - np.mean(tail)))))}",
+                            f"±{num_text(float(np.max(np.abs(tail - np.mean(tail)))))}",
                             case="controller"))
     return rows
 
 
 @register_rows("fig5_11")
 def _fig5_11_rows(tf) -> list[Row]:
-    from .design.mp_approx import THESIS_APPROXIMATIONS, score
+    from ..design.mp_approx import THESIS_APPROXIMATIONS, score
 
     claim = THESIS_VALUES["fig5_11.behaviour"]
     rows: list[Row] = []
@@ -165,9 +176,9 @@ def _fig5_11_rows(tf) -> list[Row]:
             continue
         errs[c.name] = float(np.sqrt(np.mean((y - r) ** 2)))
         rows.append(Row("fig5_11.rms", f"RMS(y − r) ({c.name})", NO_COMPARISON,
-                        _g(errs[c.name]), case=c.name))
+                        num_text(errs[c.name]), case=c.name))
         rows.append(Row("fig5_11.final", f"y at the end of the run ({c.name})", NO_COMPARISON,
-                        _g(float(y[-1])), case=c.name))
+                        num_text(float(y[-1])), case=c.name))
     if "original" in errs and "modified" in errs:
         better = errs["modified"] < errs["original"]
         rows.append(Row("fig5_11.closer", "(5-14) closer to the reference than (5-13)",
@@ -191,7 +202,7 @@ WHY.update({
 
 @register_rows("fig5_4_sweep", "fig5_8_sweep")
 def _mc_rows(tf) -> list[Row]:
-    from .traces import read_sweep
+    from ..traces import read_sweep
 
     runs, unc = THESIS_VALUES["mc.runs"], THESIS_VALUES["mc.uncertainty"]
     sw = read_sweep(tf.path)
@@ -203,7 +214,7 @@ def _mc_rows(tf) -> list[Row]:
     rows.append(Row("mc.uncertainty", "parameter uncertainty", f"{unc.stated} % (which "
                     "parameters and distribution not stated)",
                     "±10 % uniform on every nonzero plant coefficient" if not widths else
-                    f"±{', '.join(_g(w) for w in widths)} % uniform", NO_COMPARISON,
+                    f"±{', '.join(num_text(w) for w in widths)} % uniform", NO_COMPARISON,
                     NO_COMPARISON))
     for name, c in summary["cases"].items():
         rows.append(Row(f"{tf.scenario}.unstable", f"unstable samples ({name})",
@@ -214,6 +225,29 @@ def _mc_rows(tf) -> list[Row]:
             if q.get("n_finite"):
                 rows.append(Row("mc.pm_spread" if key == "pm_deg" else f"{tf.scenario}.{key}",
                                 f"{'GM' if key == 'gm_db' else 'PM'} min / median / max ({name})",
-                                "— (not stated)", f"{_g(q['min'])} / {_g(q['p50'])} / "
-                                f"{_g(q['max'])} {unit}", case=name))
+                                "— (not stated)", f"{num_text(q['min'])} / {num_text(q['p50'])} / "
+                                f"{num_text(q['max'])} {unit}", case=name))
+    return rows
+
+
+# --------------------------------------------------------------------------------------------
+# Fig 5.3
+# --------------------------------------------------------------------------------------------
+
+@register_rows("fig5_3")
+def _fig5_3_rows(tf: TraceFile) -> list[Row]:
+    gm, pm = THESIS_VALUES["fig5_3.gm"], THESIS_VALUES["fig5_3.pm"]
+    cases = [c for c in tf.cases.values() if c.margins is not None]
+    if not cases:
+        return [Row("fig5_3.gm", "gain margin", f"{gm.stated} {gm.unit}", "not recorded",
+                    verdict=MISSING),
+                Row("fig5_3.pm", "phase margin", f"{pm.stated} {pm.unit}", "not recorded",
+                    verdict=MISSING)]
+    rows = []
+    for c in cases:
+        tag = f" ({c.name})" if len(cases) > 1 else ""
+        rows.append(compare_number("fig5_3.gm", f"gain margin{tag}", gm,
+                                   maybe_float(c.margins.get("gm_db")), case=c.name))
+        rows.append(compare_number("fig5_3.pm", f"phase margin{tag}", pm,
+                                   maybe_float(c.margins.get("pm_deg")), case=c.name))
     return rows

@@ -1,0 +1,244 @@
+"""The report's rows: :class:`Row`, the verdicts, the row-builder registry, and the readings of a
+trace that several chapters share (status, peak, settling time, the delay of a case)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from decimal import Decimal, InvalidOperation
+from typing import Any
+
+import numpy as np
+
+from ..traces import CaseTrace, TraceFile
+from .thesis_values import ThesisValue
+
+__all__ = [
+    "CLOSE_RATIO_TOL",
+    "DIFFERS",
+    "MATCH",
+    "MISSING",
+    "NO_COMPARISON",
+    "ROW_BUILDERS",
+    "SETTLING_KEYS",
+    "UNEXPLAINED",
+    "WHY",
+    "Row",
+    "RowBuilder",
+    "WhyRule",
+    "compare_number",
+    "max_delay_of",
+    "maybe_float",
+    "num_text",
+    "peak_of",
+    "ratio_claim",
+    "register_rows",
+    "settling_time_of",
+    "split_by_delay",
+    "status_row",
+]
+
+#: Our reading of "close to the undelayed response" (the thesis gives no number): the peak of y
+#: with the delay within this relative distance of the undelayed peak (1 %, as
+#: tests/test_thesis_figures.py asks of fig 6.6).
+CLOSE_RATIO_TOL = 0.01
+
+#: Metric names a settling time may be stored under (the first present is used), seconds.
+SETTLING_KEYS = ("settling_time", "settling_time_s", "t_settle", "ts", "settling_s")
+
+MATCH = "match"
+DIFFERS = "differs"
+MISSING = "missing"
+NO_COMPARISON = "—"
+
+UNEXPLAINED = "not yet explained — add the measured reason to `delaycomp.report.rows.WHY`"
+
+
+@dataclass(frozen=True)
+class Row:
+    """One line of a scenario's table.
+
+    Attributes
+    ----------
+    rule : str
+        Rule id, ``<scenario>.<quantity>`` (e.g. ``fig5_3.gm``); the key into :data:`WHY`.
+    quantity : str
+        What is compared (with the case, when per case).
+    thesis : str
+        The thesis value or claim, with unit and tolerance (``—`` when it states none).
+    ours : str
+        Our value, read from the trace file.
+    difference : str
+        Ours − thesis (``—`` when there is nothing to subtract).
+    verdict : str
+        ``match`` (within the stated tolerance), ``differs``, ``missing`` (not in the trace file)
+        or ``—`` (nothing to compare).
+    case : str or None
+        The case the row is about.
+    why : str
+        Reason for a difference (filled from :data:`WHY` for ``differs``/``missing`` rows).
+    """
+
+    rule: str
+    quantity: str
+    thesis: str
+    ours: str
+    difference: str = NO_COMPARISON
+    verdict: str = NO_COMPARISON
+    case: str | None = None
+    why: str = ""
+
+
+#: Why-text for a differing row: a string, or ``f(trace_file, row) -> str`` when the reason is
+#: computed from the trace. Keyed by :attr:`Row.rule`.
+WhyRule = str | Callable[[TraceFile, Row], str]
+
+WHY: dict[str, WhyRule] = {}
+
+RowBuilder = Callable[[TraceFile], list[Row]]
+
+#: Scenario name → row builders, called in registration order.
+ROW_BUILDERS: dict[str, list[RowBuilder]] = {}
+
+
+def register_rows(*scenarios: str) -> Callable[[RowBuilder], RowBuilder]:
+    """Decorator: ``builder(trace_file) -> list[Row]`` adds rows to the tables of ``scenarios``."""
+    def deco(fn: RowBuilder) -> RowBuilder:
+        for name in scenarios:
+            ROW_BUILDERS.setdefault(name, [])
+            if fn not in ROW_BUILDERS[name]:
+                ROW_BUILDERS[name].append(fn)
+        return fn
+    return deco
+
+
+# --------------------------------------------------------------------------------------------
+# Comparing numbers
+# --------------------------------------------------------------------------------------------
+
+def compare_number(rule: str, quantity: str, tv: ThesisValue, ours: float | None, *,
+                   case: str | None = None) -> Row:
+    """A row comparing our number with a numeric thesis value within its stated tolerance.
+
+    Parameters
+    ----------
+    rule : str
+        Rule id of the row.
+    quantity : str
+        Row label.
+    tv : ThesisValue
+        Numeric thesis value (``tol`` 0 means compared exactly, to 1e-9 relative).
+    ours : float or None
+        Our value in ``tv.unit`` (None/NaN: not in the trace file).
+    case : str, optional
+    """
+    unit = f" {tv.unit}" if tv.unit else ""
+    thesis = f"{tv.stated or num_text(tv.value)}{unit}"
+    if tv.tol:
+        thesis += f" (±{num_text(tv.tol)})"
+    if ours is None or (isinstance(ours, float) and math.isnan(ours)):
+        return Row(rule, quantity, thesis, "not recorded", NO_COMPARISON, MISSING, case)
+    ours = float(ours)
+    # Measured values get two digits more than the thesis prints (enough to see how close the
+    # match is); set-up values (tol 0) are shown as they are.
+    digits = _decimals(tv.stated) + 2
+    ours_s = (_fixed(ours, digits) if tv.tol else num_text(ours)) + unit
+    if math.isinf(ours) or math.isinf(tv.value):
+        same = ours == tv.value
+        diff = "0" if same else "∞"
+        return Row(rule, quantity, thesis, ours_s, diff, MATCH if same else DIFFERS, case)
+    diff = ours - tv.value
+    tol = tv.tol if tv.tol else 1e-9 * max(1.0, abs(tv.value))
+    verdict = MATCH if abs(diff) <= tol else DIFFERS
+    if diff == 0.0:
+        diff_s = "0"
+    else:
+        diff_s = (_fixed(diff, digits, sign=True) if tv.tol else f"{diff:+.4g}") + unit
+        if tv.value:
+            rel = diff / tv.value * 100.0
+            diff_s += f" ({rel:+.0f} %)" if abs(rel) >= 100 else f" ({rel:+.2g} %)"
+    return Row(rule, quantity, thesis, ours_s, diff_s, verdict, case)
+
+
+def ratio_claim(close: bool, stable: bool) -> str:
+    if close:
+        return f"close to undelayed (ours: within ±{CLOSE_RATIO_TOL:.0%})"
+    return "— (stable, no number)" if stable else "— (grows without bound)"
+
+
+def status_row(rule: str, c: CaseTrace, claim: str, expect_stable: bool) -> Row:
+    if c.status == "diverged":
+        ours = "diverged" + (f" at {num_text(c.diverged_at)} s" if c.diverged_at is not None else "")
+    else:
+        span = f" within {num_text(c.t[-1])} s" if c.t.size else ""
+        ours = f"{c.status} (no divergence{span})"
+    ours_stable = c.status != "diverged"
+    return Row(rule, f"status ({c.name})", claim, ours, NO_COMPARISON,
+               MATCH if ours_stable == expect_stable else DIFFERS, c.name)
+
+
+def split_by_delay(tf: TraceFile) -> tuple[list[CaseTrace], list[CaseTrace]]:
+    """(undelayed cases, delayed cases), by the recorded delay signal ``tau``."""
+    refs, delayed = [], []
+    for c in tf.cases.values():
+        tau = max_delay_of(c)
+        (refs if tau is not None and tau == 0.0 else delayed).append(c)
+    return refs, delayed
+
+
+def max_delay_of(c: CaseTrace) -> float | None:
+    tau = c.signals.get("tau")
+    if tau is not None and tau.size and np.isfinite(tau).any():
+        return float(np.nanmax(tau))
+    if c.margins is not None and "delay_s" in c.margins:
+        return maybe_float(c.margins["delay_s"])
+    return None
+
+
+def peak_of(c: CaseTrace) -> float | None:
+    y = c.signals.get("y")
+    if y is None:
+        return None
+    finite = y[np.isfinite(y)]
+    return float(finite.max()) if finite.size else None
+
+
+def settling_time_of(c: CaseTrace) -> float | None:
+    for key in SETTLING_KEYS:
+        if key in c.metrics:
+            return maybe_float(c.metrics[key])
+    return None
+
+
+def maybe_float(v: Any) -> float | None:
+    if v is None:
+        return None
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return None
+    return None if math.isnan(f) else f
+
+
+def _decimals(stated: str) -> int:
+    try:
+        exponent = Decimal(stated).as_tuple().exponent
+    except InvalidOperation:  # "infinite" and other words: one decimal
+        return 1
+    return max(0, -int(exponent)) if isinstance(exponent, int) else 1
+
+
+def _fixed(v: float, decimals: int, *, sign: bool = False) -> str:
+    if math.isinf(v):
+        return ("+" if sign and v > 0 else "") + ("∞" if v > 0 else "−∞")
+    return f"{v:+.{decimals}f}" if sign else f"{v:.{decimals}f}"
+
+
+def num_text(v: Any) -> str:
+    if isinstance(v, (int, float, np.integer, np.floating)):
+        v = float(v)
+        if math.isinf(v):
+            return "∞" if v > 0 else "−∞"
+        return f"{v:.4g}"
+    return str(v)
