@@ -18,6 +18,7 @@ Each family turns its block into what the next stage needs, and nothing more:
 
 from __future__ import annotations
 
+import copy
 from typing import Any, ClassVar
 
 import numpy as np
@@ -159,6 +160,10 @@ class DelayBlock(Block):
     def is_zero(self) -> bool:
         return False
 
+    def constant_tau(self) -> float | None:
+        """τ in seconds when the delay is constant by definition (not merely over one run)."""
+        return None
+
 
 class Nonlinearity(Block):
     """A memoryless nonlinearity placed on the control signal u."""
@@ -178,3 +183,27 @@ class Compensator(Block):
 
     def build(self, loop) -> None:
         raise NotImplementedError
+
+    def frozen(self, spec: dict[str, Any], case, design: dict[str, Any]) -> dict[str, Any]:
+        """Pin, in ``spec`` (this compensator's mapping in the case), what it would otherwise
+        re-derive from a sweep sample's perturbed case; return the original values pinned.
+
+        A Monte Carlo sample perturbs the plant only: the compensator keeps the nominal design
+        (as in the thesis's figs 5.4, 5.8). By default a ``model`` that defaults to the case's
+        plant is pinned to the nominal plant, and a model delay ``tau`` that defaults to the
+        case's constant delay to the nominal τ_i + τ_o. ``design`` is what the nominal build
+        recorded (:attr:`delaycomp.loop.BuiltLoop.design`).
+        """
+        fields = type(self.params).model_fields
+        pinned: dict[str, Any] = {}
+        if "model" in fields and spec.get("model") is None:
+            # "default: the case's plant" would follow the perturbed plant
+            pinned["model"] = None
+            spec["model"] = copy.deepcopy(case.plant.spec())
+        taus = (case.delay.constant_tau(), case.output_delay.constant_tau())
+        if "tau" in fields and spec.get("tau") is None and None not in taus:
+            # in a delay sweep the model delay must stay the nominal one (an oracle predictor
+            # is written out explicitly)
+            pinned["tau"] = None
+            spec["tau"] = taus[0] + taus[1]
+        return pinned

@@ -35,6 +35,9 @@ class ConstantDelay(DelayBlock):
     def is_zero(self):
         return self.params.tau == 0.0
 
+    def constant_tau(self):
+        return float(self.params.tau)
+
 
 class _Breakpoints(Params):
     times: tuple[float, ...] = Field(..., min_length=1, description="breakpoint times, increasing",

@@ -199,6 +199,20 @@ class DisturbanceObserver(Compensator):
         return ((plant_num, plant_den), model_num, (n_pm, d_pm), (nq, dq), r_pm, description,
                 approx_nd)
 
+    def frozen(self, spec, case, design):
+        """Also pins Q (``q_tau: auto`` chose it for the nominal plant) and an optimised
+        approximation, from the nominal design."""
+        pinned = super().frozen(spec, case, design)
+        info = design.get(self.registry_name) or {}
+        if spec.get("q_num") is None and "q_num" in info:
+            pinned.update(q_num=None, q_den=None)
+            spec["q_num"], spec["q_den"] = list(info["q_num"]), list(info["q_den"])
+        if spec.get("approximation") == "optimise" and "approx_num" in info:
+            pinned["approximation"] = "optimise"
+            spec["approximation"] = {"num": list(info["approx_num"]),
+                                     "den": list(info["approx_den"])}
+        return pinned
+
     # -- the loop ------------------------------------------------------------------------------
     def build(self, loop) -> None:
         from ..design import qfilter
@@ -252,9 +266,15 @@ class DisturbanceObserver(Compensator):
         else:
             inner_tf = qfilter.dob_inner_loop(P, pm, q).tf
         inner_nom = qfilter.dob_inner_loop(pm, pm, q)
+        # Q/(Pm(1 − Q)) with common factors (the integrator s/s) cancelled: a non-minimal factor
+        # would leave a closed-loop eigenvalue at 0
+        factor = qfilter.dob_inner_loop(([1.0], [1.0]), pm, q)
         loop.loops["dob_inner"] = LoopSpec(inner_tf, 0.0,
                                            f"L_inner = P·Q/(Pm·(1−Q)) with the real plant "
-                                           f"(eq. 5-10); {description}")
+                                           f"(eq. 5-10); {description}",
+                                           factor=tf_to_ss(factor.num, factor.den),
+                                           factor_description="F = Q/(Pm·(1 − Q)), the DOB's "
+                                                              "nominal model and Q (eq. 5-10)")
         loop.loops["dob_inner_nominal"] = LoopSpec(inner_nom.tf, 0.0,
                                                    "L_inner with the nominal model as the plant "
                                                    "(P = Pm): Q/(1−Q)")

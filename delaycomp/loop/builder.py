@@ -97,6 +97,14 @@ class LoopSpec:
     delay: float
     description: str
     margins: bool = True
+    #: When the loop is ``P·factor·e^(−s·delay)`` with a plant-independent ``factor`` (a
+    #: ``control.StateSpace``): a frequency sweep then evaluates every perturbed plant P at once.
+    factor: control.StateSpace | None = None
+    #: What ``factor`` is, in words (stored with a frequency sweep).
+    factor_description: str = ""
+    #: The loop's delay is the case's τ_i + τ_o, so a swept delay moves it (a DOB's inner loop
+    #: sits inside the delay and keeps 0).
+    case_delay: bool = False
 
 
 @dataclass(frozen=True)
@@ -234,7 +242,10 @@ class LoopBuilder:
         loop_delay = float(np.max(tau_i) + np.max(tau_o))
         self.plant_model, self.controller_model, self.loop_delay = plant, controller, loop_delay
         self.loops["main"] = LoopSpec(control.series(controller, plant), loop_delay,
-                                      "L = P·K·e^(−sτ), τ = τ_i + τ_o at their maximum")
+                                      "L = P·K·e^(−sτ), τ = τ_i + τ_o at their maximum",
+                                      factor=controller, case_delay=True,
+                                      factor_description="F = K, the controller designed for "
+                                                         "the nominal plant")
         for comp in case.compensators:
             comp.build(self)
 

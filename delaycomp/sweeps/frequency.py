@@ -1,12 +1,12 @@
 """Frequency-domain sweeps, batched: Nyquist curves, margins and stability of every sample.
 
 A loop the plant enters as a factor, ``L = P·F·e^(−sτ)`` with ``F`` fixed by the nominal design,
-is evaluated for all samples at once:
-
-* ``main`` without a compensator replacing it: ``F = K``, the H∞ controller designed for the
-  nominal plant (Fig 5.4);
-* ``dob_inner`` (eq. 5-10): ``F = Q/(Pm(1 − Q))`` with the DOB's nominal model ``Pm`` and its Q
-  (Fig 5.8): the perturbed plant is the *real* plant P, ``Pm`` and ``Q`` stay nominal.
+is evaluated for all samples at once. Whoever adds a loop says whether it has such a factor
+(:attr:`delaycomp.loop.LoopSpec.factor`): the loop builder's ``main`` has ``F = K``, the H∞
+controller designed for the nominal plant (Fig 5.4); a DOB's ``dob_inner`` (eq. 5-10) has
+``F = Q/(Pm(1 − Q))`` with its nominal model ``Pm`` and its Q (Fig 5.8: the perturbed plant is
+the *real* plant P, ``Pm`` and ``Q`` stay nominal); a compensator that replaces ``main`` by a loop
+without one (a Smith predictor's K·P_m) leaves it to the per-sample path.
 
 The factorisation is checked against the built nominal loop (25 frequencies, 1e-6 relative)
 before it is used. Every ``P_i(jω)`` comes from one numba Horner kernel
@@ -127,27 +127,14 @@ def loop_factor(cp, built, omega: np.ndarray) -> LoopFactor | None:
         Grid whose range the factorisation is checked over.
     """
     from ..analysis.frequency import frequency_response
-    from ..blocks.lti import tf_to_ss
-    from ..design import qfilter
 
     spec = built.loops[cp.loop]
-    if cp.loop == "main":
-        K = built.controller
-        A, B, C, D = (np.asarray(K.A, float), np.asarray(K.B, float), np.asarray(K.C, float),
-                      float(np.asarray(K.D, float).ravel()[0]))
-        what = "F = K, the controller designed for the nominal plant"
-    elif cp.loop == "dob_inner" and "dob" in (built.design or {}):
-        info = built.design["dob"]
-        # Q/(Pm(1 − Q)) with common factors (the integrator s/s) cancelled: a non-minimal F
-        # would leave a closed-loop eigenvalue at 0
-        inner = qfilter.dob_inner_loop(([1.0], [1.0]), (info["pm_num"], info["pm_den"]),
-                                       (info["q_num"], info["q_den"]))
-        F = tf_to_ss(inner.num, inner.den)
-        A, B, C, D = (np.asarray(F.A, float), np.asarray(F.B, float), np.asarray(F.C, float),
-                      float(np.asarray(F.D, float).ravel()[0]))
-        what = "F = Q/(Pm·(1 − Q)), the DOB's nominal model and Q (eq. 5-10)"
-    else:
+    if spec.factor is None:  # the block that added the loop says whether it is P·F
         return None
+    F = spec.factor
+    A, B, C, D = (np.asarray(F.A, float), np.asarray(F.B, float), np.asarray(F.C, float),
+                  float(np.asarray(F.D, float).ravel()[0]))
+    what = spec.factor_description
     factor = LoopFactor(A, B, C, D, what)
     w = np.geomspace(omega[0], omega[-1], 25)
     P = _plant_response(cp.plant_num, cp.plant_den, w)
@@ -193,9 +180,9 @@ def _delays(plan, cp, built) -> np.ndarray | None:
             continue
         if p.path not in (("delay", "tau"), ("output_delay", "tau")):
             return None  # changes something the factor does not know about
-        if cp.loop != "main":
-            continue  # the DOB's inner loop is delay-free (the DOB sits inside the delay)
-        if cp.spec[p.path[0]].get("type") != "constant":
+        if not built.loops[cp.loop].case_delay:
+            continue  # e.g. a DOB's inner loop: delay-free (the DOB sits inside the delay)
+        if cp.constant_taus.get(p.path[0]) is None:
             return None
         nominal = float(cp.spec[p.path[0]]["tau"])
         col = plan.values[:, k]

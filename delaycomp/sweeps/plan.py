@@ -123,6 +123,9 @@ class CasePlan:
         Design results of the nominal build (``BuiltLoop.design``), JSON-able.
     loop : str
         The analysed loop (``sweep.loop`` or the case's ``analysis.loop``).
+    constant_taus : dict of str to float or None
+        ``delay``/``output_delay`` → τ (s) when that delay block is constant by definition,
+        else None.
     """
 
     name: str
@@ -134,6 +137,7 @@ class CasePlan:
     frozen: dict[str, Any]
     design: dict[str, Any]
     loop: str
+    constant_taus: dict[str, float | None] = field(default_factory=dict)
 
 
 @dataclass(frozen=True, eq=False)
@@ -355,39 +359,14 @@ def freeze_case(case, built, *, record_signals: Sequence[str] = ()) -> tuple[dic
     frozen["controller"] = ctrl.spec()
     design = built.design or {}
     for i, comp in enumerate(case.compensators):
-        cs = spec["compensators"][i]
-        fields = type(comp.params).model_fields
-        pinned: dict[str, Any] = {}
-        if "model" in fields and cs.get("model") is None:
-            # "default: the case's plant" would follow the perturbed plant; the nominal model
-            # of the thesis's Monte Carlo runs is the nominal plant
-            pinned["model"] = None
-            cs["model"] = copy.deepcopy(case.plant.spec())
-        if "tau" in fields and cs.get("tau") is None and _constant(case.delay) \
-                and _constant(case.output_delay):
-            # a predictor's model delay defaults to the case's delay: in a delay sweep it must
-            # stay the nominal one (an oracle predictor is written out explicitly)
-            pinned["tau"] = None
-            cs["tau"] = float(case.delay.spec()["tau"]) + float(case.output_delay.spec()["tau"])
-        if comp.registry_name == "dob" and "dob" in design:
-            info = design["dob"]
-            if cs.get("q_num") is None and "q_num" in info:
-                pinned.update(q_num=None, q_den=None)
-                cs["q_num"], cs["q_den"] = list(info["q_num"]), list(info["q_den"])
-            if cs.get("approximation") == "optimise" and "approx_num" in info:
-                pinned["approximation"] = "optimise"
-                cs["approximation"] = {"num": list(info["approx_num"]),
-                                       "den": list(info["approx_den"])}
+        # each compensator knows what of its design a perturbed sample must not re-derive
+        pinned = comp.frozen(spec["compensators"][i], case, design)
         if pinned:
             frozen[f"compensators.{i}"] = pinned
     wanted = [s for s in record_signals if s != "t"]
     have = list(spec["record"]["signals"])
     spec["record"]["signals"] = have + [s for s in wanted if s not in have]
     return spec, frozen
-
-
-def _constant(block) -> bool:
-    return block.registry_name == "constant"
 
 
 # ---------------------------------------------------------------------------------------------
@@ -508,8 +487,7 @@ def resolve_plan(scenario, *, overrides: Sequence[str] = (), fast: bool = False,
     DesignError, TopologyError
         The nominal case cannot be built.
     """
-    from ..blocks.base import BuildContext
-    from ..loop import build_case
+    from ..loop import BuildContext, build_case
 
     cfg = sweep_config(scenario, overrides=overrides, fast=fast)
 
@@ -558,7 +536,9 @@ def resolve_plan(scenario, *, overrides: Sequence[str] = (), fast: bool = False,
             plant_den=tuple(float(x) for x in np.trim_zeros(np.asarray(den, float), "f")),
             plant_method=case.plant.method,
             plant_sample_time=getattr(case.plant.params, "sample_time", None),
-            frozen=frozen, design=_jsonable(built.design or {}), loop=loop)
+            frozen=frozen, design=_jsonable(built.design or {}), loop=loop,
+            constant_taus={"delay": case.delay.constant_tau(),
+                           "output_delay": case.output_delay.constant_tau()})
         original[c] = case.spec()
 
     # parameters: explicit ones first (they take their coefficient out of the uncertainty set)
