@@ -54,12 +54,12 @@ def case_table(result) -> str:
     rows = [head]
     for c in result.cases.values():
         m = c.metrics
-        g = c.margins or {}
+        g = c.margins
         rows.append([c.name, c.status, _fmt(c.diverged_at), _fmt(m.get("peak")),
                      _fmt(m.get("overshoot_pct")), _fmt(m.get("settling_time_s")),
                      _fmt(m.get("steady_state_error")), _fmt(m.get("iae")), _fmt(m.get("ise")),
                      _fmt(m.get(f"rms_vs_{ref}")) if ref else "-",
-                     _fmt(g.get("gm_db"), ".2f"), _fmt(g.get("pm_deg"), ".2f"),
+                     _fmt(g.gm_db if g else None, ".2f"), _fmt(g.pm_deg if g else None, ".2f"),
                      _fmt(c.timing.get("wall_s"), ".2f")])
     widths = [max(len(r[i]) for r in rows) for i in range(len(head))]
     lines = ["  ".join(cell.ljust(w) for cell, w in zip(r, widths, strict=True)) for r in rows]

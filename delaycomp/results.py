@@ -1,19 +1,22 @@
-"""Every result type in one place: what the kernel, a case and a scenario run return.
+"""Every result type in one place: what the kernel, a loop analysis, a case and a scenario run
+return.
 
-:class:`KernelResult` (one kernel call), :class:`CaseResult` (one simulated and analysed case),
-:class:`SimResult` (a whole scenario). These are the hand-over from simulation to the trace
+:class:`KernelResult` (one kernel call), :class:`Margins` (the margins of one loop, or of many),
+:class:`CaseResult` (one simulated and analysed case), :class:`SimResult` (a whole scenario). These are the hand-over from simulation to the trace
 writer; figures and reports never see them — they read the HDF5 file written from them
 (:mod:`delaycomp.traces`).
 """
 
 from __future__ import annotations
 
+import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-__all__ = ["STANDARD_SIGNALS", "CaseResult", "KernelResult", "SimResult"]
+__all__ = ["STANDARD_SIGNALS", "CaseResult", "KernelResult", "Margins", "SimResult"]
 
 #: Signals every case records (trace names), with their meaning.
 STANDARD_SIGNALS = {
@@ -80,6 +83,114 @@ class KernelResult:
 
 
 @dataclass(frozen=True)
+class Margins:
+    """Stability margins of a loop ``L(s)·e^(−s·delay_s)`` — of one loop (floats), or of many at
+    once (every number an array over the loops, the crossings counted instead of listed).
+
+    Attributes
+    ----------
+    gm_db : float or ndarray
+        Gain margin, dB, at the phase crossover closest to instability (smallest |GM|);
+        ``inf`` if the phase never crosses −180°.
+    pm_deg : float or ndarray
+        Phase margin, degrees, at the gain crossover with the smallest |PM|; ``inf`` if |L|
+        never crosses 1.
+    wgc : float or ndarray
+        Gain-crossover frequency of ``pm_deg``, rad/s (``nan`` if none).
+    wpc : float or ndarray
+        Phase-crossover frequency of ``gm_db``, rad/s (``nan`` if none).
+    dm_s : float or ndarray
+        Delay margin, s: the minimum over the gain crossovers of (PM mod 360°)/ω_gc; ``inf``
+        without a gain crossover. A property of the crossings: read it with ``stable``.
+    stable : bool, ndarray of bool or None
+        Closed-loop stability of 1/(1 + L·e^(−sτ)); None where it was not determined (margins
+        read off a frequency grid).
+    phase_crossings : tuple of (float, float) or None
+        Every phase crossover as (ω rad/s, GM dB), by increasing frequency (None: many loops).
+    gain_crossings : tuple of (float, float) or None
+        Every gain crossover as (ω rad/s, PM deg), by increasing frequency (None: many loops).
+    n_phase_crossings, n_gain_crossings : int or ndarray of int
+        How many crossings were found (the lengths of the lists for one loop).
+    truncated : bool
+        More crossings of one kind exist than were kept (a delay's phase keeps falling).
+    delay_s : float
+        The loop delay the margins include, s.
+    max_real_pole : float
+        Largest real part of the closed-loop poles, rad/s, where they were computed (else NaN).
+    """
+
+    gm_db: Any
+    pm_deg: Any
+    wgc: Any
+    wpc: Any
+    dm_s: Any
+    stable: Any = None
+    phase_crossings: tuple[tuple[float, float], ...] | None = ()
+    gain_crossings: tuple[tuple[float, float], ...] | None = ()
+    n_phase_crossings: Any = None
+    n_gain_crossings: Any = None
+    truncated: bool = False
+    delay_s: float = 0.0
+    max_real_pole: float = math.nan
+
+    def __post_init__(self):
+        for name in ("phase_crossings", "gain_crossings"):
+            listed = getattr(self, name)
+            if getattr(self, f"n_{name}") is None and listed is not None:
+                object.__setattr__(self, f"n_{name}", len(listed))
+
+    @property
+    def gm_ratio(self):
+        """Gain margin as a ratio (python-control's ``stability_margins`` convention)."""
+        return 10.0 ** (np.asarray(self.gm_db) / 20.0) if self.is_batch \
+            else 10.0 ** (self.gm_db / 20.0)
+
+    @property
+    def is_batch(self) -> bool:
+        """The margins of many loops (array fields)."""
+        return np.ndim(self.gm_db) > 0
+
+    def to_dict(self) -> dict[str, Any]:
+        """The trace-file form: the scalars (``stable`` as bool, ``delay_s``) and the crossings
+        as (n, 2) float arrays; for many loops, the per-loop arrays. Inverse of
+        :meth:`from_dict`."""
+        if self.is_batch:
+            out = {k: np.asarray(getattr(self, k), float)
+                   for k in ("gm_db", "pm_deg", "wgc", "wpc", "dm_s")}
+            if self.stable is not None:
+                out["stable"] = np.asarray(self.stable, bool)
+            return out
+        return {"gm_db": float(self.gm_db), "pm_deg": float(self.pm_deg),
+                "wgc": float(self.wgc), "wpc": float(self.wpc), "dm_s": float(self.dm_s),
+                "stable": bool(self.stable),
+                "phase_crossings": np.asarray(self.phase_crossings or (), float).reshape(-1, 2),
+                "gain_crossings": np.asarray(self.gain_crossings or (), float).reshape(-1, 2),
+                "delay_s": float(self.delay_s)}
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> Margins:
+        """Margins from their trace-file form (:meth:`to_dict`); missing numbers are NaN."""
+        def num(key):
+            v = d.get(key, math.nan)
+            return np.asarray(v, float) if np.ndim(v) else float(v)
+
+        if np.ndim(d.get("gm_db", 0.0)):
+            stable = d.get("stable")
+            counts = {k: np.asarray(d[k], np.int64) for k in
+                      ("n_phase_crossings", "n_gain_crossings") if k in d}
+            return cls(**{k: num(k) for k in ("gm_db", "pm_deg", "wgc", "wpc", "dm_s")},
+                       stable=None if stable is None else np.asarray(stable, bool),
+                       phase_crossings=None, gain_crossings=None, **counts)
+        crossings = {k: tuple((float(w), float(v)) for w, v in
+                              np.asarray(d.get(k, ()), float).reshape(-1, 2))
+                     for k in ("phase_crossings", "gain_crossings")}
+        stable = d.get("stable")
+        return cls(**{k: num(k) for k in ("gm_db", "pm_deg", "wgc", "wpc", "dm_s")},
+                   stable=None if stable is None else bool(stable), **crossings,
+                   delay_s=float(d.get("delay_s", 0.0)))
+
+
+@dataclass(frozen=True)
 class CaseResult:
     """One simulated case.
 
@@ -97,10 +208,8 @@ class CaseResult:
         ``"ok"`` or ``"diverged"``.
     diverged_at : float or None
         Time of divergence, seconds.
-    margins : dict or None
-        Loop analysis: ``gm_db, pm_deg, wgc, wpc, dm_s`` (dB, degrees, rad/s, rad/s, s), plus
-        ``phase_crossings`` / ``gain_crossings`` as (n, 2) arrays (rad/s, dB or degrees) and
-        ``stable`` (bool).
+    margins : Margins or None
+        Loop analysis of the case's analysed loop.
     frequency : dict or None
         ``omega`` (rad/s) and complex ``L`` of the loop's open-loop response (with its delay),
         for Nyquist and Bode figures.
@@ -119,7 +228,7 @@ class CaseResult:
     units: dict[str, str]
     status: str = "ok"
     diverged_at: float | None = None
-    margins: dict[str, Any] | None = None
+    margins: Margins | None = None
     frequency: dict[str, np.ndarray] | None = None
     metrics: dict[str, float] = field(default_factory=dict)
     warnings: tuple[str, ...] = ()

@@ -20,17 +20,18 @@ from .analysis.margins import loop_margins
 from .analysis.metrics import rms, step_metrics
 from .errors import DesignError, SimulationError, TopologyError
 from .loop import build_case
-from .results import CaseResult, SimResult
+from .results import CaseResult, Margins, SimResult
 from .sim import compile_diagram, run_compiled
 
 __all__ = ["loop_analysis", "simulate", "simulate_case"]
 
 
-def loop_analysis(L, delay: float, analysis, *, margins: bool = True) -> tuple[dict, dict]:
+def loop_analysis(L, delay: float, analysis, *, margins: bool = True) -> tuple[Margins | None,
+                                                                              dict]:
     """Margins and frequency response of the open loop L(s)·e^(−sτ) (continuous model).
 
-    Returns ``(margins, frequency)`` as plain dicts (dB, degrees, rad/s, seconds); ``margins``
-    is None when not asked for.
+    Returns ``(margins, frequency)``: :class:`~delaycomp.results.Margins` (None when not asked
+    for) and ``{"omega": rad/s, "L": complex}`` on the case's analysis grid.
     """
     omega = np.logspace(np.log10(analysis.omega_min), np.log10(analysis.omega_max),
                         analysis.n_omega)
@@ -42,15 +43,7 @@ def loop_analysis(L, delay: float, analysis, *, margins: bool = True) -> tuple[d
                 * np.exp(-s * delay))
         return None, {"omega": omega, "L": resp}
     frequency = {"omega": omega, "L": frequency_response(L, omega, delay=delay)}
-    m = loop_margins(L, delay=delay)
-    margins = {
-        "gm_db": float(m.gm_db), "pm_deg": float(m.pm_deg), "wgc": float(m.wgc),
-        "wpc": float(m.wpc), "dm_s": float(m.dm_s), "stable": bool(m.stable),
-        "phase_crossings": np.asarray(m.phase_crossings, float).reshape(-1, 2),
-        "gain_crossings": np.asarray(m.gain_crossings, float).reshape(-1, 2),
-        "delay_s": float(delay),
-    }
-    return margins, frequency
+    return loop_margins(L, delay=delay), frequency
 
 
 def simulate_case(case, *, cache_dir: str | None = None, band: float = 0.02) -> CaseResult:

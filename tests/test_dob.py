@@ -140,7 +140,7 @@ compensators: [{type: dob, inverse: exact, q_tau: 0.2}]
     case = simulate(parse_scenario(text)).cases["main"]
     assert case.status == "diverged"
     assert any("eq. 2-6" in w for w in case.warnings)
-    assert case.loops["dob_inner"]["margins"]["stable"] is False
+    assert case.loops["dob_inner"]["margins"].stable is False
 
 
 def test_fig5_10_dob_reduces_the_disturbance_3x_with_6db_inner_margin(tmp_path):
@@ -150,8 +150,8 @@ def test_fig5_10_dob_reduces_the_disturbance_3x_with_6db_inner_margin(tmp_path):
     rms_d = tr.cases["dob"].metrics["rms_vs_nominal"]
     assert rms_c / rms_d >= 3.0
     inner = tr.cases["dob"].loops["dob_inner"]["margins"]
-    assert inner["stable"]
-    assert inner["gm_db"] >= 6.0 - 1e-3
+    assert inner.stable
+    assert inner.gm_db >= 6.0 - 1e-3
     assert "dob/d_hat" in tr.cases["dob"].signals
     # |d → y| at 1 rad/s of the H∞ loop alone is ≈ 128 (issue's measurement): the RMS of a
     # 1 rad/s sine through it is ≈ 128/√2 ≈ 90; ours includes the start-up transient

@@ -24,7 +24,11 @@ from delaycomp.design.hinf import (
     load_npz,
     tower_trainer_design,
 )
-from delaycomp.design.reduction import compare_margins, loop_margins, residualize_fast_poles
+from delaycomp.design.reduction import (
+    compare_margins,
+    controller_loop_margins,
+    residualize_fast_poles,
+)
 from delaycomp.errors import DesignError
 
 THESIS_GM_DB = 38.5   # ch. 5.2.2, below Fig. 5.3
@@ -96,11 +100,11 @@ def test_margins_reproduce_thesis(design):
 
 def test_loop_margins_agree_with_control(design):
     gm_db, pm, w_gm, w_pm = _margins_db(design.plant * design.controller)
-    m = loop_margins(design.plant, design.controller)
+    m = controller_loop_margins(design.plant, design.controller)
     assert m.gm_db == pytest.approx(gm_db, abs=1e-3)
     assert m.pm_deg == pytest.approx(pm, abs=1e-3)
-    assert m.w_gm == pytest.approx(w_gm, rel=1e-5)
-    assert m.w_pm == pytest.approx(w_pm, rel=1e-5)
+    assert m.wpc == pytest.approx(w_gm, rel=1e-5)
+    assert m.wgc == pytest.approx(w_pm, rel=1e-5)
     assert len(m.phase_crossings) == 1
     assert len(m.gain_crossings) == 1
     assert m.stable

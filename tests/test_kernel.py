@@ -478,10 +478,10 @@ def test_rls_with_first_lag_breaks_the_loop_and_orders_its_error_after_the_targe
 
 def test_warm_runs_the_kernel_and_the_batched_frequency_kernels():
     # `make figures` calls it to fill numba's cache once; it must exercise the real kernels
-    from delaycomp.analysis.frequency import _batch_jw_kernel
+    from delaycomp.analysis.frequency import BATCH_KERNELS
     from delaycomp.api import warm_kernels
     from delaycomp.sim import kernel
 
     assert warm_kernels() > 0.0
     assert kernel.step_loop.signatures  # compiled (or loaded) for the loop's argument types
-    assert _batch_jw_kernel.signatures
+    assert all(k.signatures for k in BATCH_KERNELS)  # both, continuous and discrete

@@ -8,11 +8,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from delaycomp.report import rows as report_rows
 from delaycomp.figures import plot_traces
 from delaycomp.report import Row, register_rows, write_report
+from delaycomp.report import rows as report_rows
+from delaycomp.report.thesis_values import (
+    THESIS_VALUES,
+    ThesisValue,
+    stated_tolerance,
+    thesis_value,
+)
 from delaycomp.results import CaseResult, SimResult
-from delaycomp.report.thesis_values import THESIS_VALUES, ThesisValue, stated_tolerance, thesis_value
 from delaycomp.traces import write_traces
 
 UNITS = {"t": "s", "r": "m", "u": "deg", "d": "deg", "y": "m", "y_meas": "m", "noise": "m",

@@ -133,8 +133,8 @@ def test_classical_sp_records_design_and_loops():
     assert d["model_exact"] is True
     assert "NOT the real loop" in res.loops["main"]["description"]
     # main: K·P_m without delay (L = 2/s: PM 90°); uncompensated keeps the delay
-    assert res.margins["pm_deg"] == pytest.approx(90.0, abs=0.5)
-    assert res.loops["uncompensated"]["margins"]["delay_s"] == 1.5
+    assert res.margins.pm_deg == pytest.approx(90.0, abs=0.5)
+    assert res.loops["uncompensated"]["margins"].delay_s == 1.5
 
 
 # --------------------------------------------------------------------------------------------

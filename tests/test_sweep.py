@@ -217,9 +217,9 @@ def test_fig5_4_batched_margins_match_loop_margins_per_sample(fig5_4):
         np.testing.assert_array_equal(num, c.plant_num[i])
         spec = build_case(case).loops["main"]
         m = loop_margins(spec.system, delay=spec.delay)
-        assert abs(c.margins["gm_db"][i] - m.gm_db) < 1e-3
-        assert abs(c.margins["pm_deg"][i] - m.pm_deg) < 1e-3
-        assert bool(c.margins["stable"][i]) == m.stable
+        assert abs(c.margins.gm_db[i] - m.gm_db) < 1e-3
+        assert abs(c.margins.pm_deg[i] - m.pm_deg) < 1e-3
+        assert bool(c.margins.stable[i]) == m.stable
 
 
 def test_fig5_4_figure_is_a_nyquist_overlay_from_the_file(fig5_4):
@@ -240,12 +240,12 @@ def test_nominal_sample_reproduces_the_fig5_3_margins(tmp_path):
                     overrides=["sweep.uncertainty.relative=0"])
     c = read_sweep(res.path).cases["nominal"]
     # README: GM 38.39 dB at 12.0 rad/s, PM 76.26° at 0.445 rad/s (thesis 38.5 dB, 76.1°)
-    np.testing.assert_allclose(c.margins["gm_db"], 38.39, atol=0.01)
-    np.testing.assert_allclose(c.margins["pm_deg"], 76.26, atol=0.01)
+    np.testing.assert_allclose(c.margins.gm_db, 38.39, atol=0.01)
+    np.testing.assert_allclose(c.margins.pm_deg, 76.26, atol=0.01)
     with h5py.File(res.path, "r") as f:
         m = f["cases/nominal/margins"].attrs
-        assert abs(m["gm_db"] - c.margins["gm_db"][0]) < 1e-3
-        assert abs(m["pm_deg"] - c.margins["pm_deg"][0]) < 1e-3
+        assert abs(m["gm_db"] - c.margins.gm_db[0]) < 1e-3
+        assert abs(m["pm_deg"] - c.margins.pm_deg[0]) < 1e-3
 
 
 def test_fig5_8_perturbs_the_real_plant_of_the_dob_inner_loop(tmp_path):
@@ -255,7 +255,7 @@ def test_fig5_8_perturbs_the_real_plant_of_the_dob_inner_loop(tmp_path):
     assert c.attrs["loop"] == "dob_inner"
     assert c.attrs["method"] == "batched"
     assert "Pm" in c.attrs["factor"]
-    assert len(set(np.round(c.margins["gm_db"], 6))) == 6  # every plant gives its own loop
+    assert len(set(np.round(c.margins.gm_db, 6))) == 6  # every plant gives its own loop
     frozen = res.plan.case("real_plant").spec["compensators"][0]
     assert frozen["model"]["type"] == "tower_trainer_60"
     assert frozen["q_num"] is not None

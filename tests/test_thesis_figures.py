@@ -26,9 +26,9 @@ def _run(name, tmp_path, **kw):
 def test_fig5_3_margins_match_thesis(tmp_path):
     tr, figures = _run("fig5_3", tmp_path)
     m = tr.cases["nominal"].margins
-    assert m["gm_db"] == pytest.approx(38.5, abs=1.0)
-    assert m["pm_deg"] == pytest.approx(76.1, abs=0.5)
-    assert m["stable"]
+    assert m.gm_db == pytest.approx(38.5, abs=1.0)
+    assert m.pm_deg == pytest.approx(76.1, abs=0.5)
+    assert m.stable
     assert any(str(f).endswith(".png") for f in figures)
 
 

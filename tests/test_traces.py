@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-
 import json
 import math
 import re
@@ -13,10 +12,9 @@ import h5py
 import numpy as np
 import pytest
 
-from delaycomp.traces import trace_file
 from delaycomp.errors import TraceError
 from delaycomp.results import CaseResult, SimResult
-from delaycomp.traces import inspect_traces, read_traces, write_traces
+from delaycomp.traces import inspect_traces, read_traces, trace_file, write_traces
 
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "traces.md"
 
@@ -132,13 +130,14 @@ def test_round_trip_equal_to_1e_15(written, result):
         assert got.metrics.keys() == case.metrics.keys()
         for k, v in case.metrics.items():
             assert got.metrics[k] == v or (math.isnan(v) and math.isnan(got.metrics[k]))
-        assert got.margins.keys() == case.margins.keys()
+        back = got.margins.to_dict()  # a Margins, read; its trace form is what was written
+        assert back.keys() == case.margins.keys()
         for k, v in case.margins.items():
             if isinstance(v, np.ndarray):
-                _close(got.margins[k], v.reshape(-1, 2))
+                _close(back[k], v.reshape(-1, 2))
             else:
-                assert got.margins[k] == v
-                assert type(got.margins[k]) is type(v)
+                assert back[k] == v
+                assert type(back[k]) is type(v)
         assert got.frequency.keys() == case.frequency.keys()
         _close(got.frequency["omega"], case.frequency["omega"])
         _close(got.frequency["L"].real, case.frequency["L"].real)
@@ -151,8 +150,8 @@ def test_round_trip_equal_to_1e_15(written, result):
         for loop_name, loop in case.loops.items():
             g = got.loops[loop_name]
             assert g["description"] == loop["description"]
-            assert g["margins"]["gm_db"] == loop["margins"]["gm_db"]
-            _close(g["margins"]["phase_crossings"], loop["margins"]["phase_crossings"])
+            assert g["margins"].gm_db == loop["margins"]["gm_db"]
+            _close(np.array(g["margins"].phase_crossings), loop["margins"]["phase_crossings"])
             _close(g["frequency"]["L"].real, loop["frequency"]["L"].real)
             _close(g["frequency"]["L"].imag, loop["frequency"]["L"].imag)
     assert tf.cases["tau10"].n_samples == int(np.sum(np.linspace(0, 50, N) <= T_DIV))

@@ -18,7 +18,7 @@ from .frequency import (
     frequency_response,
     nyquist_data,
 )
-from .margins import BatchMargins, Margins, batch_margins, loop_margins
+from .margins import Margins, batch_margins, loop_margins
 from .metrics import (
     FinitePrefix,
     finite_prefix,
@@ -34,7 +34,6 @@ from .metrics import (
 )
 
 __all__ = [
-    "BatchMargins",
     "BodeData",
     "FinitePrefix",
     "Margins",

@@ -25,76 +25,28 @@ Definitions (units: dB, degrees, rad/s, seconds)
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import control as ct
 import numpy as np
 from numba import njit
 
-from .frequency import (
-    _BOUNDARY_RTOL,
-    _check_omega,
-    _Loop,
-    _open_loop_unstable,
-    _phase_grid,
-    _winding,
-    _wrap,
+from ..results import Margins
+from .open_loop import (
+    BOUNDARY_RTOL,
+    OpenLoop,
+    check_omega,
     default_grid,
+    open_loop_unstable_poles,
+    phase_grid,
+    winding_number,
+    wrap_phase,
 )
 
-__all__ = ["BatchMargins", "Margins", "batch_margins", "loop_margins"]
+__all__ = ["Margins", "batch_margins", "loop_margins"]
 
 _DB_PER_NEPER = 20.0 / math.log(10.0)
 #: A sample within this many radians (or nepers) of a crossing level only *touches* it.
 _TOUCH_TOL = 1e-12
-
-
-@dataclass(frozen=True)
-class Margins:
-    """Stability margins of one loop.
-
-    Attributes
-    ----------
-    gm_db : float
-        Gain margin in dB at the phase crossover closest to instability (smallest |GM|);
-        ``inf`` if the phase never crosses -180°.
-    pm_deg : float
-        Phase margin in degrees at the gain crossover with smallest |PM|; ``inf`` if |L|
-        never crosses 1.
-    wgc : float
-        Gain-crossover frequency of ``pm_deg``, rad/s (``nan`` if none).
-    wpc : float
-        Phase-crossover frequency of ``gm_db``, rad/s (``nan`` if none).
-    dm_s : float
-        Delay margin in seconds, minimum over all gain crossovers of (PM mod 360°)/ω_gc;
-        ``inf`` if there is no gain crossover.
-    stable : bool
-        Closed-loop stability of 1/(1 + L·e^{-sτ}): from the closed-loop poles when the loop
-        is rational (no delay, or a discrete loop whose delay is z^{-k}); from the Nyquist
-        criterion Z = N + P (winding number) with a continuous delay.
-    phase_crossings : tuple of (float, float)
-        Every phase crossover found, as (ω rad/s, GM dB), by increasing frequency.
-    gain_crossings : tuple of (float, float)
-        Every gain crossover found, as (ω rad/s, PM deg), by increasing frequency.
-    truncated : bool
-        More than ``max_crossings`` crossings of one kind exist on the grid (typical with a
-        delay, whose phase keeps falling); only the lowest-frequency ones are listed and used.
-    """
-
-    gm_db: float
-    pm_deg: float
-    wgc: float
-    wpc: float
-    dm_s: float
-    stable: bool
-    phase_crossings: tuple[tuple[float, float], ...]
-    gain_crossings: tuple[tuple[float, float], ...]
-    truncated: bool = False
-
-    @property
-    def gm_ratio(self) -> float:
-        """Gain margin as a ratio (python-control's ``stability_margins`` convention)."""
-        return 10.0 ** (self.gm_db / 20.0)
 
 
 def _pm_of_phase(phase_rad: float) -> float:
@@ -149,12 +101,12 @@ def loop_margins(L, *, delay: float = 0.0, omega=None, max_crossings: int = 100)
     touch it: a phase that sits at -180° (L = k/s²) has no crossover; nor is the 180° phase
     jump at an undamped pole on the boundary (±jω₀) a crossover.
     """
-    loop = _Loop(L, delay)
+    loop = OpenLoop(L, delay)
     max_crossings = int(max_crossings)
     if max_crossings < 1:
         raise ValueError(f"max_crossings must be >= 1, got {max_crossings}")
-    w0 = default_grid(L) if omega is None else _check_omega(omega, loop)
-    w, v, ph_rat = _phase_grid(loop, w0)
+    w0 = default_grid(L) if omega is None else check_omega(omega, loop)
+    w, v, ph_rat = phase_grid(loop, w0)
     keep = (w >= w0[0]) & (w <= w0[-1])
     w, v, ph_rat = w[keep], v[keep], ph_rat[keep]
     tau = loop.delay
@@ -163,7 +115,7 @@ def loop_margins(L, *, delay: float = 0.0, omega=None, max_crossings: int = 100)
     def phase_at(x: np.ndarray) -> np.ndarray:
         """Continuous phase (rad) at x rad/s: unwrapped from the grid sample at or below x."""
         i = np.clip(np.searchsorted(w, x, side="right") - 1, 0, w.size - 1)
-        return ph_rat[i] + _wrap(np.angle(loop.rational(x)) - ph_rat[i]) - x * tau
+        return ph_rat[i] + wrap_phase(np.angle(loop.rational(x)) - ph_rat[i]) - x * tau
 
     gain_truncated = phase_truncated = False  # each kind has its own cap
     # undamped poles on the boundary (±jω₀, z = e^{±jω₀Δt}, z = -1): the curve runs through
@@ -235,11 +187,13 @@ def loop_margins(L, *, delay: float = 0.0, omega=None, max_crossings: int = 100)
         dm = min(math.radians(p % 360.0) / wc for wc, p in gains)
     else:
         wgc, pm_deg, dm = math.nan, math.inf, math.inf
+    stable, max_real = _closed_loop(loop)
     return Margins(gm_db=float(gm_db), pm_deg=float(pm_deg), wgc=float(wgc), wpc=float(wpc),
-                   dm_s=float(dm), stable=_closed_loop_stable(loop),
+                   dm_s=float(dm), stable=stable,
                    phase_crossings=tuple((float(a), float(b)) for a, b in phases),
                    gain_crossings=tuple((float(a), float(b)) for a, b in gains),
-                   truncated=gain_truncated or phase_truncated)
+                   truncated=gain_truncated or phase_truncated, delay_s=float(loop.delay),
+                   max_real_pole=max_real)
 
 
 def _bisect(f, lo, hi, *, xtol: float = 1e-14, rtol: float = 1e-15,
@@ -274,7 +228,7 @@ def _gm_db(mag: float) -> float:
     return -20.0 * math.log10(mag)
 
 
-def _boundary_crossing(loop: _Loop, w: float) -> tuple[float, float] | None:
+def _boundary_crossing(loop: OpenLoop, w: float) -> tuple[float, float] | None:
     """A phase crossover exactly at ω = 0 or ω = π/Δt, where L is real.
 
     There the Nyquist curve meets its own mirror image, so a finite negative real value of
@@ -290,45 +244,25 @@ def _boundary_crossing(loop: _Loop, w: float) -> tuple[float, float] | None:
     return (float(w), _gm_db(abs(val)))
 
 
-def _closed_loop_stable(loop: _Loop) -> bool:
-    """Closed-loop stability of 1/(1 + L)."""
+def _closed_loop(loop: OpenLoop) -> tuple[bool, float]:
+    """Closed-loop stability of 1/(1 + L), and the largest real part of the closed-loop poles
+    (rad/s; NaN where they are not computed: a continuous delay, a discrete loop)."""
     if loop.delay > 0.0 and not loop.discrete:
         # not rational: Nyquist criterion Z = N + P on the winding number
-        n_cw, marginal = _winding(loop, default_grid(loop.sys))
-        return (n_cw + _open_loop_unstable(loop)) == 0 and not marginal
+        n_cw, marginal = winding_number(loop, default_grid(loop.sys))
+        return (n_cw + open_loop_unstable_poles(loop)) == 0 and not marginal, math.nan
     poles = np.atleast_1d(ct.feedback(loop.rational_with_delay(), 1).poles())
     if poles.size == 0:
-        return True
+        return True, math.nan
     mag = np.maximum(1.0, np.abs(poles))
     if loop.discrete:
-        return bool(np.all(np.abs(poles) < 1.0 - _BOUNDARY_RTOL))
-    return bool(np.all(poles.real < -_BOUNDARY_RTOL * mag))
+        return bool(np.all(np.abs(poles) < 1.0 - BOUNDARY_RTOL)), math.nan
+    return bool(np.all(poles.real < -BOUNDARY_RTOL * mag)), float(np.max(poles.real))
 
 
 # --------------------------------------------------------------------------------------------
 # Batched margins (Monte Carlo)
 # --------------------------------------------------------------------------------------------
-@dataclass(frozen=True, eq=False)
-class BatchMargins:
-    """Margins of many loops, one entry per row of the response matrix.
-
-    Attributes
-    ----------
-    gm_db, pm_deg, wgc, wpc, dm_s : ndarray of float, shape (n_plants,)
-        As in :class:`Margins` (``inf``/``nan`` where there is no crossing).
-    n_phase_crossings, n_gain_crossings : ndarray of int, shape (n_plants,)
-        Number of crossings found on the grid.
-    """
-
-    gm_db: np.ndarray
-    pm_deg: np.ndarray
-    wgc: np.ndarray
-    wpc: np.ndarray
-    dm_s: np.ndarray
-    n_phase_crossings: np.ndarray
-    n_gain_crossings: np.ndarray
-
-
 @njit(parallel=False, cache=True, error_model="numpy")
 def _lagrange3(x, x0, x1, x2, y0, y1, y2):
     """Value and slope at ``x`` of the parabola through (x0, y0), (x1, y1), (x2, y2)."""
@@ -448,7 +382,7 @@ def _batch_margins_kernel(H, u, gm, pm, wgc, wpc, dm, npc, ngc):
         ngc[p] = c_gc
 
 
-def batch_margins(H, omega) -> BatchMargins:
+def batch_margins(H, omega) -> Margins:
     """Gain/phase/delay margins of many loops from their responses on a common grid.
 
     Parameters
@@ -462,7 +396,9 @@ def batch_margins(H, omega) -> BatchMargins:
 
     Returns
     -------
-    BatchMargins
+    Margins
+        One entry per row of ``H`` in every field (arrays); ``stable`` is None and the
+        crossings are counted (``n_phase_crossings``, ``n_gain_crossings``), not listed.
 
     Notes
     -----
@@ -489,7 +425,7 @@ def batch_margins(H, omega) -> BatchMargins:
     if H.ndim != 2:
         raise ValueError(f"H must be 2-D (n_plants, n_omega), got shape {H.shape}")
     H = np.ascontiguousarray(H, dtype=np.complex128)
-    w = _check_omega(omega)
+    w = check_omega(omega)
     if w.size != H.shape[1]:
         raise ValueError(f"omega has {w.size} points but H has {H.shape[1]} columns")
     n = H.shape[0]
@@ -503,5 +439,6 @@ def batch_margins(H, omega) -> BatchMargins:
     _batch_margins_kernel(H, np.log(w), gm, pm, wgc, wpc, dm, npc, ngc)
     for a in (gm, pm, wgc, wpc, dm, npc, ngc):
         a.setflags(write=False)
-    return BatchMargins(gm_db=gm, pm_deg=pm, wgc=wgc, wpc=wpc, dm_s=dm,
-                        n_phase_crossings=npc, n_gain_crossings=ngc)
+    return Margins(gm_db=gm, pm_deg=pm, wgc=wgc, wpc=wpc, dm_s=dm, stable=None,
+                   phase_crossings=None, gain_crossings=None, n_phase_crossings=npc,
+                   n_gain_crossings=ngc)

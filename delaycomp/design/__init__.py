@@ -10,26 +10,24 @@ from delaycomp.design.hinf import (
     tower_trainer_design,
 )
 from delaycomp.design.reduction import (
-    LoopMargins,
     MarginComparison,
     ReductionResult,
     compare_margins,
-    loop_margins,
+    controller_loop_margins,
     residualize_fast_poles,
 )
 
 __all__ = [
     "TOWER_TRAINER_DEFAULTS",
     "HinfDesign",
-    "LoopMargins",
     "MarginComparison",
     "ReductionResult",
     "compare_margins",
+    "controller_loop_margins",
     "design_mixsyn",
     "export_npz",
     "export_yaml",
     "load_npz",
-    "loop_margins",
     "residualize_fast_poles",
     "tower_trainer_design",
 ]

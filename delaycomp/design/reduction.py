@@ -44,13 +44,13 @@ import scipy.linalg
 import slycot
 
 from delaycomp.errors import DesignError
+from delaycomp.results import Margins
 
 __all__ = [
-    "LoopMargins",
     "MarginComparison",
     "ReductionResult",
     "compare_margins",
-    "loop_margins",
+    "controller_loop_margins",
     "residualize_fast_poles",
 ]
 
@@ -103,50 +103,16 @@ class ReductionResult:
 
 
 @dataclasses.dataclass(frozen=True)
-class LoopMargins:
-    """Classical margins of a loop ``L = P·K`` (negative feedback).
-
-    Attributes
-    ----------
-    gm_db : float
-        Smallest gain margin, dB (``inf`` if the phase never crosses −180°).
-    w_gm : float
-        Phase-crossover frequency of ``gm_db``, rad/s (``nan`` if none).
-    pm_deg : float
-        Smallest phase margin, degrees (``inf`` if ``|L|`` never crosses 1).
-    w_pm : float
-        Gain-crossover frequency of ``pm_deg``, rad/s.
-    phase_crossings : tuple of (float, float)
-        Every phase crossover as ``(w [rad/s], gain margin [dB])``.
-    gain_crossings : tuple of (float, float)
-        Every gain crossover as ``(w [rad/s], phase margin [deg])``.
-    stable : bool
-        Closed loop has every pole in the open left half-plane.
-    max_real_pole : float
-        Largest real part of the closed-loop poles, rad/s.
-    """
-
-    gm_db: float
-    w_gm: float
-    pm_deg: float
-    w_pm: float
-    phase_crossings: tuple[tuple[float, float], ...]
-    gain_crossings: tuple[tuple[float, float], ...]
-    stable: bool
-    max_real_pole: float
-
-
-@dataclasses.dataclass(frozen=True)
 class MarginComparison:
     """Margins of the loop with the full and with the reduced controller.
 
     Attributes
     ----------
-    full, reduced : LoopMargins
+    full, reduced : Margins
     """
 
-    full: LoopMargins
-    reduced: LoopMargins
+    full: Margins
+    reduced: Margins
 
     @property
     def delta_gm_db(self) -> float:
@@ -160,9 +126,9 @@ class MarginComparison:
 
     def summary(self) -> str:
         """One line per loop, for logs and reports."""
-        def line(name: str, m: LoopMargins) -> str:
-            return (f"{name}: GM {m.gm_db:.2f} dB @ {m.w_gm:.4g} rad/s, PM {m.pm_deg:.2f}° @ "
-                    f"{m.w_pm:.4g} rad/s, {'stable' if m.stable else 'UNSTABLE'}")
+        def line(name: str, m: Margins) -> str:
+            return (f"{name}: GM {m.gm_db:.2f} dB @ {m.wpc:.4g} rad/s, PM {m.pm_deg:.2f}° @ "
+                    f"{m.wgc:.4g} rad/s, {'stable' if m.stable else 'UNSTABLE'}")
         return line("full", self.full) + "\n" + line("reduced", self.reduced)
 
 
@@ -242,12 +208,9 @@ def residualize_fast_poles(sys: control.StateSpace, w_max: float) -> ReductionRe
     return ReductionResult(reduced, removed, kept, n, k, w_max, dc_full, dc_red, coupling)
 
 
-def loop_margins(plant: Any, controller: Any) -> LoopMargins:
-    """GM/PM of ``L = plant · controller`` (negative feedback), every crossing included.
-
-    A thin view of :func:`delaycomp.analysis.margins.loop_margins` (crossings bracketed on a
-    grid, refined by root finding, closed-loop stability from the closed-loop poles) in the
-    fields a reduction report needs.
+def controller_loop_margins(plant: Any, controller: Any) -> Margins:
+    """Margins of ``L = plant · controller`` (negative feedback), every crossing included, with
+    the largest real part of the closed-loop poles.
 
     Parameters
     ----------
@@ -256,19 +219,15 @@ def loop_margins(plant: Any, controller: Any) -> LoopMargins:
 
     Returns
     -------
-    LoopMargins
+    Margins
+        :func:`delaycomp.analysis.loop_margins` of the series loop.
     """
-    from ..analysis.margins import loop_margins as _loop_margins
+    from ..analysis.margins import loop_margins
 
     L = control.series(control.ss(controller), control.ss(plant))
     if L.dt not in (0, None) or L.ninputs != 1 or L.noutputs != 1:
-        raise DesignError("loop_margins needs continuous SISO plant and controller")
-    m = _loop_margins(L)
-    cl = control.feedback(L, 1)
-    max_re = float(np.max(np.real(cl.poles()))) if cl.nstates else -math.inf
-    return LoopMargins(float(m.gm_db), float(m.wpc), float(m.pm_deg), float(m.wgc),
-                       tuple(m.phase_crossings), tuple(m.gain_crossings), bool(m.stable),
-                       max_re)
+        raise DesignError("controller_loop_margins needs continuous SISO plant and controller")
+    return loop_margins(L)
 
 
 def compare_margins(plant: Any, full: Any, reduced: Any) -> MarginComparison:
@@ -289,7 +248,8 @@ def compare_margins(plant: Any, full: Any, reduced: Any) -> MarginComparison:
         full = full.reduced
     if isinstance(reduced, ReductionResult):
         reduced = reduced.reduced
-    return MarginComparison(loop_margins(plant, full), loop_margins(plant, reduced))
+    return MarginComparison(controller_loop_margins(plant, full),
+                            controller_loop_margins(plant, reduced))
 
 
 def _sorted_by_modulus(p: np.ndarray) -> np.ndarray:

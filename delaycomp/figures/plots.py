@@ -42,6 +42,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
 from ..errors import TraceError
+from ..results import Margins
 from ..traces import CaseTrace, TraceFile, read_traces
 from .style import CASE_COLORS, DPI, SAVE_METADATA, figure_size, project_style
 
@@ -242,12 +243,11 @@ def plot_traces(path: str | os.PathLike, out_dir: str | os.PathLike | None = Non
     return written
 
 
-def format_margins(margins: dict[str, Any] | None) -> str:
+def format_margins(margins: Margins | None) -> str:
     """``"GM 38.5 dB, PM 76.1°"`` from stored margins (``∞`` for an infinite margin)."""
-    if not margins:
+    if margins is None:
         return "no margins recorded"
-    return (f"GM {_margin_number(margins.get('gm_db'))} dB, "
-            f"PM {_margin_number(margins.get('pm_deg'))}°")
+    return f"GM {_margin_number(margins.gm_db)} dB, PM {_margin_number(margins.pm_deg)}°"
 
 
 # --------------------------------------------------------------------------------------------
@@ -296,7 +296,7 @@ def _nyquist_data(tf: TraceFile) -> dict[str, Any]:
     lines, texts = [], []
     view: list[np.ndarray] = []
     radius = float(fig.get("view_radius") or _DEFAULT_VIEW_RADIUS)
-    with_margins = [c for c in tf.cases.values() if c.margins]
+    with_margins = [c for c in tf.cases.values() if c.margins is not None]
     responding = _cases_with_response(tf)
     for case in responding:
         L = _finite_complex(case.frequency["L"])
@@ -312,7 +312,7 @@ def _nyquist_data(tf: TraceFile) -> dict[str, Any]:
                            "--"))
         near = L[np.abs(L) <= radius]
         view.extend([near, np.conj(near)])
-        if case.margins:
+        if case.margins is not None:
             prefix = f"{label}: " if len(with_margins) > 1 else ""
             texts.append({"axis": "nyquist", "case": case.name,
                           "text": prefix + format_margins(case.margins)})
@@ -338,7 +338,7 @@ def _bode_data(tf: TraceFile) -> dict[str, Any]:
     colors = _case_colors(tf)
     labels = fig.get("labels") or {}
     lines, texts = [], []
-    with_margins = [c for c in tf.cases.values() if c.margins]
+    with_margins = [c for c in tf.cases.values() if c.margins is not None]
     w_all: list[np.ndarray] = []
     for case in _cases_with_response(tf):
         w = np.asarray(case.frequency["omega"], dtype=float)
@@ -353,7 +353,7 @@ def _bode_data(tf: TraceFile) -> dict[str, Any]:
         lines.append(_line("magnitude", case.name, "trace", label, w, mag, colors[case.name], "-"))
         lines.append(_line("phase", case.name, "trace", None, w, phase, colors[case.name], "-"))
         w_all.append(w)
-        if case.margins:
+        if case.margins is not None:
             prefix = f"{label}: " if len(with_margins) > 1 else ""
             texts.append({"axis": "magnitude", "case": case.name,
                           "text": prefix + format_margins(case.margins)})

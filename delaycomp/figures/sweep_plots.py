@@ -128,17 +128,19 @@ def _nyquist_overlay(tf: TraceFile) -> dict[str, Any]:
             lines.append(_line("nyquist", name, "nominal", None, Ln.real, -Ln.imag, color,
                                "--"))
             view.extend([Ln[np.abs(Ln) <= radius]])
-            if nominal.margins:
+            if nominal.margins is not None:
                 texts.append({"axis": "nyquist", "case": name, "text": f"{who}nominal: "
                               + plots.format_margins(nominal.margins)})
-        stable = np.asarray(c.margins.get("stable", np.zeros(0)), bool)
+        stable = (np.zeros(0, bool) if c.margins is None or c.margins.stable is None
+                  else np.asarray(c.margins.stable, bool))
         valid = c.status == "ok"
         n_bad = int(np.sum(~stable & valid))
         share = n_bad / int(valid.sum()) if valid.any() else math.nan
         prefix = f"{label}: " if len(names) > 1 else ""
         unstable_txt.append(f"{prefix}{n_bad}/{int(valid.sum())} unstable ({_pct(share)})")
         for key, axis, unit in (("gm_db", "gm_hist", "dB"), ("pm_deg", "pm_hist", "deg")):
-            v = np.where(valid, c.margins.get(key, np.full(data.n, np.nan)), np.nan)
+            v = np.where(valid, np.full(data.n, np.nan) if c.margins is None
+                         else getattr(c.margins, key), np.nan)
             x, y = histogram_outline(v)
             lines.append(_line(axis, name, "histogram", label if len(names) > 1 else None, x, y,
                                color))

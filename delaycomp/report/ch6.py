@@ -162,13 +162,13 @@ def _delay_figure_rows(tf: TraceFile) -> list[Row]:
         claim = ("stable" if c.name in ref_names else
                  f"{'stable' if delayed_stable else 'unstable'} (“{behaviour.value}”)")
         rows.append(status_row(f"{name}.status", c, claim, expect_stable))
-        if c.margins is not None and "stable" in c.margins:
-            ours_stable = bool(c.margins["stable"])
+        if c.margins is not None and c.margins.stable is not None:
+            ours_stable = bool(c.margins.stable)
             rows.append(Row(f"{name}.loop_stable", f"closed loop stable, loop analysis ({c.name})",
                             claim, "yes" if ours_stable else "no", NO_COMPARISON,
                             MATCH if ours_stable == expect_stable else DIFFERS, c.name))
     for c in refs:
-        dm = maybe_float((c.margins or {}).get("dm_s"))
+        dm = None if c.margins is None else maybe_float(c.margins.dm_s)
         if dm is not None:
             # The undelayed loop's delay margin decides stability under τ: a consistency check
             # of the thesis's claim that does not depend on the simulated horizon.

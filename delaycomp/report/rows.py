@@ -191,8 +191,8 @@ def max_delay_of(c: CaseTrace) -> float | None:
     tau = c.signals.get("tau")
     if tau is not None and tau.size and np.isfinite(tau).any():
         return float(np.nanmax(tau))
-    if c.margins is not None and "delay_s" in c.margins:
-        return maybe_float(c.margins["delay_s"])
+    if c.margins is not None:
+        return maybe_float(c.margins.delay_s)
     return None
 
 

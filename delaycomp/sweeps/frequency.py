@@ -32,6 +32,8 @@ from typing import Any
 
 import numpy as np
 
+from ..results import Margins
+
 __all__ = ["FrequencyCaseResult", "LoopFactor", "closed_loop_stable", "loop_factor",
            "run_frequency_case"]
 
@@ -73,11 +75,9 @@ class FrequencyCaseResult:
         Samples whose L(jω) is stored (the first ``store_responses``).
     L : ndarray of complex (k, m)
         Their responses, delay included.
-    gm_db, pm_deg, wgc, wpc, dm_s : ndarray
-        Margins (dB, deg, rad/s, rad/s, s); ``inf``/``nan`` where there is no crossing.
-    n_phase_crossings, n_gain_crossings : ndarray of int
-    stable : ndarray of bool
-        Closed loop stable.
+    margins : Margins
+        Every sample's margins (arrays; ``inf``/``nan`` where there is no crossing, NaN and not
+        stable where the sample failed), closed-loop stability included.
     status, reason : ndarray of str
         ``ok`` or ``error`` and why.
     num, den : ndarray (n, k)
@@ -91,14 +91,7 @@ class FrequencyCaseResult:
     omega: np.ndarray
     stored_index: np.ndarray
     L: np.ndarray
-    gm_db: np.ndarray
-    pm_deg: np.ndarray
-    wgc: np.ndarray
-    wpc: np.ndarray
-    dm_s: np.ndarray
-    n_phase_crossings: np.ndarray
-    n_gain_crossings: np.ndarray
-    stable: np.ndarray
+    margins: Margins
     status: np.ndarray
     reason: np.ndarray
     num: np.ndarray
@@ -345,10 +338,11 @@ def run_frequency_case(plan, cp, *, cache_dir: str | None = None,
     for key in ("gm_db", "pm_deg", "wgc", "wpc", "dm_s"):
         res[key][status != "ok"] = math.nan
     stable[status != "ok"] = False
+    margins = Margins(**res, stable=stable, phase_crossings=None, gain_crossings=None)
     return FrequencyCaseResult(
-        omega=omega, stored_index=np.arange(k_store), L=L_store, stable=stable,
+        omega=omega, stored_index=np.arange(k_store), L=L_store, margins=margins,
         status=status.astype(str), reason=reason.astype(str), num=num, den=den,
-        method=method, stability=how, factor=fdesc, timing=timing, **res), built
+        method=method, stability=how, factor=fdesc, timing=timing), built
 
 
 def _put_margins(res: dict, bm, lo: int, hi: int) -> None:

@@ -278,13 +278,11 @@ def _decimated_length(cp, every: int) -> int:
     return len(range(0, n, every))
 
 
-def _margins_of(built, loop: str) -> dict[str, float]:
+def _margins_of(built, loop: str):
     from ..analysis.margins import loop_margins
 
     spec = built.loops[loop]
-    m = loop_margins(spec.system, delay=spec.delay)
-    return {"gm_db": m.gm_db, "pm_deg": m.pm_deg, "wgc": m.wgc, "wpc": m.wpc, "dm_s": m.dm_s,
-            "stable": bool(m.stable)}
+    return loop_margins(spec.system, delay=spec.delay)
 
 
 def nominal_case(plan, name: str, *, cache_dir=None):

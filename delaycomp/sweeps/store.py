@@ -253,11 +253,13 @@ class SweepWriter:
                 for sig in self.plan.record_signals:
                     c["signals/" + sig][sl] = np.stack([r["signals"][sig] for r in rows])
                 if self.plan.config.margins:
+                    # a failed sample has no Margins: NaN, and not stable
                     for key in _MARGIN_UNITS:
                         c["margins/" + key][sl] = np.array(
-                            [(r["margins"] or {}).get(key, math.nan) for r in rows], float)
+                            [getattr(r["margins"], key) if r["margins"] else math.nan
+                             for r in rows], float)
                     c["margins/stable"][sl] = np.array(
-                        [bool((r["margins"] or {}).get("stable", False)) for r in rows])
+                        [bool(r["margins"].stable) if r["margins"] else False for r in rows])
             self.g["done"][sl] = True
         self.f.flush()
         self._flushed_at = time.monotonic()
@@ -291,10 +293,10 @@ class SweepWriter:
             d[...] = arr
         mg = self._margin_datasets(c, self.plan.n)
         for key in _MARGIN_UNITS:
-            mg[key][:] = getattr(res, key)
-        mg["stable"][:] = res.stable
+            mg[key][:] = getattr(res.margins, key)
+        mg["stable"][:] = res.margins.stable
         for key in ("n_phase_crossings", "n_gain_crossings"):
-            mg.create_dataset(key, data=np.asarray(getattr(res, key), np.int64))
+            mg.create_dataset(key, data=np.asarray(getattr(res.margins, key), np.int64))
 
     def mark_all_done(self) -> None:
         self.g["done"][:] = True

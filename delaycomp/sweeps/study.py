@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import DelaycompError, SweepError, SweepInterrupted
+from ..results import Margins
 from ..traces import read_sweep
 from .execute import Progress, chunked, default_workers, run_chunks
 from .plan import SweepPlan, resolve_plan
@@ -413,19 +414,19 @@ def _stats(values: np.ndarray) -> dict[str, float]:
     return out
 
 
-def _case_summary(kind: str, status: np.ndarray, margins: dict, metrics: dict) -> dict:
+def _case_summary(kind: str, status: np.ndarray, margins, metrics: dict) -> dict:
     n = status.size
     out: dict[str, Any] = {"n": int(n), "ok": int(np.sum(status == "ok")),
                            "diverged": int(np.sum(status == "diverged")),
                            "error": int(np.sum(status == "error"))}
     out["diverged_share"] = out["diverged"] / n if n else math.nan
-    if margins:
-        stable = np.asarray(margins["stable"], bool)
+    if margins is not None:
+        stable = np.asarray(margins.stable, bool)
         valid = status == "ok"
         out["unstable"] = int(np.sum(~stable & valid))
         out["unstable_share"] = out["unstable"] / int(valid.sum()) if valid.any() else math.nan
-        out["gm_db"] = _stats(np.where(valid, margins["gm_db"], np.nan))
-        out["pm_deg"] = _stats(np.where(valid, margins["pm_deg"], np.nan))
+        out["gm_db"] = _stats(np.where(valid, margins.gm_db, np.nan))
+        out["pm_deg"] = _stats(np.where(valid, margins.pm_deg, np.nan))
     elif kind == "time":
         # without margins, a time sweep's unstable share is the share of diverged runs
         out["unstable_share"] = out["diverged_share"]
@@ -444,7 +445,8 @@ def _summary_from(writer: SweepWriter) -> dict:
     for cp in plan.cases:
         c = writer.g["cases"][cp.name]
         status = c["status"].asstr()[()].astype(str)
-        margins = ({k: ds[()] for k, ds in c["margins"].items()} if "margins" in c else {})
+        margins = (Margins.from_dict({k: ds[()] for k, ds in c["margins"].items()})
+                   if "margins" in c else None)
         metrics = ({k: ds[()] for k, ds in c["metrics"].items()} if "metrics" in c else {})
         cases[cp.name] = _case_summary(plan.kind, status, margins, metrics)
         any_div |= status == "diverged"

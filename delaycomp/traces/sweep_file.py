@@ -17,6 +17,7 @@ import h5py
 import numpy as np
 
 from ..errors import TraceError
+from ..results import Margins
 from .trace_file import attr_value
 
 __all__ = ["SWEEP_FORMAT", "SWEEP_FORMAT_VERSION", "SweepCaseData", "SweepData", "read_sweep"]
@@ -67,7 +68,7 @@ class SweepCaseData:
     diverged_at: np.ndarray | None = None
     t: np.ndarray | None = None
     signals: dict[str, np.ndarray] = field(default_factory=dict)
-    margins: dict[str, np.ndarray] = field(default_factory=dict)
+    margins: Margins | None = None
     omega: np.ndarray | None = None
     L: np.ndarray | None = None
     stored_index: np.ndarray | None = None
@@ -161,7 +162,7 @@ def read_sweep(path: str | os.PathLike, *, max_rows: int | None = None) -> Sweep
                     cd.t = c["signals"]["t"][()]
                     cd.signals = {k: ds[rows] for k, ds in c["signals"].items() if k != "t"}
                 if "margins" in c:
-                    cd.margins = {k: ds[()] for k, ds in c["margins"].items()}
+                    cd.margins = Margins.from_dict({k: ds[()] for k, ds in c["margins"].items()})
                 if "omega" in c:
                     cd.omega = c["omega"][()]
                     cd.stored_index = c["stored_index"][rows]

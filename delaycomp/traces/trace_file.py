@@ -27,7 +27,6 @@ import math
 import os
 import subprocess
 import tempfile
-from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -37,7 +36,7 @@ import numpy as np
 
 from .._version import __version__
 from ..errors import TraceError
-from ..results import SimResult
+from ..results import Margins, SimResult
 
 __all__ = [
     "DEPENDENCIES",
@@ -100,9 +99,8 @@ class CaseTrace:
         ``"ok"`` or ``"diverged"``.
     diverged_at : float or None
         Divergence time, s (None when the case did not diverge).
-    margins : dict or None
-        ``gm_db`` (dB), ``pm_deg`` (deg), ``wgc``, ``wpc`` (rad/s), ``dm_s`` (s), ``stable``
-        (bool), ``phase_crossings`` / ``gain_crossings`` ((n, 2) arrays), when recorded.
+    margins : Margins or None
+        The analysed loop's margins, when recorded.
     frequency : dict or None
         ``omega`` (rad/s) and complex ``L`` (plus any other stored response), when recorded.
     metrics : dict[str, float]
@@ -129,7 +127,7 @@ class CaseTrace:
     units: dict[str, str]
     status: str
     diverged_at: float | None
-    margins: dict[str, Any] | None
+    margins: Margins | None
     frequency: dict[str, np.ndarray] | None
     metrics: dict[str, float]
     warnings: tuple[str, ...]
@@ -338,7 +336,8 @@ def _write_loop(g: h5py.Group, margins, frequency) -> None:
     """``margins`` (attributes + crossing datasets) and ``frequency`` (omega, L_re, L_im)."""
     if margins is not None:
         mg = g.create_group("margins")
-        for key, value in margins.items():
+        items = margins.to_dict() if isinstance(margins, Margins) else dict(margins)
+        for key, value in items.items():
             arr = np.asarray(value) if value is not None else None
             if arr is not None and arr.ndim >= 1:
                 # Crossings are (n, 2): keep the shape even when there are none.
@@ -580,9 +579,10 @@ def _read_loop(g: h5py.Group):
     margins = None
     if "margins" in g:
         mg = g["margins"]
-        margins = {k: attr_value(v) for k, v in mg.attrs.items()}
+        stored = {k: attr_value(v) for k, v in mg.attrs.items()}
         for k, ds in mg.items():
-            margins[k] = ds[()]
+            stored[k] = ds[()]
+        margins = Margins.from_dict(stored)
     frequency = None
     if "frequency" in g:
         fg = g["frequency"]
@@ -681,20 +681,13 @@ def inspect_traces(path: str | os.PathLike) -> str:
     return "\n".join(lines)
 
 
-def _margins_text(m: Mapping[str, Any]) -> str:
-    parts = []
-    if "gm_db" in m:
-        parts.append(f"GM {_fmt(m['gm_db'])} dB" + (f" at {_fmt(m['wpc'])} rad/s" if "wpc" in m else ""))
-    if "pm_deg" in m:
-        parts.append(f"PM {_fmt(m['pm_deg'])} deg" + (f" at {_fmt(m['wgc'])} rad/s" if "wgc" in m else ""))
-    if "dm_s" in m:
-        parts.append(f"DM {_fmt(m['dm_s'])} s")
-    if "stable" in m:
-        parts.append(f"closed loop stable: {'yes' if m['stable'] else 'no'}")
-    for key in ("phase_crossings", "gain_crossings"):
-        if key in m:
-            parts.append(f"{np.asarray(m[key]).reshape(-1, 2).shape[0]} {key.replace('_', ' ')}")
-    return ", ".join(parts) if parts else "(none)"
+def _margins_text(m: Margins) -> str:
+    parts = [f"GM {_fmt(m.gm_db)} dB at {_fmt(m.wpc)} rad/s",
+             f"PM {_fmt(m.pm_deg)} deg at {_fmt(m.wgc)} rad/s", f"DM {_fmt(m.dm_s)} s"]
+    if m.stable is not None:
+        parts.append(f"closed loop stable: {'yes' if m.stable else 'no'}")
+    parts += [f"{m.n_phase_crossings} phase crossings", f"{m.n_gain_crossings} gain crossings"]
+    return ", ".join(parts)
 
 
 def _finite_range(arr: np.ndarray) -> tuple[str, str]:
