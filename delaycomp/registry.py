@@ -1,12 +1,13 @@
-"""Block registry: configs name blocks by registry name, never by import path.
+"""Registries: configs name blocks and figure kinds by registered name, never by import path.
 
 >>> @register("step", kind="signal")
 ... class Step(Source): ...
 
-A leaf: it knows no block. The built-in blocks register themselves when ``delaycomp.blocks`` is
-imported (the API and the CLI do that); third-party blocks register through the entry-point
-group ``delaycomp.blocks``, loaded on the first lookup. Duplicate names are refused; an unknown
-name gets "did you mean …" from :mod:`difflib`.
+A leaf: it knows no block and no figure. Blocks register themselves when ``delaycomp.blocks`` is
+imported, figure kinds (with the model of their own options) when ``delaycomp.figures`` is; the
+built-in ones are also declared in the entry-point groups ``delaycomp.blocks`` and
+``delaycomp.figures``, which third-party packages use too, loaded on the first lookup.
+Duplicate names are refused; an unknown name gets "did you mean …" from :mod:`difflib`.
 """
 
 from __future__ import annotations
@@ -18,8 +19,20 @@ from typing import TypeVar
 
 from .errors import RegistryError
 
-__all__ = ["ENTRY_POINT_GROUP", "KINDS", "load_plugins", "lookup", "names", "register",
-           "suggest"]
+__all__ = [
+    "ENTRY_POINT_GROUP",
+    "FIGURE_ENTRY_POINT_GROUP",
+    "KINDS",
+    "figure_kind",
+    "figure_kind_summary",
+    "figure_kinds",
+    "load_plugins",
+    "lookup",
+    "names",
+    "register",
+    "register_figure_kind",
+    "suggest",
+]
 
 #: The block families, i.e. the loop slots a block can fill.
 KINDS = (
@@ -34,8 +47,12 @@ KINDS = (
 #: Entry-point group of third-party blocks: each entry point names a module (importing it
 #: registers its blocks) or a callable (called once, with no arguments).
 ENTRY_POINT_GROUP = "delaycomp.blocks"
+#: Entry-point group of figure kinds (same rules).
+FIGURE_ENTRY_POINT_GROUP = "delaycomp.figures"
 
 _REGISTRY: dict[str, dict[str, type]] = {k: {} for k in KINDS}
+#: figure kind → (model of its options, draws a sweep file, one-line summary)
+_FIGURES: dict[str, tuple[type, bool, str]] = {}
 _plugins_loaded = False
 
 T = TypeVar("T", bound=type)
@@ -90,15 +107,16 @@ def load_plugins() -> None:
     if _plugins_loaded:
         return
     _plugins_loaded = True
-    for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
-        try:
-            obj = ep.load()
-        except Exception as err:  # a broken plug-in is named, not a traceback
-            raise RegistryError(f"entry point {ep.name!r} ({ep.value}) of group "
-                                f"{ENTRY_POINT_GROUP!r} cannot be loaded: "
-                                f"{type(err).__name__}: {err}") from None
-        if callable(obj) and not isinstance(obj, type):
-            obj()
+    for group in (ENTRY_POINT_GROUP, FIGURE_ENTRY_POINT_GROUP):
+        for ep in importlib.metadata.entry_points(group=group):
+            try:
+                obj = ep.load()
+            except Exception as err:  # a broken plug-in is named, not a traceback
+                raise RegistryError(f"entry point {ep.name!r} ({ep.value}) of group "
+                                    f"{group!r} cannot be loaded: "
+                                    f"{type(err).__name__}: {err}") from None
+            if callable(obj) and not isinstance(obj, type):
+                obj()
 
 
 def lookup(kind: str, name: str) -> type:
@@ -125,3 +143,61 @@ def names(kind: str | None = None) -> dict[str, dict[str, type]] | dict[str, typ
     if kind is None:
         return {k: dict(v) for k, v in _REGISTRY.items()}
     return dict(_REGISTRY[kind])
+
+
+def register_figure_kind(kind: str, *, options: type, sweep: bool = False,
+                         summary: str = "") -> None:
+    """Declare figure kind ``kind`` and the pydantic model of its own options.
+
+    Parameters
+    ----------
+    kind : str
+        The name a scenario's ``figure.kind`` (or ``sweep.figure``) uses.
+    options : type
+        Model of the keys this kind reads beside the common ones (``title``, ``colors``, …).
+    sweep : bool
+        The kind draws a sweep file (``sweep.figure``) rather than a run's trace file.
+    summary : str
+        One line for the docs.
+
+    Raises
+    ------
+    RegistryError
+        ``kind`` is already declared with other options.
+    """
+    if kind in _FIGURES and _FIGURES[kind][:2] != (options, sweep):
+        raise RegistryError(f"duplicate figure kind {kind!r}")
+    _FIGURES[kind] = (options, sweep, summary)
+
+
+def figure_kinds(*, sweep: bool | None = None) -> dict[str, type]:
+    """Declared figure kinds → their options model (only sweep or only run kinds if asked)."""
+    load_plugins()
+    return {k: opts for k, (opts, sw, _) in _FIGURES.items() if sweep is None or sw == sweep}
+
+
+def figure_kind_summary(kind: str) -> str:
+    """The one-line summary figure kind ``kind`` was declared with ("" if none)."""
+    load_plugins()
+    return _FIGURES[kind][2] if kind in _FIGURES else ""
+
+
+def figure_kind(kind: str, *, sweep: bool | None = None) -> type:
+    """The options model of figure kind ``kind``.
+
+    Raises
+    ------
+    RegistryError
+        No such kind (of the asked sort), with "did you mean" and the known kinds.
+    """
+    table = figure_kinds(sweep=sweep)
+    if kind in table:
+        return table[kind]
+    what = {None: "figure kind", True: "sweep figure kind", False: "figure kind"}[sweep]
+    if kind in _FIGURES:
+        other = "a sweep file (use it as sweep.figure)" if _FIGURES[kind][1] else \
+            "a run's trace file (use it as figure.kind)"
+        raise RegistryError(f"figure kind {kind!r} draws {other}")
+    known = ", ".join(sorted(table)) or "(none registered: import delaycomp.figures)"
+    raise RegistryError(f"unknown {what}: expected one of {known}, found {kind!r}"
+                        f"{suggest(kind, table)}")

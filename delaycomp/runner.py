@@ -120,8 +120,7 @@ def simulate(scenario, *, cache_dir: str | None = None, progress=None) -> SimRes
     ref = scenario.metrics.reference_case
     if ref is not None:
         _rms_against(results, ref)
-    figure = scenario.figure.model_dump(mode="json") if hasattr(scenario.figure, "model_dump") \
-        else dict(scenario.figure or {})
+    figure = scenario.figure.to_json()
     return SimResult(scenario=scenario.name, resolved_yaml=scenario.resolved_yaml(),
                      seed=scenario.seed, cases=results, figure=figure,
                      source=str(scenario.file) if scenario.file else None)

@@ -176,7 +176,7 @@ def test_minimal_file_takes_every_default():
     assert sc.metrics.reference_case is None
     assert sc.metrics.band == 0.02
     assert sc.figure.kind == "time"
-    assert sc.figure.signals == ("y",)
+    assert sc.figure.options.signals == ("y",)  # the time kind's own option
     assert c.time.n_steps == 501  # t = 0, 0.01, ..., 5.00
 
 

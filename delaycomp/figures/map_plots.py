@@ -28,7 +28,7 @@ import numpy as np
 
 from ..analysis.maps import CELL_CATEGORIES, map_cells, tolerated_delays
 from ..traces import TraceFile
-from .plots import register_kind
+from .common import figure_kind
 
 __all__ = ["CATEGORIES", "CATEGORY_COLORS"]
 
@@ -53,7 +53,8 @@ def _cell_text(c: dict) -> str:
     return f"{perf:.1f}" if perf < 10 else ">10" if cat == "bad" else f"{perf:.0f}"
 
 
-@register_kind("delay_map")
+@figure_kind("delay_map", sweep=True,
+             summary="delay × plant-uncertainty map of each scheme, one cell per grid point")
 def _delay_map(tf: TraceFile) -> dict[str, Any]:
     from ..traces import read_sweep
 

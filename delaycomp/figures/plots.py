@@ -28,54 +28,43 @@ integrator runs off to infinity). More kinds register with :func:`register_kind`
 from __future__ import annotations
 
 import contextlib
-import math
 import os
 import re
 import tempfile
-from collections.abc import Callable, Iterable
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.figure import Figure
-from matplotlib.patches import Rectangle
 
 from ..errors import TraceError
-from ..results import Margins
 from ..traces import CaseTrace, TraceFile, read_traces
-from .style import CASE_COLORS, DPI, SAVE_METADATA, figure_size, project_style
+from .common import (
+    DEFAULT_VIEW_RADIUS,
+    FIGURE_KINDS,
+    BodeOptions,
+    NyquistOptions,
+    TimeOptions,
+    case_colors,
+    figure_kind,
+    format_margins,
+    line,
+    padded,
+    pair,
+)
+from .style import DPI, SAVE_METADATA, figure_size, project_style
 
-__all__ = [
-    "FIGURE_KINDS",
-    "FORMATS",
-    "figure_data",
-    "format_margins",
-    "plot_traces",
-    "register_kind",
-    "render_figure",
-]
+if TYPE_CHECKING:  # matplotlib is imported when a figure is drawn, not to read figure data
+    from matplotlib.figure import Figure
+
+__all__ = ["FORMATS", "figure_data", "plot_traces", "render_figure"]
 
 #: Output formats :func:`plot_traces` can write.
 FORMATS = tuple(SAVE_METADATA)
 
-#: Figure kind → builder ``(TraceFile) -> figure data`` (see :func:`figure_data`).
-FIGURE_KINDS: dict[str, Callable[[TraceFile], dict[str, Any]]] = {}
-
 # "best" legend placement scans every drawn point; above this many it is slow enough for
 # matplotlib to warn, so large figures use a fixed corner instead.
 _BEST_LEGEND_MAX_POINTS = 50_000
-_DEFAULT_VIEW_RADIUS = 3.0
-
-
-def register_kind(kind: str) -> Callable[[Callable], Callable]:
-    """Decorator registering a figure-data builder for figure sections of ``kind``."""
-    def deco(fn: Callable[[TraceFile], dict[str, Any]]) -> Callable[[TraceFile], dict[str, Any]]:
-        if kind in FIGURE_KINDS and FIGURE_KINDS[kind] is not fn:
-            raise ValueError(f"figure kind {kind!r} is already registered")
-        FIGURE_KINDS[kind] = fn
-        return fn
-    return deco
 
 
 # --------------------------------------------------------------------------------------------
@@ -133,6 +122,10 @@ def render_figure(data: dict[str, Any]) -> Figure:
     Call inside :func:`~delaycomp.figures.style.project_style` for the project look (and keep
     saving inside it).
     """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Rectangle
+
     axes_spec = data["axes"]
     kind = data["kind"]
     layout = data.get("layout") or {}
@@ -143,13 +136,13 @@ def render_figure(data: dict[str, Any]) -> Figure:
                        squeeze=False, gridspec_kw=grid)[:, 0]
     by_id = {spec["id"]: ax for spec, ax in zip(axes_spec, axs, strict=True)}
     n_points = {spec["id"]: 0 for spec in axes_spec}
-    for line in data["lines"]:
-        n_points[line["axis"]] += int(np.size(line["x"]))
-    for line in data["lines"]:
-        ax = by_id[line["axis"]]
-        style = _ROLE_STYLE.get(line["role"], {})
-        ax.plot(line["x"], line["y"], color=line["color"], linestyle=line["linestyle"],
-                marker=line["marker"] or "", label=line["label"] or "_nolegend_", **style)
+    for ln in data["lines"]:
+        n_points[ln["axis"]] += int(np.size(ln["x"]))
+    for ln in data["lines"]:
+        ax = by_id[ln["axis"]]
+        style = _ROLE_STYLE.get(ln["role"], {})
+        ax.plot(ln["x"], ln["y"], color=ln["color"], linestyle=ln["linestyle"],
+                marker=ln["marker"] or "", label=ln["label"] or "_nolegend_", **style)
     for patch in data.get("patches", ()):
         ax = by_id[patch["axis"]]
         ax.add_patch(Rectangle((patch["x0"], patch["y0"]), patch["x1"] - patch["x0"],
@@ -243,22 +236,16 @@ def plot_traces(path: str | os.PathLike, out_dir: str | os.PathLike | None = Non
     return written
 
 
-def format_margins(margins: Margins | None) -> str:
-    """``"GM 38.5 dB, PM 76.1°"`` from stored margins (``∞`` for an infinite margin)."""
-    if margins is None:
-        return "no margins recorded"
-    return f"GM {_margin_number(margins.gm_db)} dB, PM {_margin_number(margins.pm_deg)}°"
-
-
 # --------------------------------------------------------------------------------------------
 # Figure kinds
 # --------------------------------------------------------------------------------------------
 
-@register_kind("time")
+@figure_kind("time", options=TimeOptions,
+             summary="time responses, one axis per signal, one line per case")
 def _time_data(tf: TraceFile) -> dict[str, Any]:
     fig = tf.figure
     signals = list(fig.get("signals") or ["y"])
-    colors = _case_colors(tf)
+    colors = case_colors(tf)
     labels = fig.get("labels") or {}
     axes, lines = [], []
     for i, sig in enumerate(signals):
@@ -270,7 +257,7 @@ def _time_data(tf: TraceFile) -> dict[str, Any]:
         unit = having[0].units.get(sig, "")
         axes.append({"id": sig, "xlabel": "t [s]", "ylabel": f"{sig} [{unit}]" if unit else sig,
                      "xscale": "linear", "legend": i == 0, "legend_loc": fig.get("legend_loc"),
-                     "xlim": _pair(fig.get("xlim")), "ylim": _pair(fig.get("ylim")) if i == 0
+                     "xlim": pair(fig.get("xlim")), "ylim": pair(fig.get("ylim")) if i == 0
                      else None, "aspect": None})
         for case in having:
             x, y = _time_line(case, sig)
@@ -278,24 +265,25 @@ def _time_data(tf: TraceFile) -> dict[str, Any]:
             diverged = case.status == "diverged" and case.diverged_at is not None
             if diverged:
                 label += f" — diverged at {case.diverged_at:.4g} s"
-            lines.append(_line(sig, case.name, "trace", label, x, y, colors[case.name], "-"))
+            lines.append(line(sig, case.name, "trace", label, x, y, colors[case.name], "-"))
             if diverged:
                 end = _last_finite(x, y)
                 if end is not None:
-                    lines.append(_line(sig, case.name, "divergence", None, np.array([end[0]]),
+                    lines.append(line(sig, case.name, "divergence", None, np.array([end[0]]),
                                        np.array([end[1]]), colors[case.name], "none",
                                        marker="X"))
     return {"axes": axes, "lines": lines, "texts": []}
 
 
-@register_kind("nyquist")
+@figure_kind("nyquist", options=NyquistOptions,
+             summary="Nyquist diagram of each case's analysed loop, with its margins")
 def _nyquist_data(tf: TraceFile) -> dict[str, Any]:
     fig = tf.figure
-    colors = _case_colors(tf)
+    colors = case_colors(tf)
     labels = fig.get("labels") or {}
     lines, texts = [], []
     view: list[np.ndarray] = []
-    radius = float(fig.get("view_radius") or _DEFAULT_VIEW_RADIUS)
+    radius = float(fig.get("view_radius") or DEFAULT_VIEW_RADIUS)
     with_margins = [c for c in tf.cases.values() if c.margins is not None]
     responding = _cases_with_response(tf)
     for case in responding:
@@ -303,12 +291,12 @@ def _nyquist_data(tf: TraceFile) -> dict[str, Any]:
         color = colors[case.name]
         label = str(labels.get(case.name, case.name))
         single = len(responding) == 1
-        lines.append(_line("nyquist", case.name, "trace", f"{label}, ω > 0" if single else label,
+        lines.append(line("nyquist", case.name, "trace", f"{label}, ω > 0" if single else label,
                            L.real, L.imag, color, "-"))
         # The response for ω < 0 is the complex conjugate: the same curve mirrored. Labelled
         # only for a single case, or a Monte Carlo figure would list every run twice.
         mirror_label = f"{label}, ω < 0" if single else None
-        lines.append(_line("nyquist", case.name, "mirror", mirror_label, L.real, -L.imag, color,
+        lines.append(line("nyquist", case.name, "mirror", mirror_label, L.real, -L.imag, color,
                            "--"))
         near = L[np.abs(L) <= radius]
         view.extend([near, np.conj(near)])
@@ -318,24 +306,25 @@ def _nyquist_data(tf: TraceFile) -> dict[str, Any]:
                           "text": prefix + format_margins(case.margins)})
     theta = np.linspace(0.0, 2.0 * np.pi, 361)
     circle = np.exp(1j * theta)
-    lines.append(_line("nyquist", None, "unit_circle", None, circle.real, circle.imag,
+    lines.append(line("nyquist", None, "unit_circle", None, circle.real, circle.imag,
                        "0.55", ":"))
-    lines.append(_line("nyquist", None, "critical_point", "−1", np.array([-1.0]),
+    lines.append(line("nyquist", None, "critical_point", "−1", np.array([-1.0]),
                        np.array([0.0]), "#d62728", "none", marker="+"))
     view.extend([circle, np.array([-1.0 + 0j])])
     pts = np.concatenate([v[np.isfinite(v)] for v in view])
-    xlim = _pair(fig.get("xlim")) or _padded(pts.real)
-    ylim = _pair(fig.get("ylim")) or _padded(pts.imag)
+    xlim = pair(fig.get("xlim")) or padded(pts.real)
+    ylim = pair(fig.get("ylim")) or padded(pts.imag)
     axes = [{"id": "nyquist", "xlabel": "Re L(jω)", "ylabel": "Im L(jω)", "xscale": "linear",
              "xlim": xlim, "ylim": ylim, "aspect": "equal", "legend": True,
              "legend_loc": fig.get("legend_loc")}]
     return {"axes": axes, "lines": lines, "texts": texts}
 
 
-@register_kind("bode")
+@figure_kind("bode", options=BodeOptions,
+             summary="Bode magnitude and phase of each case's analysed loop")
 def _bode_data(tf: TraceFile) -> dict[str, Any]:
     fig = tf.figure
-    colors = _case_colors(tf)
+    colors = case_colors(tf)
     labels = fig.get("labels") or {}
     lines, texts = [], []
     with_margins = [c for c in tf.cases.values() if c.margins is not None]
@@ -350,8 +339,8 @@ def _bode_data(tf: TraceFile) -> dict[str, Any]:
         mag = 20.0 * np.log10(np.abs(L))
         phase = np.degrees(np.unwrap(np.angle(L)))
         label = str(labels.get(case.name, case.name))
-        lines.append(_line("magnitude", case.name, "trace", label, w, mag, colors[case.name], "-"))
-        lines.append(_line("phase", case.name, "trace", None, w, phase, colors[case.name], "-"))
+        lines.append(line("magnitude", case.name, "trace", label, w, mag, colors[case.name], "-"))
+        lines.append(line("phase", case.name, "trace", None, w, phase, colors[case.name], "-"))
         w_all.append(w)
         if case.margins is not None:
             prefix = f"{label}: " if len(with_margins) > 1 else ""
@@ -359,11 +348,11 @@ def _bode_data(tf: TraceFile) -> dict[str, Any]:
                           "text": prefix + format_margins(case.margins)})
     if w_all and np.concatenate(w_all).size:
         span = np.array([np.concatenate(w_all).min(), np.concatenate(w_all).max()])
-        lines.append(_line("magnitude", None, "reference", None, span, np.zeros(2), "0.4", ":"))
-        lines.append(_line("phase", None, "reference", None, span, np.full(2, -180.0),
+        lines.append(line("magnitude", None, "reference", None, span, np.zeros(2), "0.4", ":"))
+        lines.append(line("phase", None, "reference", None, span, np.full(2, -180.0),
                            "0.4", ":"))
     axes = [{"id": "magnitude", "xlabel": "ω [rad/s]", "ylabel": "|L(jω)| [dB]", "xscale": "log",
-             "xlim": _pair(fig.get("xlim")), "ylim": _pair(fig.get("ylim")), "aspect": None,
+             "xlim": pair(fig.get("xlim")), "ylim": pair(fig.get("ylim")), "aspect": None,
              "legend": True, "legend_loc": fig.get("legend_loc")},
             {"id": "phase", "xlabel": "ω [rad/s]", "ylabel": "∠L(jω) [deg]", "xscale": "log",
              "xlim": None, "ylim": None, "aspect": None, "legend": False}]
@@ -383,20 +372,6 @@ _ROLE_STYLE: dict[str, dict[str, Any]] = {
     "critical_point": {"markersize": 11.0, "markeredgewidth": 1.8, "zorder": 6},
     "reference": {"linewidth": 0.9},
 }
-
-
-def _line(axis: str, case: str | None, role: str, label: str | None, x: np.ndarray,
-          y: np.ndarray, color: str, linestyle: str, *, marker: str | None = None
-          ) -> dict[str, Any]:
-    return {"axis": axis, "case": case, "role": role, "label": label,
-            "x": np.asarray(x, dtype=float), "y": np.asarray(y, dtype=float),
-            "color": color, "linestyle": linestyle, "marker": marker}
-
-
-def _case_colors(tf: TraceFile) -> dict[str, str]:
-    given = tf.figure.get("colors") or {}
-    return {name: str(given.get(name, CASE_COLORS[i % len(CASE_COLORS)]))
-            for i, name in enumerate(tf.case_order)}
 
 
 def _time_line(case: CaseTrace, sig: str) -> tuple[np.ndarray, np.ndarray]:
@@ -426,30 +401,6 @@ def _cases_with_response(tf: TraceFile) -> list[CaseTrace]:
 def _finite_complex(L: np.ndarray) -> np.ndarray:
     L = np.asarray(L, dtype=complex)
     return np.where(np.isfinite(L), L, complex(np.nan, np.nan))
-
-
-def _padded(values: np.ndarray, pad: float = 0.08) -> tuple[float, float]:
-    lo, hi = float(np.min(values)), float(np.max(values))
-    span = hi - lo or 1.0
-    return (lo - pad * span, hi + pad * span)
-
-
-def _pair(value: Any) -> tuple[float, float] | None:
-    if value is None:
-        return None
-    lo, hi = value
-    return (float(lo), float(hi))
-
-
-def _margin_number(v: Any) -> str:
-    if v is None:
-        return "n/a"
-    v = float(v)
-    if math.isnan(v):
-        return "n/a"
-    if math.isinf(v):
-        return "∞" if v > 0 else "−∞"
-    return f"{v:.1f}"
 
 
 def _save_atomic(fig: Figure, target: Path, fmt: str) -> None:

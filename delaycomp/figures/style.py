@@ -13,7 +13,6 @@ from collections.abc import Iterator
 from types import MappingProxyType
 from typing import Any
 
-import matplotlib as mpl
 from cycler import cycler
 
 __all__ = [
@@ -100,5 +99,7 @@ def project_style() -> Iterator[None]:
 
     Saving must happen inside too: ``savefig.*`` and ``pdf.*`` are read at save time.
     """
+    import matplotlib as mpl
+
     with mpl.rc_context(dict(STYLE)):
         yield

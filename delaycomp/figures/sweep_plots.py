@@ -23,15 +23,23 @@ import numpy as np
 
 from ..errors import TraceError
 from ..traces import TraceFile
-from . import plots
-from .plots import _padded, _pair, register_kind
+from .common import (
+    DEFAULT_VIEW_RADIUS,
+    NyquistOptions,
+    TimeOptions,
+    case_colors,
+    figure_kind,
+    format_margins,
+    line,
+    padded,
+    pair,
+)
 
 __all__ = ["MAX_CURVES", "OVERLAY_LAYOUT", "histogram_outline"]
 
 #: Samples drawn at most per case (all are in the file; beyond this the figure only gets
 #: slower, not more informative).
 MAX_CURVES = 500
-_DEFAULT_VIEW_RADIUS = 3.0
 
 #: Layout the overlay asks for (``figsize`` in inches, axis ``height_ratios``): the Nyquist plane
 #: larger than the two histograms. ``render_figure`` stacks equal axes today and ignores them.
@@ -66,19 +74,6 @@ def _alpha(color: str, n: int) -> str:
     return mcolors.to_hex(mcolors.to_rgba(color, a), keep_alpha=True)
 
 
-def _line(axis, case, role, label, x, y, color, linestyle="-", marker=None):
-    return {"axis": axis, "case": case, "role": role, "label": label,
-            "x": np.asarray(x, dtype=float), "y": np.asarray(y, dtype=float),
-            "color": color, "linestyle": linestyle, "marker": marker}
-
-
-def _colors(tf: TraceFile, names) -> dict[str, str]:
-    from .style import CASE_COLORS
-
-    given = tf.figure.get("colors") or {}
-    return {n: str(given.get(n, CASE_COLORS[i % len(CASE_COLORS)])) for i, n in enumerate(names)}
-
-
 def _read(tf: TraceFile, rows: int):
     from ..traces import read_sweep
 
@@ -89,7 +84,8 @@ def _pct(share: float) -> str:
     return "n/a" if not math.isfinite(share) else f"{100 * share:.3g} %"
 
 
-@register_kind("nyquist_overlay")
+@figure_kind("nyquist_overlay", options=NyquistOptions, sweep=True,
+             summary="every sample's Nyquist curve over the nominal one; histograms of GM and PM")
 def _nyquist_overlay(tf: TraceFile) -> dict[str, Any]:
     fig = tf.figure
     data = _read(tf, MAX_CURVES)
@@ -97,9 +93,9 @@ def _nyquist_overlay(tf: TraceFile) -> dict[str, Any]:
         raise TraceError(f"{tf.path}: a nyquist_overlay figure needs a frequency sweep, this is "
                          f"a {data.kind} sweep")
     names = list(data.cases)
-    colors = _colors(tf, names)
+    colors = case_colors(tf, names)
     labels = fig.get("labels") or {}
-    radius = float(fig.get("view_radius") or _DEFAULT_VIEW_RADIUS)
+    radius = float(fig.get("view_radius") or DEFAULT_VIEW_RADIUS)
     lines, texts, view = [], [], []
     unstable_txt = []
     for name in names:
@@ -114,23 +110,23 @@ def _nyquist_overlay(tf: TraceFile) -> dict[str, Any]:
         shown = (f"{data.n} perturbed loops" if L.shape[0] == data.n
                  else f"{L.shape[0]} of {data.n} perturbed loops")
         for j in range(L.shape[0]):
-            lines.append(_line("nyquist", name, "sample", who + shown if j == 0 else None,
+            lines.append(line("nyquist", name, "sample", who + shown if j == 0 else None,
                                L[j].real, L[j].imag, thin))
-            lines.append(_line("nyquist", name, "sample", None, L[j].real, -L[j].imag, thin))
+            lines.append(line("nyquist", name, "sample", None, L[j].real, -L[j].imag, thin))
             near = L[j][np.abs(L[j]) <= radius]
             view.extend([near, np.conj(near)])
         nominal = tf.cases.get(name)
         if nominal is not None and nominal.frequency and "L" in nominal.frequency:
             Ln = np.asarray(nominal.frequency["L"], complex)
             Ln = np.where(np.isfinite(Ln), Ln, complex(np.nan, np.nan))
-            lines.append(_line("nyquist", name, "nominal", who + "nominal loop", Ln.real,
+            lines.append(line("nyquist", name, "nominal", who + "nominal loop", Ln.real,
                                Ln.imag, color))
-            lines.append(_line("nyquist", name, "nominal", None, Ln.real, -Ln.imag, color,
+            lines.append(line("nyquist", name, "nominal", None, Ln.real, -Ln.imag, color,
                                "--"))
             view.extend([Ln[np.abs(Ln) <= radius]])
             if nominal.margins is not None:
                 texts.append({"axis": "nyquist", "case": name, "text": f"{who}nominal: "
-                              + plots.format_margins(nominal.margins)})
+                              + format_margins(nominal.margins)})
         stable = (np.zeros(0, bool) if c.margins is None or c.margins.stable is None
                   else np.asarray(c.margins.stable, bool))
         valid = c.status == "ok"
@@ -142,7 +138,7 @@ def _nyquist_overlay(tf: TraceFile) -> dict[str, Any]:
             v = np.where(valid, np.full(data.n, np.nan) if c.margins is None
                          else getattr(c.margins, key), np.nan)
             x, y = histogram_outline(v)
-            lines.append(_line(axis, name, "histogram", label if len(names) > 1 else None, x, y,
+            lines.append(line(axis, name, "histogram", label if len(names) > 1 else None, x, y,
                                color))
             fin = v[np.isfinite(v)]
             stats = (f"{prefix}{fin.size} samples, {fin.min():.1f} … {fin.max():.1f} {unit}, "
@@ -153,14 +149,14 @@ def _nyquist_overlay(tf: TraceFile) -> dict[str, Any]:
             texts.append({"axis": axis, "case": name, "text": stats})
     theta = np.linspace(0.0, 2.0 * np.pi, 361)
     circle = np.exp(1j * theta)
-    lines.append(_line("nyquist", None, "unit_circle", None, circle.real, circle.imag, "0.55",
+    lines.append(line("nyquist", None, "unit_circle", None, circle.real, circle.imag, "0.55",
                        ":"))
-    lines.append(_line("nyquist", None, "critical_point", "−1", [-1.0], [0.0], "#d62728",
+    lines.append(line("nyquist", None, "critical_point", "−1", [-1.0], [0.0], "#d62728",
                        "none", marker="+"))
     view.extend([circle, np.array([-1.0 + 0j])])
     pts = np.concatenate([v[np.isfinite(v)] for v in view if v.size])
-    xlim = _pair(fig.get("xlim")) or _padded(pts.real)
-    ylim = _pair(fig.get("ylim")) or _padded(pts.imag)
+    xlim = pair(fig.get("xlim")) or padded(pts.real)
+    ylim = pair(fig.get("ylim")) or padded(pts.imag)
     title = str(fig.get("title") or f"{data.scenario}: {data.n} Monte Carlo runs")
     axes = [{"id": "nyquist", "xlabel": "Re L(jω)", "ylabel": "Im L(jω)", "xscale": "linear",
              "xlim": xlim, "ylim": ylim, "aspect": "equal", "legend": True,
@@ -177,7 +173,8 @@ def _nyquist_overlay(tf: TraceFile) -> dict[str, Any]:
             "layout": dict(OVERLAY_LAYOUT)}
 
 
-@register_kind("sweep_time")
+@figure_kind("sweep_time", options=TimeOptions, sweep=True,
+             summary="every sample's time response over the nominal one")
 def _sweep_time(tf: TraceFile) -> dict[str, Any]:
     fig = tf.figure
     data = _read(tf, MAX_CURVES)
@@ -185,7 +182,7 @@ def _sweep_time(tf: TraceFile) -> dict[str, Any]:
         raise TraceError(f"{tf.path}: a sweep_time figure needs a time sweep, this is a "
                          f"{data.kind} sweep")
     names = list(data.cases)
-    colors = _colors(tf, names)
+    colors = case_colors(tf, names)
     labels = fig.get("labels") or {}
     signals = [s for s in (fig.get("signals") or ["y"])
                if any(s in c.signals for c in data.cases.values())]
@@ -199,7 +196,7 @@ def _sweep_time(tf: TraceFile) -> dict[str, Any]:
     for k, sig in enumerate(signals):
         axes.append({"id": sig, "xlabel": "t [s]", "ylabel": sig, "xscale": "linear",
                      "legend": k == 0, "legend_loc": fig.get("legend_loc") or "upper right",
-                     "xlim": _pair(fig.get("xlim")), "ylim": _pair(fig.get("ylim")) if k == 0
+                     "xlim": pair(fig.get("xlim")), "ylim": pair(fig.get("ylim")) if k == 0
                      else None, "aspect": None})
         for name in names:
             c = data.cases[name]
@@ -209,12 +206,12 @@ def _sweep_time(tf: TraceFile) -> dict[str, Any]:
             rows = c.signals[sig]
             thin = _alpha(colors[name], rows.shape[0])
             for j in range(rows.shape[0]):
-                lines.append(_line(sig, name, "sample", f"{label}: {data.n} samples"
+                lines.append(line(sig, name, "sample", f"{label}: {data.n} samples"
                                    if j == 0 and k == 0 else None, c.t, rows[j], thin))
             nominal = tf.cases.get(name)
             if nominal is not None and sig in nominal.signals:
                 y = np.asarray(nominal.signals[sig], float)
-                lines.append(_line(sig, name, "nominal", f"{label}: nominal" if k == 0 else None,
+                lines.append(line(sig, name, "nominal", f"{label}: nominal" if k == 0 else None,
                                    nominal.t, np.where(np.isfinite(y), y, np.nan),
                                    colors[name]))
     for name in names:

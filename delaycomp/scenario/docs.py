@@ -23,9 +23,9 @@ import yaml
 from pydantic import BaseModel
 from pydantic_core import PydanticUndefined
 
-from ..registry import KINDS, names
+from ..registry import KINDS, figure_kind_summary, figure_kinds, names
 from .model import KEYS, KeySpec
-from .sections import STANDARD_SIGNALS
+from .sections import STANDARD_SIGNALS, FigureConfig
 from .strict_yaml import Dumper
 
 __all__ = ["main", "render_scenarios_md"]
@@ -159,10 +159,13 @@ def _default(field) -> str:
     return "—" if value is PydanticUndefined else f"`{_inline(value)}`"
 
 
-def _fields_table(model: type[BaseModel], *, head: str = "key") -> list[str]:
+def _fields_table(model: type[BaseModel], *, head: str = "key",
+                  skip: tuple[str, ...] = ()) -> list[str]:
     rows = [f"| {head} | type | default | unit | description |",
             "|---|---|---|---|---|"]
     for name, field in model.model_fields.items():
+        if name in skip:
+            continue
         kind = _type_text(field.annotation)
         cons = _constraints(field)
         rows.append("| " + " | ".join(_cell(c) for c in (
@@ -223,6 +226,22 @@ def _blocks() -> list[str]:
             else:
                 out += ["No parameters.", ""]
     return out
+
+
+def _figure_section() -> list[str]:
+    """``figure``: the keys every kind takes, then each declared kind with its own options."""
+    lines = ["### `figure`", "", _first_line(FigureConfig.__doc__) + " The section is written "
+             "flat: the keys below, and beside them the options of its `kind`.", "",
+             *_fields_table(FigureConfig, skip=("options",)), ""]
+    for sweep, what in ((False, "Figure kinds (`figure.kind`)"),
+                        (True, "Sweep figure kinds (`sweep.figure`; they read the same "
+                               "`figure` section)")):
+        lines += [f"#### {what}", ""]
+        for kind, options in sorted(figure_kinds(sweep=sweep).items()):
+            lines += [f"`{kind}` — {figure_kind_summary(kind)}.", ""]
+            lines += ([*_fields_table(options, head="option"), ""] if options.model_fields
+                      else ["No options of its own.", ""])
+    return lines
 
 
 def _first_line(doc: str | None) -> str:
@@ -305,6 +324,9 @@ def render_scenarios_md() -> str:
         "",
     ]
     for k in sections:
+        if k.name == "figure":
+            lines += _figure_section()
+            continue
         lines += [f"### `{k.name}`", "", _first_line(k.model.__doc__), "",
                   *_fields_table(k.model), ""]
     lines += [

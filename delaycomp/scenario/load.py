@@ -17,8 +17,8 @@ from typing import Any
 import numpy as np
 from pydantic import ValidationError
 
-from ..errors import ScenarioError
-from ..registry import suggest
+from ..errors import RegistryError, ScenarioError
+from ..registry import figure_kind, suggest
 from .block_spec import build_block
 from .describe import describe_value, pydantic_error_to_scenario_error
 from .merge import Origin, Origins, apply_override_at, blame, case_names, locate, merge
@@ -33,7 +33,7 @@ from .model import (
     KeySpec,
     Scenario,
 )
-from .sections import FigureConfig, MetricsConfig, Section, TimeConfig
+from .sections import FIGURE_COMMON_KEYS, FigureConfig, MetricsConfig, Section, TimeConfig
 from .strict_yaml import compose, dotted, to_data
 
 __all__ = ["load_scenario", "parse_scenario"]
@@ -117,6 +117,30 @@ def _section(model: type[Section], value: Any, name: str, origins: Origins,
                           origins, case=case) from None
         raise locate(pydantic_error_to_scenario_error(err, key=name, model=model), origins,
                       case=case) from None
+
+
+def _figure(value: Any, origins: Origins) -> FigureConfig:
+    """The ``figure`` section: the common keys, and the kind's own options validated by the
+    model its figure kind declared (through the registry)."""
+    if not isinstance(value, dict):
+        raise _fail(f"expected a mapping, found {describe_value(value)}", ("figure",), origins)
+    kind = value.get("kind", "time")
+    if not isinstance(kind, str):
+        raise _fail(f"expected a figure kind name, found {describe_value(kind)}",
+                    ("figure", "kind"), origins)
+    try:
+        options_model = figure_kind(kind, sweep=False)
+    except RegistryError as err:
+        raise _fail(str(err), ("figure", "kind"), origins) from None
+    allowed = [*FIGURE_COMMON_KEYS, *options_model.model_fields]
+    for k in value:
+        if k not in allowed:
+            raise _fail(f"unknown key {k!r}{suggest(k, allowed)} for a {kind!r} figure "
+                        f"(expected one of: {', '.join(allowed)})", ("figure", k), origins)
+    common = {k: v for k, v in value.items() if k in FIGURE_COMMON_KEYS}
+    options = _section(options_model, {k: v for k, v in value.items()
+                                       if k not in FIGURE_COMMON_KEYS}, "figure", origins)
+    return _section(FigureConfig, {**common, "options": options}, "figure", origins)
 
 
 def _seed(value: Any, path: tuple[str, ...], origins: Origins, case: str | None = None) -> int:
@@ -245,7 +269,7 @@ def _build(raw: Any, origins: Origins, *, file: str, overrides: Sequence[str],
                     origins)
     seed = _seed(raw.get("seed", 0), ("seed",), origins)
     metrics = _section(MetricsConfig, raw.get("metrics", {}), "metrics", origins)
-    figure = _section(FigureConfig, raw.get("figure", {}), "figure", origins)
+    figure = _figure(raw.get("figure", {}), origins)
 
     # the cases
     # defaults first, so that a case's `delay: {tau: 10}` merges over the default constant delay

@@ -251,7 +251,7 @@ class Scenario:
             "description": self.description,
             "seed": self.seed,
             "metrics": self.metrics.model_dump(mode="json"),
-            "figure": self.figure.model_dump(mode="json"),
+            "figure": self.figure.to_json(),
             "cases": {n: c.spec() for n, c in self.cases.items()},
         }
         return yaml.dump(doc, Dumper=Dumper, sort_keys=False, allow_unicode=True,

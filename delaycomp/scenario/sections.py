@@ -7,7 +7,15 @@ import re
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import AfterValidator, BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    SerializeAsAny,
+    field_validator,
+    model_validator,
+)
 from pydantic_core import PydanticCustomError
 
 from ..registry import suggest
@@ -15,11 +23,13 @@ from ..registry import suggest
 __all__ = [
     "AXIS_KEYS",
     "DIST_KEYS",
+    "FIGURE_COMMON_KEYS",
     "MAX_STEPS",
     "STANDARD_SIGNALS",
     "AnalysisConfig",
     "DivergenceConfig",
     "FigureConfig",
+    "FigureOptions",
     "MetricsConfig",
     "RecordConfig",
     "Section",
@@ -174,13 +184,26 @@ def _color(v: str) -> str:
 Color = Annotated[str, Field(strict=True), AfterValidator(_color)]
 
 
-class FigureConfig(Section):
-    """``figure``: what ``delaycomp run``/``plot`` draws from the trace file."""
+class FigureOptions(Section):
+    """Base of a figure kind's own options: each kind declares its model with its builder
+    (:func:`delaycomp.registry.register_figure_kind`); the keys common to every kind are
+    :class:`FigureConfig`'s."""
 
-    kind: Literal["time", "nyquist", "bode"] = Field(
-        "time", description="time responses, Nyquist diagram or Bode diagram of the loop")
-    signals: tuple[SignalName, ...] = Field(("y",), min_length=1,
-                                            description="signals drawn by a `time` figure")
+
+#: The keys every figure kind takes (:class:`FigureConfig`'s fields but ``options``).
+FIGURE_COMMON_KEYS = ("kind", "title", "colors", "labels", "legend_loc")
+
+
+class FigureConfig(Section):
+    """``figure``: what ``delaycomp run``/``plot`` draws from the trace file.
+
+    The section is written flat (``figure: {kind: time, signals: [y], title: ...}``): the keys
+    of :data:`FIGURE_COMMON_KEYS` here, the others are the kind's :attr:`options`.
+    """
+
+    kind: str = Field("time", strict=True, pattern=r"^[A-Za-z_][A-Za-z0-9_]*$",
+                      description="figure kind, with its own options (see the figure kinds "
+                                  "below)")
     title: str | None = Field(None, strict=True, description="figure title")
     colors: dict[str, Color] = Field(
         default_factory=dict,
@@ -188,11 +211,17 @@ class FigureConfig(Section):
                     "(e.g. {no_delay: green, tau10: red}); must name cases")
     labels: dict[str, str] = Field(default_factory=dict,
                                    description="case → legend label (default: the case name)")
-    xlim: tuple[float, float] | None = Field(None, description="x-axis limits")
-    ylim: tuple[float, float] | None = Field(None, description="y-axis limits (first axis)")
     legend_loc: str | None = Field(None, strict=True, description="matplotlib legend location")
-    view_radius: float | None = Field(None, gt=0, description="Nyquist: fit the view to the "
-                                                             "part of the curve with |L| ≤ this")
+    options: SerializeAsAny[FigureOptions] = Field(default_factory=FigureOptions,
+                                   description="the kind's own options (written beside the "
+                                               "common keys)")
+
+    def to_json(self) -> dict[str, Any]:
+        """The flat section as written (common keys, then the kind's options): what the trace
+        file's ``figure_json`` and the resolved scenario hold."""
+        out = self.model_dump(mode="json", exclude={"options"})
+        out.update(self.options.model_dump(mode="json"))
+        return out
 
 
 # ---------------------------------------------------------------------------------------------

@@ -39,8 +39,8 @@ import numpy as np
 import yaml
 from pydantic import ValidationError
 
-from ..errors import ScenarioError
-from ..registry import suggest
+from ..errors import RegistryError, ScenarioError
+from ..registry import figure_kind, suggest
 from ..scenario import KEYS, SweepConfig, SweepDistribution, pydantic_error_to_scenario_error
 
 __all__ = [
@@ -240,11 +240,18 @@ def sweep_config(scenario, *, overrides: Sequence[str] = (), fast: bool = False)
     """
     raw = scenario.raw.get("sweep")
     try:
-        return SweepConfig.model_validate({} if raw is None else raw)
+        cfg = SweepConfig.model_validate({} if raw is None else raw)
     except ValidationError as err:
         e = _nested_error(err, raw) or pydantic_error_to_scenario_error(err, key="sweep",
                                                                         model=SweepConfig)
         raise locate(e, scenario, overrides=overrides, fast=fast) from None
+    if cfg.figure is not None:
+        try:
+            figure_kind(cfg.figure, sweep=True)
+        except RegistryError as err:
+            raise locate(ScenarioError(str(err), key="sweep.figure"), scenario,
+                         overrides=overrides, fast=fast) from None
+    return cfg
 
 
 def _nested_error(err: ValidationError, raw: Any) -> ScenarioError | None:

@@ -196,7 +196,7 @@ def _complete_match(target: Path, plan: SweepPlan) -> bool:
 
 
 def _figure(sc, kind: str, chosen: str | None = None) -> dict:
-    fig = sc.figure.model_dump(mode="json")
+    fig = sc.figure.to_json()
     # sweep.figure picks another registered kind (e.g. delay_map); default by the sweep's kind
     fig["kind"] = chosen or ("nyquist_overlay" if kind == "frequency" else "sweep_time")
     return fig

@@ -23,7 +23,7 @@ record: {signals: [t, r, u, y, y_meas], every: 2}
 divergence: {bound: 1e6}
 analysis: {margins: false, omega_min: 1.0e-3, omega_max: 100, n_omega: 500}
 metrics: {reference_case: nominal, band: 0.05}
-figure: {kind: bode, signals: [y], title: null, colors: {nominal: "#1f77b4", noisy: tab:orange}}
+figure: {kind: bode, ylim: [-40, 40], title: null, colors: {nominal: "#1f77b4", noisy: tab:orange}}
 sweep: {kind: time, n: 4, seed: 3, parameters: {delay.mean: {dist: uniform, low: 1, high: 3}}}
 fast:
   time: {t_end: 12}
