@@ -304,8 +304,8 @@ def design_hinf(
     import numpy as np
 
     from .analysis.margins import loop_margins
-    from .blocks.lti import TOWER_TRAINER_60_DEN, TOWER_TRAINER_60_NUM
     from .design.hinf import export_npz, export_yaml, tower_trainer_design
+    from .design.plants import TOWER_TRAINER_60_DEN, TOWER_TRAINER_60_NUM
 
     try:
         d = tower_trainer_design(backoff=backoff, eps_u=eps_u, shift=shift)

@@ -57,17 +57,17 @@ simulation. ``uncompensated`` keeps ``L = P K e^(−sτ)``.
 
 from __future__ import annotations
 
-from typing import Any, Literal
+from typing import Literal
 
 import numpy as np
-from pydantic import Field, field_validator
+from pydantic import Field
 
 from ..errors import DesignError
 from ..loop import LTIElement, Term, summing_element
 from ..registry import register
 from .base import Compensator, Params
-from .dob import approximation_spec, lti_block_spec
 from .lti import tf_to_ss
+from .parameters import Approximation, LTIModel, approximation_of
 
 __all__ = ["CommunicationDisturbanceObserver"]
 
@@ -80,13 +80,13 @@ class CommunicationDisturbanceObserver(Compensator):
     slot = "feedback"
 
     class Params(Params):
-        model: Any = Field(None, description="nominal model P_n as an lti block (default: the "
-                                             "case's plant)")
+        model: LTIModel = Field(None, description="nominal model P_n as an lti block (default: "
+                                                  "the case's plant)")
         inverse: Literal["auto", "exact", "mp_approx"] = Field(
             "auto", description="exact: Pm = P_n (unstable on an NMP plant); mp_approx: the "
                                 "NMP-DOB's modified model (RHP-zero factor replaced by an MP "
                                 "approximation); auto: exact when P_n is minimum phase")
-        approximation: Any = Field("5-9", description="mp_approx: a thesis equation (\"5-9\") "
+        approximation: Approximation = Field("5-9", description="mp_approx: a thesis equation (\"5-9\") "
                                                       "or {num, den}")
         q_tau: float = Field(..., gt=0, allow_inf_nan=False,
                              description="binomial Q = 1/(q_tau·s + 1)^q_order time constant",
@@ -95,12 +95,9 @@ class CommunicationDisturbanceObserver(Compensator):
                                                          "degree of Pm)")
         discretization: str = Field("tustin", description="discretisation of Q and Q·Pm⁻¹")
 
-        _model = field_validator("model", mode="before")(lti_block_spec)
-        _approx = field_validator("approximation", mode="before")(approximation_spec)
 
     def design(self, num, den):
         """``(inverse used, Pm (num, den), Q (num, den), Q·Pm⁻¹ (num, den), warnings)``."""
-        from ..design import mp_approx as mpa
         from ..design import qfilter
 
         p = self.params
@@ -115,9 +112,7 @@ class CommunicationDisturbanceObserver(Compensator):
                                 f"{np.round(z[z.real >= 0], 6)}): Q·Pm⁻¹ is unstable, so is the "
                                 "observer (thesis ch. 2.2.3)")
         else:
-            approx = (mpa.THESIS_APPROXIMATIONS[p.approximation]
-                      if isinstance(p.approximation, str)
-                      else (p.approximation.num, p.approximation.den))
+            approx = approximation_of(p.approximation)
             try:
                 nm = qfilter.modified_nominal_model(num, den, approx)
             except ValueError as err:

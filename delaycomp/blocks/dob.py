@@ -30,45 +30,9 @@ from ..loop import LTIElement, Term, summing_element
 from ..registry import register
 from .base import Compensator, Params
 from .lti import check_polynomial, tf_to_ss
+from .parameters import ApproximationOrOptimise, LTIModel, approximation_of
 
 __all__ = ["DisturbanceObserver"]
-
-
-class _Coefficients(Params):
-    num: tuple[float, ...] = Field(..., description="N_approx, descending powers of s")
-    den: tuple[float, ...] = Field(..., description="D_approx, descending powers of s")
-
-    @field_validator("num", "den", mode="before")
-    @classmethod
-    def _poly(cls, v, info):
-        return check_polynomial(v, info.field_name)
-
-
-_THESIS_EQUATIONS = ("5-9", "5-13", "5-14")
-
-
-def approximation_spec(v, *, allow_optimise: bool = False):
-    """Validate an ``approximation`` parameter: a thesis equation, ``{num, den}`` (or
-    ``"optimise"`` where allowed). Shared by the blocks that build an MP-approximated model."""
-    if isinstance(v, _Coefficients):
-        return v
-    if isinstance(v, dict):
-        return _Coefficients.model_validate(v)
-    if isinstance(v, str) and (v in _THESIS_EQUATIONS or (allow_optimise and v == "optimise")):
-        return v
-    choices = ", ".join(f'"{e}"' for e in _THESIS_EQUATIONS) + (', "optimise"' if allow_optimise
-                                                                else "")
-    raise ValueError(f"expected a thesis equation ({choices}) or {{num: [...], den: [...]}}, "
-                     f"found {v!r}")
-
-
-def lti_block_spec(v):
-    """Validate a nested lti block parameter (a nominal ``model``, a ``plant``); None stays."""
-    if v is None:
-        return None
-    from ..scenario import build_block
-
-    return build_block("lti", v)
 
 
 @register("dob", kind="compensator")
@@ -81,15 +45,15 @@ class DisturbanceObserver(Compensator):
         inverse: Literal["exact", "mp_approx"] = Field(
             "mp_approx", description="exact: classical DOB, Pm = P_n (unstable on an NMP plant, "
                                      "eq. 2-6); mp_approx: NMP-DOB")
-        approximation: Any = Field(
+        approximation: ApproximationOrOptimise = Field(
             "5-9", description="N_approx/D_approx: a thesis equation (\"5-9\"), {num, den}, or "
                                "\"optimise\" (our constrained optimum, see `optimise`)")
         optimise: dict[str, Any] = Field(
             default_factory=dict, description="options of the MP optimisation (cost, "
                                               "num_degree, den_degree, min_leading, "
                                               "min_damping, …) when approximation: optimise")
-        model: Any = Field(None, description="nominal model P_n as an lti block (default: the "
-                                             "case's plant)")
+        model: LTIModel = Field(None, description="nominal model P_n as an lti block (default: "
+                                                  "the case's plant)")
         q_tau: float | Literal["auto"] = Field(
             "auto", description="binomial Q = 1/(τs+1)^order time constant; auto: the smallest "
                                 "τ keeping min_gm_db of inner-loop gain margin with the real "
@@ -102,10 +66,6 @@ class DisturbanceObserver(Compensator):
         min_gm_db: float = Field(6.0, ge=0, description="inner-loop gain margin q_tau: auto "
                                                        "keeps", json_schema_extra={"unit": "dB"})
         discretization: str = Field("tustin", description="discretisation of Q and Q·Pm⁻¹")
-
-        _approx = field_validator("approximation", mode="before")(
-            lambda v: approximation_spec(v, allow_optimise=True))
-        _model = field_validator("model", mode="before")(lti_block_spec)
 
         @field_validator("q_num", "q_den", mode="before")
         @classmethod
@@ -141,12 +101,11 @@ class DisturbanceObserver(Compensator):
                 fac = mpa.rhp_factor(plant_num)
                 approx = mpa.mp_approximation(fac.n_p, cache_dir=cache_dir, **p.optimise)
                 what = f"NMP-DOB, our MP approximation ({approx.cost_name})"
-            elif isinstance(p.approximation, str):
-                approx = mpa.THESIS_APPROXIMATIONS[p.approximation]
-                what = f"NMP-DOB, MP approximation eq. {p.approximation}"
             else:
-                approx = (p.approximation.num, p.approximation.den)
-                what = "NMP-DOB, MP approximation as given"
+                approx = approximation_of(p.approximation)
+                what = (f"NMP-DOB, MP approximation eq. {p.approximation}"
+                        if isinstance(p.approximation, str) else
+                        "NMP-DOB, MP approximation as given")
             try:
                 nm = qfilter.modified_nominal_model(plant_num, plant_den, approx)
             except ValueError as err:

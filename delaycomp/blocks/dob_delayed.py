@@ -37,11 +37,10 @@ Recorded: ``dob_delayed/d_hat``. Design details under the case's design ``dob_de
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
-from pydantic import Field, field_validator
+from pydantic import Field
 
 from ..errors import TopologyError
 from ..loop import DelayElement, LTIElement, Term, signal_sum, summing_element
@@ -60,20 +59,10 @@ class DelayedDisturbanceObserver(DisturbanceObserver):
     slot = "plant_input"
 
     class Params(DisturbanceObserver.Params):
-        tau: float | None = Field(None, description="model delay τ_m of the delayed command "
-                                                    "copy (default: the case's constant input "
-                                                    "+ output delay)",
-                                  json_schema_extra={"unit": "s"})
-
-        @field_validator("tau", mode="before")
-        @classmethod
-        def _tau(cls, v):
-            if v is None:
-                return None
-            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) \
-                    or v < 0:
-                raise ValueError(f"expected a model delay >= 0 s, found {v!r}")
-            return float(v)
+        tau: float | None = Field(None, ge=0, strict=True, allow_inf_nan=False,
+                                  description="model delay τ_m of the delayed command copy "
+                                              "(default: the case's constant input + output "
+                                              "delay)", json_schema_extra={"unit": "s"})
 
     def build(self, loop) -> None:
         p = self.params

@@ -8,17 +8,15 @@ good.
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
-from pydantic import Field, field_validator
+from pydantic import Field
 
 from ..errors import DesignError
 from ..loop import Term
 from ..registry import register
 from .base import Compensator, LTIBlock, Params
-from .dob import approximation_spec, lti_block_spec
 from .lti import tf_to_ss
+from .parameters import Approximation, LTIModel, approximation_of
 
 __all__ = ["MPInverse", "OpenLoop"]
 
@@ -30,25 +28,21 @@ class MPInverse(LTIBlock):
     default_method = "tustin"
 
     class Params(Params):
-        plant: Any = Field(..., description="the NMP plant to invert (an lti block)")
-        approximation: Any = Field(..., description="a thesis equation (\"5-9\", \"5-13\", "
+        plant: LTIModel = Field(..., description="the NMP plant to invert (an lti block)")
+        approximation: Approximation = Field(..., description="a thesis equation (\"5-9\", \"5-13\", "
                                                     "\"5-14\") or {num, den}")
         q_tau: float = Field(0.05, gt=0, description="binomial Q time constant",
                              json_schema_extra={"unit": "s"})
         q_order: int = Field(2, ge=1, le=8, description="binomial Q order")
         discretization: str | None = Field(None, description="discretisation (default tustin)")
 
-        _plant = field_validator("plant", mode="before")(lti_block_spec)
-        _approx = field_validator("approximation", mode="before")(approximation_spec)
 
     def system(self, ctx):
-        from ..design import mp_approx as mpa
         from ..design import qfilter
 
         p = self.params
         num, den = p.plant.coefficients(ctx)
-        approx = (mpa.THESIS_APPROXIMATIONS[p.approximation] if isinstance(p.approximation, str)
-                  else (p.approximation.num, p.approximation.den))
+        approx = approximation_of(p.approximation)
         try:
             nm = qfilter.modified_nominal_model(num, den, approx)
             q = qfilter.binomial_q(p.q_tau, p.q_order)

@@ -14,13 +14,13 @@ import numpy as np
 import scipy.signal
 from pydantic import Field, field_validator, model_validator
 
+from ..design.plants import TOWER_TRAINER_60_DEN, TOWER_TRAINER_60_NUM
+from ..design.polynomials import as_polynomial
 from ..loop import DISCRETISATION_METHODS
 from ..registry import register
 from .base import LTIBlock, Params
 
 __all__ = [
-    "TOWER_TRAINER_60_DEN",
-    "TOWER_TRAINER_60_NUM",
     "HinfMixsyn",
     "StateSpaceBlock",
     "TowerTrainer60",
@@ -29,9 +29,6 @@ __all__ = [
     "check_polynomial",
 ]
 
-#: eq. 5-1: Tower Trainer 60 elevator angle → altitude (units not stated in the thesis).
-TOWER_TRAINER_60_NUM = (-34.16, -144.4, 7047.0, 557.2)
-TOWER_TRAINER_60_DEN = (1.0, 13.18, 95.93, 14.61, 31.94, 0.0)
 
 _METHOD = Field(None, description="discretisation method: " + ", ".join(DISCRETISATION_METHODS)
                 + " (default: the block's own)")
@@ -41,25 +38,8 @@ _SAMPLE_TIME = Field(None, gt=0, description="run this block at its own, slower 
 
 
 def check_polynomial(v: Any, what: str) -> tuple[float, ...]:
-    """Validate a coefficient list: numbers, finite, not all zero; strip leading zeros."""
-    if isinstance(v, int | float) and not isinstance(v, bool):
-        v = [v]
-    if not isinstance(v, list | tuple):
-        raise ValueError(f"{what} must be a list of coefficients in descending powers of s "
-                         f"(e.g. [1, 2] for s + 2), found {v!r}")
-    if len(v) == 0:
-        raise ValueError(f"{what} is empty; expected at least one coefficient")
-    out = []
-    for i, c in enumerate(v):
-        if isinstance(c, bool) or not isinstance(c, int | float):
-            raise ValueError(f"{what}[{i}] must be a number, found {c!r}")
-        if not np.isfinite(c):
-            raise ValueError(f"{what}[{i}] must be finite, found {c!r}")
-        out.append(float(c))
-    arr = np.trim_zeros(np.asarray(out), "f")
-    if arr.size == 0:
-        raise ValueError(f"{what} is all zeros, found {list(v)!r}")
-    return tuple(arr.tolist())
+    """A block's coefficient list, validated (:func:`delaycomp.design.polynomials.as_polynomial`)."""
+    return tuple(as_polynomial(v, what).tolist())
 
 
 def tf_to_ss(num, den) -> control.StateSpace:

@@ -140,6 +140,7 @@ from ..errors import TopologyError
 from ..loop import DelayElement, LTIElement, RLSElement, Term, signal_sum, summing_element
 from ..registry import register
 from .base import Compensator, Params
+from .parameters import LTIModel, ModelDelay
 
 __all__ = ["AdaptiveSmithPredictor", "SmithPredictor"]
 
@@ -156,14 +157,6 @@ _AUTO_CAP = 100.0
 _OVERFLOW_GUARD = 1e6
 
 
-def _lti_block(v, key):
-    if v is None:
-        return None
-    from ..scenario import build_block
-
-    return build_block("lti", v, key=key)
-
-
 # --------------------------------------------------------------------------------------------
 # Classical Smith predictor
 # --------------------------------------------------------------------------------------------
@@ -175,33 +168,13 @@ class SmithPredictor(Compensator):
     slot = "feedback"
 
     class Params(Params):
-        model: Any = Field(None, description="model P_m as an lti block (default: the case's "
-                                             "plant, discretised the same way)")
-        tau: Any = Field(None, description="model delay τ_m: seconds, or a delay block (e.g. "
+        model: LTIModel = Field(None, description="model P_m as an lti block (default: the "
+                                                  "case's plant, discretised the same way)")
+        tau: ModelDelay = Field(None, description="model delay τ_m: seconds, or a delay block (e.g. "
                                            "the case's own varying schedule, an oracle); "
                                            "default: the case's constant delay τ_i + τ_o "
                                            "(required when it varies)",
                          json_schema_extra={"unit": "s"})
-
-        @field_validator("tau", mode="before")
-        @classmethod
-        def _tau(cls, v):
-            if v is None:
-                return None
-            if isinstance(v, bool):
-                raise ValueError(f"expected a delay in s or a delay block, found {v!r}")
-            if isinstance(v, int | float):
-                if not math.isfinite(v) or v < 0:
-                    raise ValueError(f"the model delay must be finite and >= 0 s, found {v!r}")
-                return float(v)
-            from ..scenario import build_block
-
-            return build_block("delay", v, key="tau")
-
-        @field_validator("model", mode="before")
-        @classmethod
-        def _model(cls, v):
-            return _lti_block(v, "model")
 
     def build(self, loop) -> None:
         import control
@@ -290,7 +263,8 @@ class AdaptiveSmithPredictor(Compensator):
     slot = "feedback"
 
     class Params(Params):
-        model: Any = Field(None, description="nominal model P_n as an lti block (default: the "
+        model: LTIModel = Field(None, description="nominal model P_n as an lti block (default: "
+                                                  "the "
                                              "case's plant)")
         tau_max: float = Field(..., gt=0, allow_inf_nan=False,
                                description="upper bound of the delay: sizes the FIR "
@@ -345,11 +319,6 @@ class AdaptiveSmithPredictor(Compensator):
                                                            "(default: forgetting)")
         theta_every: int = Field(10, ge=0, description="store θ every this many estimator "
                                                        "samples (0: final θ only)")
-
-        @field_validator("model", mode="before")
-        @classmethod
-        def _model(cls, v):
-            return _lti_block(v, "model")
 
         @field_validator("prior", mode="before")
         @classmethod

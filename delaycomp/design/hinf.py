@@ -70,6 +70,8 @@ import slycot
 import yaml
 from slycot.exceptions import SlycotError
 
+from delaycomp.design.plants import TOWER_TRAINER_60_DEN, TOWER_TRAINER_60_NUM
+from delaycomp.design.polynomials import as_polynomial
 from delaycomp.errors import DesignError
 
 __all__ = [
@@ -91,8 +93,8 @@ _ALGORITHM_VERSION = 1
 TOWER_TRAINER_DEFAULTS: Mapping[str, Any] = types.MappingProxyType(
     {
         # eq. 5-1: elevator angle [rad] → altitude; one RHP zero at ≈ +12.449 rad/s, integrator.
-        "plant_num": (-34.16, -144.4, 7047.0, 557.2),
-        "plant_den": (1.0, 13.18, 95.93, 14.61, 31.94, 0.0),
+        "plant_num": TOWER_TRAINER_60_NUM,
+        "plant_den": TOWER_TRAINER_60_DEN,
         # eq. 5-5: W_S, strictly proper, poles ≈ −1000.16, −1.84, −1.0e-6 rad/s.
         "ws_num": (1.0, 1.84, 0.846),
         "ws_den": (0.001, 1.002, 1.84, 1.84e-06),
@@ -443,16 +445,9 @@ def export_yaml(design: HinfDesign, path: str | os.PathLike[str]) -> Path:
 
 def _poly(values: Sequence[float], name: str) -> tuple[float, ...]:
     try:
-        arr = np.atleast_1d(np.asarray(values, dtype=float))
-    except (TypeError, ValueError) as exc:
-        raise DesignError(f"{name} must be a sequence of real numbers, got {values!r}") from exc
-    if arr.ndim != 1 or arr.size == 0 or not np.all(np.isfinite(arr)):
-        raise DesignError(f"{name} must be a non-empty 1-D sequence of finite numbers, "
-                          f"got {values!r}")
-    arr = np.trim_zeros(arr, "f")
-    if arr.size == 0:
-        raise DesignError(f"{name} is identically zero")
-    return tuple(float(v) for v in arr)
+        return tuple(as_polynomial(values, name).tolist())
+    except ValueError as err:
+        raise DesignError(str(err)) from None
 
 
 def _positive(value: float, name: str, *, allow_zero: bool = False) -> float:

@@ -45,6 +45,7 @@ import numpy as np
 
 from delaycomp.analysis.margins import Margins, loop_margins
 from delaycomp.design.mp_approx import rhp_factor
+from delaycomp.design.polynomials import as_polynomial
 from delaycomp.errors import DesignError
 
 __all__ = [
@@ -103,7 +104,7 @@ def user_q(num: Sequence[float], den: Sequence[float]) -> control.TransferFuncti
     ValueError
         Improper, unstable (a pole with ``Re ≥ 0``) or malformed coefficients.
     """
-    n, d = _poly(num, "num"), _poly(den, "den")
+    n, d = as_polynomial(num, "num"), as_polynomial(den, "den")
     if n.size > d.size:
         raise ValueError(f"Q must be proper: numerator degree {n.size - 1} > denominator "
                          f"degree {d.size - 1}")
@@ -115,7 +116,7 @@ def user_q(num: Sequence[float], den: Sequence[float]) -> control.TransferFuncti
 
 def relative_degree(num: Sequence[float], den: Sequence[float]) -> int:
     """``deg den − deg num`` (leading exact zeros ignored)."""
-    return (_poly(den, "den").size - 1) - (_poly(num, "num").size - 1)
+    return (as_polynomial(den, "den").size - 1) - (as_polynomial(num, "num").size - 1)
 
 
 def nominal_inverse(num_mp: Sequence[float], den_mp: Sequence[float]
@@ -129,7 +130,7 @@ def nominal_inverse(num_mp: Sequence[float], den_mp: Sequence[float]
         ``num_mp`` is not Hurwitz: ``Pm`` is not minimum phase and its inverse is unstable
         (eq. 2-6).
     """
-    n, d = _poly(num_mp, "num_mp"), _poly(den_mp, "den_mp")
+    n, d = as_polynomial(num_mp, "num_mp"), as_polynomial(den_mp, "den_mp")
     z = np.roots(n)
     if z.size and np.max(z.real) >= 0:
         raise DesignError(f"Pm is not minimum phase (zeros {z}): its inverse is unstable")
@@ -159,7 +160,7 @@ def q_times_inverse(q: Any, pm_num: Sequence[float], pm_den: Sequence[float]
         ``Pm`` is not minimum phase.
     """
     nq, dq = _rational(q, "q")
-    n, d = _poly(pm_num, "pm_num"), _poly(pm_den, "pm_den")
+    n, d = as_polynomial(pm_num, "pm_num"), as_polynomial(pm_den, "pm_den")
     r, rq = relative_degree(n, d), relative_degree(nq, dq)
     if rq < r:
         raise DesignError(f"Q·Pm⁻¹ is improper: Pm has relative degree {r}, so Q needs "
@@ -248,12 +249,12 @@ def modified_nominal_model(plant_num: Sequence[float], plant_den: Sequence[float
         The plant has no RHP zero, or ``Pm`` is not minimum phase (a non-Hurwitz ``N_approx``
         or a plant zero on the imaginary axis).
     """
-    pn, pd = _poly(plant_num, "plant_num"), _poly(plant_den, "plant_den")
+    pn, pd = as_polynomial(plant_num, "plant_num"), as_polynomial(plant_den, "plant_den")
     fac = rhp_factor(pn)
     if not fac.zeros:
         raise DesignError("the plant has no RHP zero: use it as its own nominal model")
     if hasattr(approx, "num") and hasattr(approx, "den"):
-        a_num, a_den = _poly(approx.num, "approx.num"), _poly(approx.den, "approx.den")
+        a_num, a_den = as_polynomial(approx.num, "approx.num"), as_polynomial(approx.den, "approx.den")
         a_np = getattr(approx, "n_p", None)
         if a_np is not None and not (len(a_np) == len(fac.n_p)
                                      and np.allclose(a_np, fac.n_p, rtol=rtol, atol=0.0)):
@@ -265,7 +266,7 @@ def modified_nominal_model(plant_num: Sequence[float], plant_den: Sequence[float
         except (TypeError, ValueError) as exc:
             raise ValueError("approx must be an MPApproximation, a ThesisApproximation or a "
                              "(num, den) pair") from exc
-        a_num, a_den = _poly(a, "approx num"), _poly(b, "approx den")
+        a_num, a_den = as_polynomial(a, "approx num"), as_polynomial(b, "approx den")
     num = np.polymul(fac.rest, a_num)
     den = np.polymul(pd, a_den)
     z = np.roots(num)
@@ -541,19 +542,6 @@ def _positive(value: Any, name: str) -> float:
     return v
 
 
-def _poly(values: Any, name: str) -> np.ndarray:
-    try:
-        p = np.atleast_1d(np.asarray(values, dtype=float))
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a sequence of real numbers, got {values!r}") from exc
-    if p.ndim != 1 or p.size == 0 or not np.all(np.isfinite(p)):
-        raise ValueError(f"{name} must be a non-empty 1-D sequence of finite numbers")
-    nz = np.flatnonzero(p)
-    if nz.size == 0:
-        raise ValueError(f"{name} is the zero polynomial")
-    return p[nz[0]:]
-
-
 def _tup(p: Any) -> tuple[float, ...]:
     return tuple(float(c) for c in np.atleast_1d(p))
 
@@ -573,13 +561,14 @@ def _rational(sys: Any, name: str) -> tuple[np.ndarray, np.ndarray]:
             raise ValueError(f"{name} must be SISO")
         if not sys.isctime():
             raise ValueError(f"{name} must be continuous-time")
-        return _poly(sys.num[0][0], f"{name}.num"), _poly(sys.den[0][0], f"{name}.den")
+        return (as_polynomial(sys.num[0][0], f"{name}.num"),
+                as_polynomial(sys.den[0][0], f"{name}.den"))
     try:
         n, d = sys
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{name} must be a control system or a (num, den) pair, got "
                          f"{type(sys).__name__}") from exc
-    return _poly(n, f"{name} num"), _poly(d, f"{name} den")
+    return as_polynomial(n, f"{name} num"), as_polynomial(d, f"{name} den")
 
 
 def _factors(P: Any, Pm: Any) -> tuple[tuple[list[np.ndarray], list[np.ndarray]],
@@ -635,7 +624,7 @@ def _cancel(num_f: Sequence[np.ndarray], den_f: Sequence[np.ndarray]
     num_rest, den_rest, _ = _split_common([np.asarray(f, dtype=float) for f in num_f],
                                           [np.asarray(f, dtype=float) for f in den_f])
     num, den = _prod(num_rest), _prod(den_rest)
-    num, den = _poly(num, "loop num"), _poly(den, "loop den")
+    num, den = as_polynomial(num, "loop num"), as_polynomial(den, "loop den")
     # common integrators: trailing exact zeros on both sides
     k = min(_trailing_zeros(num), _trailing_zeros(den))
     if k:

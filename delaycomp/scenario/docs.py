@@ -25,7 +25,7 @@ from pydantic_core import PydanticUndefined
 
 from ..registry import KINDS, figure_kind_summary, figure_kinds, names
 from .model import KEYS, KeySpec
-from .sections import STANDARD_SIGNALS, FigureConfig
+from .sections import STANDARD_SIGNALS, FigureConfig, TypeName
 from .strict_yaml import Dumper
 
 __all__ = ["main", "render_scenarios_md"]
@@ -166,7 +166,8 @@ def _fields_table(model: type[BaseModel], *, head: str = "key",
     for name, field in model.model_fields.items():
         if name in skip:
             continue
-        kind = _type_text(field.annotation)
+        named = next((m.name for m in field.metadata if isinstance(m, TypeName)), None)
+        kind = named or _type_text(field.annotation)
         cons = _constraints(field)
         rows.append("| " + " | ".join(_cell(c) for c in (
             f"`{name}`", kind + (f", {cons}" if cons else ""), _default(field),

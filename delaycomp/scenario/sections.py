@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import re
+from dataclasses import dataclass
 from typing import Annotated, Any, Literal
 
 import numpy as np
@@ -39,6 +40,7 @@ __all__ = [
     "SweepGridAxis",
     "SweepRecordConfig",
     "TimeConfig",
+    "TypeName",
     "UncertaintyConfig",
     "flatten_paths",
     "grid_axis",
@@ -72,6 +74,14 @@ def _no_duplicates(v: tuple[str, ...]) -> tuple[str, ...]:
     if seen:
         raise ValueError(f"signal {seen[0]!r} is listed twice, found {list(v)!r}")
     return v
+
+
+@dataclass(frozen=True)
+class TypeName:
+    """``Annotated`` metadata naming a parameter type for the docs (``"lti block or null"``)
+    where the annotation itself is ``Any`` (a validator builds the value)."""
+
+    name: str
 
 
 class Section(BaseModel):

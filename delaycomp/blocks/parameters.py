@@ -1,0 +1,92 @@
+"""Parameter types several blocks share, one annotated pydantic type per concept: a nested lti
+``model``, a model delay, polynomial coefficients, an MP approximation of the RHP-zero factor."""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Any
+
+from pydantic import BeforeValidator, Field
+
+from ..scenario import build_block
+from ..scenario.sections import TypeName
+from .base import Params
+from .lti import check_polynomial
+
+__all__ = [
+    "THESIS_EQUATIONS",
+    "Approximation",
+    "ApproximationOrOptimise",
+    "Coefficients",
+    "LTIModel",
+    "ModelDelay",
+    "approximation_of",
+]
+
+#: The thesis's MP approximations a block may name (eq. 5-9, 5-13, 5-14).
+THESIS_EQUATIONS = ("5-9", "5-13", "5-14")
+
+
+class Coefficients(Params):
+    """An MP approximation given as coefficients: ``{num, den}``."""
+
+    num: Annotated[tuple[float, ...], BeforeValidator(lambda v: check_polynomial(v, "num"))] = \
+        Field(..., description="N_approx, descending powers of s")
+    den: Annotated[tuple[float, ...], BeforeValidator(lambda v: check_polynomial(v, "den"))] = \
+        Field(..., description="D_approx, descending powers of s")
+
+
+def _lti_model(v: Any) -> Any:
+    # a nested block spec is validated through the registry like a top-level one
+    return None if v is None else build_block("lti", v)
+
+
+def _model_delay(v: Any) -> Any:
+    if v is None:
+        return None
+    if isinstance(v, bool):
+        raise ValueError(f"expected a delay in s or a delay block, found {v!r}")
+    if isinstance(v, int | float):
+        if not math.isfinite(v) or v < 0:
+            raise ValueError(f"the model delay must be finite and >= 0 s, found {v!r}")
+        return float(v)
+    return build_block("delay", v)
+
+
+def _approximation(allow_optimise: bool):
+    def check(v: Any) -> Any:
+        if isinstance(v, Coefficients):
+            return v
+        if isinstance(v, dict):
+            return Coefficients.model_validate(v)
+        if isinstance(v, str) and (v in THESIS_EQUATIONS or (allow_optimise and v == "optimise")):
+            return v
+        choices = ", ".join(f'"{e}"' for e in THESIS_EQUATIONS) + (
+            ', "optimise"' if allow_optimise else "")
+        raise ValueError(f"expected a thesis equation ({choices}) or {{num: [...], den: [...]}}, "
+                         f"found {v!r}")
+    return check
+
+
+#: A nested lti block (a compensator's nominal model, an inverse's plant); None stays None.
+LTIModel = Annotated[Any, BeforeValidator(_lti_model), TypeName("lti block")]
+#: A model delay τ_m: seconds (finite, >= 0), or a delay block (a schedule: an oracle).
+ModelDelay = Annotated[Any, BeforeValidator(_model_delay),
+                       TypeName("number (s) or delay block")]
+#: An MP approximation: a thesis equation (``"5-9"``) or ``{num, den}``.
+Approximation = Annotated[Any, BeforeValidator(_approximation(False)),
+                          TypeName("thesis equation or {num, den}")]
+#: The same, or ``"optimise"`` (our constrained optimum).
+ApproximationOrOptimise = Annotated[Any, BeforeValidator(_approximation(True)),
+                                    TypeName("thesis equation, {num, den} or optimise")]
+
+
+def approximation_of(value: str | Coefficients):
+    """What :func:`delaycomp.design.qfilter.modified_nominal_model` takes for an
+    :data:`Approximation` value: the thesis's printed approximation (which carries the N_P it
+    approximates, so a mismatched plant is refused), or ``(num, den)``."""
+    if isinstance(value, str):
+        from ..design.mp_approx import THESIS_APPROXIMATIONS
+
+        return THESIS_APPROXIMATIONS[value]
+    return value.num, value.den
