@@ -173,7 +173,7 @@ class Nonlinearity(Block):
 
 
 class Compensator(Block):
-    """A compensator that plugs into a named slot of the loop (later issues: DOB, SP, CDOB).
+    """A compensator (DOB, Smith predictor, CDOB, …) that plugs into a named slot of the loop.
 
     ``slot`` is one of :data:`delaycomp.loop.SLOTS`; ``build(loop)`` adds its elements to the
     :class:`~delaycomp.loop.LoopBuilder` and rewires the slot's signals.

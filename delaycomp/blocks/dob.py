@@ -257,7 +257,7 @@ class DisturbanceObserver(Compensator):
         loop.loops["main"] = LoopSpec(outer.tf, loop.loop_delay,
                                       "L_outer = C·P·Pm/(Pm(1−Q) + P·Q)·e^(−sτ) (eq. 5-11), DOB "
                                       f"inside the delay; {description}")
-        # warn before simulating: an unstable or fragile inner loop (issue: < 3 dB)
+        # warn before simulating: an unstable or fragile inner loop (< 3 dB gain margin)
         try:
             m = _inner_margins(inner_tf)
         except (ValueError, ArithmeticError) as err:  # analysis must not stop the build

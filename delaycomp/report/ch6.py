@@ -465,7 +465,7 @@ def _baseline_rows(tf: TraceFile) -> list[Row]:
                          "correction)")
             elif dist is not None:
                 claim, expect_stable = ("a step input disturbance: the estimator fits data the "
-                                        "disturbance moved (issue: “throws the adaptive SP "
+                                        "disturbance moved (it “throws the adaptive SP "
                                         "off”)"), None
             else:
                 claim = BASELINE_CLAIMS["adaptive"]

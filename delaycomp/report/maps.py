@@ -1,4 +1,4 @@
-"""Reproduction rows for the delay × plant-uncertainty map (``configs/maps.yaml``, issue 5).
+"""Reproduction rows for the delay × plant-uncertainty map (``configs/maps.yaml``).
 
 Imported by :mod:`delaycomp.report` for its registrations. The map is no thesis figure; it is the
 measured answer to the thesis's claims about each scheme at large delays and under model error.

@@ -98,7 +98,7 @@ KEYS: tuple[KeySpec, ...] = (
             default=""),
     KeySpec("time", "section", "case", "fixed step and run length", model=TimeConfig,
             required=True, unit="s"),
-    KeySpec("seed", "int", "case", "seed of the random streams (noise; later, Monte Carlo); "
+    KeySpec("seed", "int", "case", "seed of the random streams (noise, random references); "
             ">= 0", default=0),
     KeySpec("plant", "block", "case", "the plant P", family="lti", required=True),
     KeySpec("controller", "block", "case", "the feedback controller K (sees e = r − y_meas)",

@@ -305,9 +305,10 @@ class _Static:
     params: tuple[float, ...]
 
 
-@dataclass
+@dataclass(kw_only=True)
 class _Rls:
-    """An RLS estimator's ordering node: delay lines, ``y_hat`` and ``tau_hat``."""
+    """An RLS estimator's ordering node: delay lines, ``y_hat`` and ``tau_hat``; the settings
+    are the element's, with ``inf`` for an absent trace cap or freeze."""
 
     name: str
     ports: list[_Port]  # one per regressor
@@ -675,12 +676,15 @@ def _rls_element(el: RLSElement, index: dict[str, int], dt: float,
               else np.array(el.theta0, dtype=float).reshape(n))
     y_hat = index[el.y_hat]
     tau_hat = index[el.tau_hat] if el.tau_hat is not None else None
-    node = _Rls(el.name, ports, n_taps, target,
-                [y_hat] + ([tau_hat] if tau_hat is not None else []), y_hat, tau_hat, every,
-                first_lag, ar_taps, float(el.forgetting), float(el.p0), theta0,
-                math.inf if el.trace_cap is None else float(el.trace_cap), float(el.dead_zone),
-                math.inf if el.freeze_above is None else float(el.freeze_above), theta_every,
-                hist_rows)
+    node = _Rls(
+        name=el.name, ports=ports, n_taps=n_taps, target=target,
+        outputs=[y_hat] + ([tau_hat] if tau_hat is not None else []), y_hat=y_hat,
+        tau_hat=tau_hat, every=every, first_lag=first_lag, ar_taps=ar_taps,
+        forgetting=float(el.forgetting), p0=float(el.p0), theta0=theta0,
+        trace_cap=math.inf if el.trace_cap is None else float(el.trace_cap),
+        dead_zone=float(el.dead_zone),
+        freeze_above=math.inf if el.freeze_above is None else float(el.freeze_above),
+        theta_every=theta_every, hist_rows=hist_rows)
     if el.error is None:
         return [node]
     # error = target − y_hat, as one sum: the kernel's update computes the same sum
