@@ -55,13 +55,6 @@ def _fr(sys, w):
     return np.squeeze(control.frequency_response(sys, w).complex)
 
 
-def _augmented(design: HinfDesign):
-    den = hinf._shift_integrators(np.asarray(design.plant_den), design.shift)
-    return hinf._augmented_plant(np.asarray(design.plant_num), den, np.asarray(design.ws_num),
-                                 np.asarray(design.ws_den), design.wt_gain, design.wt_pole,
-                                 design.eps_u)
-
-
 # ------------------------------------------------------------------------------------ design
 
 
@@ -69,7 +62,7 @@ def test_gamma_opt_matches_reference_and_slicot_search(design):
     assert design.gamma_opt == pytest.approx(GAMMA_OPT_REF, rel=1e-3)
     # SLICOT's own bisection + scan (job=3) on the same generalised plant: an independent γ
     # search; it stops at gtol = sqrt(eps) from *its* last admissible γ.
-    A, B, C, D = _augmented(design)
+    A, B, C, D = hinf.generalized_plant(design)
     gamma_slicot = slycot.sb10ad(A.shape[0], 2, 4, 1, 1, 10.0, A, B, C, D, job=3)[0]
     assert design.gamma_opt == pytest.approx(gamma_slicot, rel=5e-5)
     assert design.gamma == pytest.approx(design.gamma_opt * (1 + 0.0013), rel=1e-12)
@@ -77,7 +70,7 @@ def test_gamma_opt_matches_reference_and_slicot_search(design):
 
 
 def test_gamma_below_optimum_is_infeasible(design):
-    A, B, C, D = _augmented(design)
+    A, B, C, D = hinf.generalized_plant(design)
     g = design.gamma_opt * (1 - 1e-3)
     try:
         out = slycot.sb10ad(A.shape[0], 2, 4, 1, 1, g, A, B, C, D, job=4)
@@ -158,15 +151,16 @@ def test_cache_returns_identical_controller(design, cache_dir, monkeypatch):
     assert again.cache_key == design.cache_key
 
 
-def test_cache_key_depends_on_every_input():
-    base = hinf._validated_params(**hinf.TOWER_TRAINER_DEFAULTS, wt_gain=0.2, wt_pole=-0.001,
-                                  eps_u=1e-2, shift=1e-4, backoff=0.0013, gamma_tol=1e-5)
-    keys = {hinf._cache_key(base)}
+def test_cache_key_depends_on_every_input(design):
+    base = dict(**hinf.TOWER_TRAINER_DEFAULTS, wt_gain=0.2, wt_pole=-0.001, eps_u=1e-2,
+                shift=1e-4, backoff=0.0013, gamma_tol=1e-5)
+    keys = {hinf.design_key(**base)}
     for name, value in [("backoff", 0.005), ("eps_u", 2e-2), ("shift", 2e-4),
                         ("wt_pole", -0.002), ("gamma_tol", 1e-4), ("wt_gain", 0.25),
                         ("plant_num", (-34.16, -144.4, 7047.0, 557.3))]:
-        keys.add(hinf._cache_key({**base, name: value}))
+        keys.add(hinf.design_key(**{**base, name: value}))
     assert len(keys) == 8
+    assert hinf.design_key(**base) == design.cache_key  # the key the cache used
 
 
 def test_timeout_raises_design_error(tmp_path):

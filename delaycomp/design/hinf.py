@@ -77,9 +77,11 @@ from delaycomp.errors import DesignError
 __all__ = [
     "TOWER_TRAINER_DEFAULTS",
     "HinfDesign",
+    "design_key",
     "design_mixsyn",
     "export_npz",
     "export_yaml",
+    "generalized_plant",
     "load_npz",
     "tower_trainer_design",
 ]
@@ -290,6 +292,39 @@ def design_mixsyn(
     except OSError as exc:  # a read-only cache must not lose a finished design
         _log.warning("could not write H∞ cache entry %s: %s", path, exc)
     return design
+
+
+def design_key(plant_num: Sequence[float], plant_den: Sequence[float], ws_num: Sequence[float],
+               ws_den: Sequence[float], *, wt_gain: float = 0.2, wt_pole: float = -0.001,
+               eps_u: float = 1e-2, shift: float = 1e-4, backoff: float = 0.0013,
+               gamma_tol: float = 1e-5) -> str:
+    """The design-cache key of :func:`design_mixsyn`'s inputs (same arguments, validated).
+
+    A sha256 of every input written exactly (``float.hex``), the algorithm version and slycot's
+    version: two designs share a cache entry only when all of them are equal.
+
+    Raises
+    ------
+    DesignError
+        Invalid inputs, as :func:`design_mixsyn`.
+    """
+    return _cache_key(_validated_params(
+        plant_num=plant_num, plant_den=plant_den, ws_num=ws_num, ws_den=ws_den,
+        wt_gain=wt_gain, wt_pole=wt_pole, eps_u=eps_u, shift=shift, backoff=backoff,
+        gamma_tol=gamma_tol))
+
+
+def generalized_plant(design: HinfDesign) -> tuple[np.ndarray, ...]:
+    """``(A, B, C, D)`` of the generalised plant the synthesis of ``design`` solved.
+
+    Inputs ``[w; u]``, outputs ``[z1 = W_S·e; z2 = W_T·y; z3 = eps_u·u; e]`` with the plant's
+    integrators shifted by ``design.shift`` (eq. 5-2…5-5): what another solver (SLICOT's own
+    γ search) can be checked against.
+    """
+    den = _shift_integrators(np.asarray(design.plant_den), design.shift)
+    return _augmented_plant(np.asarray(design.plant_num), den, np.asarray(design.ws_num),
+                            np.asarray(design.ws_den), design.wt_gain, design.wt_pole,
+                            design.eps_u)
 
 
 def tower_trainer_design(**overrides: Any) -> HinfDesign:
