@@ -37,11 +37,6 @@ GAMMA_OPT_REF = 1.00553
 
 
 @pytest.fixture(scope="module")
-def cache_dir(tmp_path_factory: pytest.TempPathFactory):
-    return tmp_path_factory.mktemp("hinf_cache")
-
-
-@pytest.fixture(scope="module")
 def design(cache_dir) -> HinfDesign:
     return tower_trainer_design(cache_dir=cache_dir)
 

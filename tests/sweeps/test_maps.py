@@ -10,7 +10,7 @@ from delaycomp.figures import figure_data
 from delaycomp.figures.map_plots import CATEGORIES
 from delaycomp.traces import read_sweep
 
-CONFIG = Path(__file__).resolve().parents[1] / "configs" / "maps.yaml"
+CONFIG = Path(__file__).resolve().parents[2] / "configs" / "maps.yaml"
 SCHEMES = ("none", "sp", "sp_wrong", "cdob", "asp", "dob", "dob_sp", "dob_asp", "dob_asp_id")
 
 

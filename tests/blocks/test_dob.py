@@ -17,7 +17,7 @@ from delaycomp.errors import DesignError
 from delaycomp.scenario import parse_scenario
 from delaycomp.traces import read_traces
 
-CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+CONFIGS = Path(__file__).resolve().parents[2] / "configs"
 
 # A minimum-phase plant and its (20 % wrong) nominal model, relative degree 1
 P_NUM, P_DEN = [1.2, 2.4], [1, 4, 3]          # 1.2 (s + 2)/((s + 1)(s + 3))

@@ -16,7 +16,7 @@ from delaycomp.errors import TraceError
 from delaycomp.results import CaseResult, SimResult
 from delaycomp.traces import inspect_traces, read_traces, trace_file, write_traces
 
-DOCS = Path(__file__).resolve().parents[1] / "docs" / "traces.md"
+DOCS = Path(__file__).resolve().parents[2] / "docs" / "traces.md"
 
 N = 5001          # > the compression threshold, so the chunked + gzip path is exercised
 T_DIV = 12.5      # divergence time of the synthetic diverged case, s

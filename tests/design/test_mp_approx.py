@@ -34,11 +34,6 @@ PROTO_FORCED = ((-0.183, -5.95, -86.1), (1.0, 5.49))
 
 
 @pytest.fixture(scope="module")
-def cache_dir(tmp_path_factory: pytest.TempPathFactory):
-    return tmp_path_factory.mktemp("mp_cache")
-
-
-@pytest.fixture(scope="module")
 def forced(cache_dir):
     """n2 fixed at eq. 5-9's −0.183, numerator damping ≥ 0.75 (eq. 5-9's is 0.752)."""
     return mp_approximation(N_P, fixed={"n2": -0.183}, min_damping=0.75, starts=1,

@@ -15,7 +15,7 @@ from delaycomp.errors import ScenarioError, SweepError
 from delaycomp.sweeps.study import load_sweep
 from delaycomp.traces import read_sweep
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 SMALL = """
 name: small_sweep

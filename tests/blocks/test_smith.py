@@ -23,7 +23,7 @@ from delaycomp.errors import ScenarioError, TopologyError
 from delaycomp.scenario import parse_scenario
 from delaycomp.traces import read_traces
 
-CONFIGS = Path(__file__).resolve().parents[1] / "configs"
+CONFIGS = Path(__file__).resolve().parents[2] / "configs"
 
 # A first-order plant and a PI controller: L = 2(s + 1)/s · 1/(s + 1) = 2/s without delay (delay
 # margin π/4 s), so τ = 1.5 s destabilises the plain loop and a predictor is needed.
