@@ -213,7 +213,10 @@ class LoopBuilder:
             self.loops["uncompensated"] = self.loops["main"]
 
     # -- the standard loop ----------------------------------------------------------------------
-    def build(self) -> BuiltLoop:
+    def prepare(self) -> None:
+        """The case's exogenous signals, plant and controller models and default ``main`` loop:
+        everything a compensator's :meth:`~delaycomp.blocks.Compensator.build` may read (a
+        block can be built alone on a prepared builder, as the block tests do)."""
         case = self.case
         t = self.t
         rng = np.random.default_rng(np.random.SeedSequence(case.seed))
@@ -228,6 +231,8 @@ class LoopBuilder:
         tau_i = case.delay.schedule(t).astype(float)
         tau_o = case.output_delay.schedule(t).astype(float)
         self.exogenous["tau"] = tau_i
+        #: τ_i(t) and τ_o(t) on the loop's grid, s
+        self.tau_i, self.tau_o = tau_i, tau_o
 
         plant = control.ss(case.plant.system(self.ctx))
         self.ctx.plant = plant
@@ -246,6 +251,14 @@ class LoopBuilder:
                                       factor=controller, case_delay=True,
                                       factor_description="F = K, the controller designed for "
                                                          "the nominal plant")
+
+    def build(self) -> BuiltLoop:
+        """The case's whole loop: :meth:`prepare`, each compensator's ``build``, then the
+        controller, saturation, delays, plant and output sums (module docstring)."""
+        case = self.case
+        self.prepare()
+        plant, controller = self.plant_model, self.controller_model
+        tau_i, tau_o = self.tau_i, self.tau_o
         for comp in case.compensators:
             comp.build(self)
 
@@ -285,7 +298,7 @@ class LoopBuilder:
                           elements=self.elements, record=record,
                           units={k: self.units[k] for k in record},
                           divergence_bound=case.divergence.bound)
-        return BuiltLoop(diagram, plant, controller, loop_delay, tuple(self.ctx.warnings),
+        return BuiltLoop(diagram, plant, controller, self.loop_delay, tuple(self.ctx.warnings),
                          dict(self.loops), dict(self.design))
 
 
