@@ -60,10 +60,10 @@ def bench_frequency(n: int = 10_000, n_omega: int = 2000, subset: int = 40,
     from delaycomp.blocks.lti import tf_to_ss
     from delaycomp.loop import build_case
     from delaycomp.sweeps.frequency import (
-        _coefficients,
         analysis_grid,
         closed_loop_stable,
         loop_factor,
+        sample_coefficients,
     )
     from delaycomp.sweeps.samples import case_from_spec
 
@@ -75,7 +75,7 @@ def bench_frequency(n: int = 10_000, n_omega: int = 2000, subset: int = 40,
     built = build_case(nominal)
     omega = analysis_grid(nominal.analysis)
     factor = loop_factor(cp, built, omega)
-    num, den = _coefficients(plan, cp)
+    num, den = sample_coefficients(plan, cp)
     # warm the numba kernels (compile or load from cache) outside the timing
     Fw = frequency_response(factor.system, omega)
     batch_margins(batch_frequency_response(num[:2], den[:2], omega) * Fw, omega)

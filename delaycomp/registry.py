@@ -32,6 +32,7 @@ __all__ = [
     "register",
     "register_figure_kind",
     "suggest",
+    "unregister",
 ]
 
 #: The block families, i.e. the loop slots a block can fill.
@@ -87,6 +88,11 @@ def register(name: str, *, kind: str) -> Callable[[T], T]:
         return cls
 
     return deco
+
+
+def unregister(name: str, *, kind: str) -> None:
+    """Remove block ``name`` from family ``kind`` (a test's temporary block; no error if absent)."""
+    _REGISTRY[kind].pop(name, None)
 
 
 def suggest(word: str, choices) -> str:

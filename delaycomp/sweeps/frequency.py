@@ -34,8 +34,14 @@ import numpy as np
 
 from ..results import Margins
 
-__all__ = ["FrequencyCaseResult", "LoopFactor", "closed_loop_stable", "loop_factor",
-           "run_frequency_case"]
+__all__ = [
+    "FrequencyCaseResult",
+    "LoopFactor",
+    "closed_loop_stable",
+    "loop_factor",
+    "run_frequency_case",
+    "sample_coefficients",
+]
 
 #: Rows evaluated per block: bounds memory at ~block × n_omega × 16 bytes per array.
 _BLOCK = 2048
@@ -145,7 +151,7 @@ def _plant_response(num, den, w) -> np.ndarray:
     return batch_frequency_response(np.asarray(num, float), np.asarray(den, float), w)[0]
 
 
-def _coefficients(plan, cp) -> tuple[np.ndarray, np.ndarray]:
+def sample_coefficients(plan, cp) -> tuple[np.ndarray, np.ndarray]:
     """Every sample's plant (num, den), shape (n, k): the nominal with the swept coefficients."""
     n = plan.n
     num = np.tile(np.asarray(cp.plant_num, float), (n, 1))
@@ -278,7 +284,7 @@ def run_frequency_case(plan, cp, *, cache_dir: str | None = None,
     timing = {"responses_s": 0.0, "margins_s": 0.0, "stability_s": 0.0}
 
     if batched:
-        num, den = _coefficients(plan, cp)
+        num, den = sample_coefficients(plan, cp)
         Fw = frequency_response(factor.system, omega)
         for lo in range(0, n, _BLOCK):
             hi = min(n, lo + _BLOCK)

@@ -524,13 +524,11 @@ class _TestCompensator(Compensator):
 
 
 @pytest.fixture
-def test_compensator(monkeypatch):
+def test_compensator():
     # registered only for the test: the registry (and so docs/scenarios.md) stays as shipped
-    monkeypatch.setitem(registry._REGISTRY["compensator"], "test_gain",
-                        _TestCompensator)
-    monkeypatch.setattr(_TestCompensator, "registry_name", "test_gain", raising=False)
-    monkeypatch.setattr(_TestCompensator, "registry_kind", "compensator", raising=False)
-    return _TestCompensator
+    registry.register("test_gain", kind="compensator")(_TestCompensator)
+    yield _TestCompensator
+    registry.unregister("test_gain", kind="compensator")
 
 
 def test_compensators_are_built_in_order(test_compensator):
