@@ -16,8 +16,15 @@ FIGURES := fig5_3 fig5_5 fig5_7 fig5_9 fig5_10 fig5_11 dob_classical fig6_6 fig6
 # Monte Carlo sweeps (`delaycomp sweep`): results/<name>/sweep.h5 and <name>_sweep.png
 SWEEPS  := fig5_4 fig5_8 maps
 
-.PHONY: setup run runs test bench figures sweeps report lint clean maps_disturbance $(FIGURES) \
-        $(SWEEPS)
+.PHONY: help setup run runs test bench figures sweeps report lint clean maps_disturbance \
+        $(FIGURES) $(SWEEPS)
+
+help:  ## this list
+	@echo "make targets (each sets up .venv first when needed):"
+	@grep -E '^[a-z_]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/^([a-z_]+):.*## /  \1\t/' | \
+	    awk -F'\t' '{printf "  %-18s %s\n", $$1, $$2}' | sed 's/^    /  /'
+	@echo "  <figure>           one thesis figure: $(FIGURES)"
+	@echo "  <sweep>            one sweep: $(SWEEPS)"
 
 $(STAMP): pyproject.toml constraints.txt
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -25,15 +32,15 @@ $(STAMP): pyproject.toml constraints.txt
 	$(BIN)/python -m pip install -q -c constraints.txt -e '.[dask,dev]'
 	touch $(STAMP)
 
-setup: $(STAMP)
+setup: $(STAMP)  ## create .venv and install delaycomp (editable, pinned by constraints.txt)
 
-run: setup
+run: setup  ## the main scenario: configs/fig6_9.yaml (thesis Fig 6.9)
 	$(DC) run $(MAIN_SCENARIO)
 
-test: setup
+test: setup  ## the test suite
 	$(BIN)/python -m pytest
 
-bench: setup
+bench: setup  ## kernel, RLS and sweep speed against references measured in the same run
 	@echo "== kernel on the fig 6.8 loop, diagram built by hand =="
 	$(BIN)/python bench/bench_kernel.py
 	@echo "== kernel on configs/fig6_8.yaml (case tau10), built through the scenario path =="
@@ -53,13 +60,13 @@ $(FIGURES): setup
 JOBS    ?= $(shell nproc 2>/dev/null || echo 2)
 SLOWEST := fig5_5 fig5_3 sp_baselines fig7_6 fig6_11
 
-figures: setup
+figures: setup  ## every figure and sweep (FAST=1: short runs, as CI)
 	$(DC) design hinf & design=$$!; $(DC) warm; wait $$design
 	$(MAKE) --no-print-directory -j$(JOBS) --output-sync=target FAST=$(FAST) maps runs \
 	    $(filter-out maps,$(SWEEPS))
 
 # every run target of FIGURES in one command, the slowest first
-runs: setup
+runs: setup  ## every figure config in one delaycomp run, one process per core
 	$(DC) run --jobs $(JOBS) $(FASTFLAG) \
 	    $(patsubst %,configs/%.yaml,$(SLOWEST) $(filter-out $(SLOWEST),$(FIGURES)))
 
@@ -68,19 +75,20 @@ $(SWEEPS): setup
 
 # The map again, under an input step disturbance of 0.01 from t = 100 s (beyond the thesis; kept
 # out of `figures` for its time budget; CI renders it in fast mode, `make report` includes it)
-maps_disturbance: setup
+maps_disturbance: setup  ## the compensator map under an input step disturbance
 	$(DC) sweep configs/maps.yaml $(FASTFLAG) --set name=maps_disturbance \
 	    --set 'disturbance={type: step, amplitude: 0.01, t0: 100}' \
 	    --set 'figure.title=Delay × plant-uncertainty map under an input step disturbance (0.01 from t = 100 s)'
 
-sweeps: $(SWEEPS)
+sweeps: $(SWEEPS)  ## the three sweeps
 
 # regenerates docs/reproduction.md (and docs/figures/) from fresh traces of every figure
-report: figures maps_disturbance
+report: figures maps_disturbance  ## regenerate docs/reproduction.md from fresh traces
 	$(DC) report
 
-lint: setup
+lint: setup  ## ruff, and the import-linter contracts of the stage order
 	$(BIN)/ruff check delaycomp tests bench
+	$(BIN)/lint-imports
 
-clean:
+clean:  ## remove results/ and pytest caches
 	rm -rf results/*/ .pytest_cache
