@@ -228,8 +228,13 @@ def test_residualisation_removes_only_fast_poles_and_keeps_dc(design):
     np.testing.assert_allclose(dc_red, dc_full, rtol=1e-5)
     np.testing.assert_allclose(res.dc_gain_reduced, res.dc_gain_full, rtol=1e-5)
     w = np.logspace(-4, 4, 200)
-    np.testing.assert_allclose(_fr(r, w), _modal_residualisation(K, 300.0, w), rtol=1e-6,
-                               atol=1e-9)
+    got, want = _fr(r, w), _modal_residualisation(K, 300.0, w)
+    # Near the slow poles (−1e-6, −1e-3 rad/s) the response inherits K(0)'s conditioning (the
+    # rounding floor above: 3e-6 on one machine against a 50-digit reference, 4e-7 on another);
+    # a decade above them the reduction is exact to rounding, and there the check is tight.
+    near_dc = w < 1e-2
+    np.testing.assert_allclose(got[near_dc], want[near_dc], rtol=1e-5)
+    np.testing.assert_allclose(got[~near_dc], want[~near_dc], rtol=1e-7)
 
 
 def test_residualising_truly_fast_poles_keeps_margins(design):
