@@ -217,9 +217,26 @@ def test_complex_pair(cache_dir):
     assert r.cost < 0.05 * score(n_p, mirror, (1.0,))
 
 
+def test_a_large_hurwitz_margin_is_feasible_and_met():
+    # The margin Re(root) <= -1e5 rad/s is feasible (this test used to expect a DesignError,
+    # which only the old interior point's failure at maxiter=1 produced): an explicit point
+    # that meets it, checked independently, ...
+    num = -Z * 2e5 * np.poly([-2e5, -2e5])         # A(0) = N_P(0), roots at -2e5
+    den = (1.0, 2e5)
+    assert check_approximation(N_P, num, den, min_root_real=1e5).satisfied
+    assert max(np.roots(num).real) <= -1e5
+    # ... and the solver's result meets it on its roots, whatever the iteration limit
+    r = mp_approximation(N_P, min_root_real=1e5, starts=1, maxiter=1, cache_dir=False)
+    assert r.checks.margin_ok
+    assert r.checks.satisfied
+    for poly in (r.num, r.den):
+        assert np.all(np.roots(np.trim_zeros(poly, "f")).real <= -1e5 * (1 - 1e-9))
+
+
 def test_infeasible_constraints_raise():
+    # d0 = -1 puts the denominator's root at +1 rad/s: no Hurwitz D_approx has it
     with pytest.raises(DesignError, match="satisfied the constraints"):
-        mp_approximation(N_P, min_root_real=1e5, starts=1, maxiter=1, cache_dir=False)
+        mp_approximation(N_P, fixed={"d0": -1.0}, starts=1, maxiter=20, cache_dir=False)
 
 
 @pytest.mark.parametrize(("kwargs", "match"), [

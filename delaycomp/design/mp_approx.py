@@ -82,7 +82,6 @@ import os
 import re
 import tempfile
 import types
-import warnings
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -90,7 +89,6 @@ from typing import Any, NamedTuple
 import control
 import numpy as np
 import scipy
-from scipy.optimize import NonlinearConstraint, minimize
 
 from delaycomp.errors import DesignError
 
@@ -111,7 +109,7 @@ __all__ = [
 _log = logging.getLogger(__name__)
 
 #: Bump when the optimisation changes, so stale cache entries are not reused.
-_ALGORITHM_VERSION = 1
+_ALGORITHM_VERSION = 2
 
 #: The cost readings (see the module docstring).
 COSTS: tuple[str, ...] = ("literal", "phase_difference", "wrapped_phase_difference")
@@ -126,10 +124,6 @@ _CHECK_TOL = 1e-6
 
 #: A result is non-causal when its s^num_degree term weighs at least this much at the band edge.
 _NONCAUSAL_RATIO = 1e-3
-
-#: trust-constr tolerances (on the scaled problem, module docstring).
-_GTOL = 1e-9
-_XTOL = 1e-10
 
 WeightSpec = float | str | Callable[[np.ndarray], Any]
 
@@ -818,246 +812,808 @@ def mp_approximation(
     return _result(params, raw, key)
 
 
-def _solve(params: Mapping[str, Any]) -> dict[str, Any]:
-    n_p = params["n_p"]
-    nd, dd = params["num_degree"], params["den_degree"]
-    w = params["w"]
-    xa, xp = params["xa"](w), params["xp"](w)
-    cost = params["cost"]
-    names = _coef_names(nd, dd)
-    fixed = dict(params["fixed"])
-    free = [k for k in names if k not in fixed]
-    idx = {k: i for i, k in enumerate(names)}
-    free_idx = np.array([idx[k] for k in free], dtype=int)
-    base = np.zeros(len(names))
-    for k, v in fixed.items():
-        base[idx[k]] = v
-    margin = params["min_root_real"]
-    min_lead = params["min_leading"]
-    min_damp = params["min_damping"]
+#: Random candidate starting points screened by their cost (:func:`_starts`).
+_CANDIDATES = 32
 
-    # Frequency scaling s = w0·σ: the optimiser works on x̃ = x/scale, O(1) for a good fit
-    # (n_k ≈ M·w0^(dd−k)·ñ_k, d_k = w0^(dd−k)·d̃_k, M the largest |N_P(jω)| on the grid).
-    w0 = params["omega_max"]
-    big_m = float(np.max(np.abs(np.polyval(n_p, 1j * w))))
-    scale_full = np.concatenate([[big_m * w0 ** (dd - k) for k in range(nd, -1, -1)],
-                                 [w0 ** (dd - k) for k in range(dd - 1, -1, -1)]])
-    scale = scale_full[free_idx]
+#: Levenberg–Marquardt: a start has converged when two accepted steps in a row lower the cost by
+#: less than this (relative), or no step lowers it at all (the rounding floor).
+_LM_RTOL = 1e-14
 
-    def split(xs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        full = base.copy()
-        full[free_idx] = xs * scale
-        return full[: nd + 1], np.concatenate(([1.0], full[nd + 1:]))
+#: Iterations of every start in the first round of the successive halving (:func:`_halving`).
+_ROUND = 25
 
-    n_w = w.size
-    memo: dict[str, Any] = {}
+#: Starts whose costs agree to this (relative) count as the same optimum: the earliest is kept,
+#: so that the choice does not flip with rounding (module docstring "Solver").
+_TIE_RTOL = 1e-9
 
-    def evaluate(xs: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
-        if memo.get("x") is not None and np.array_equal(memo["x"], xs):
-            return memo["val"]
-        num, den = split(xs)
-        r, J = _residuals(n_p, num, den, w, xa, xp, cost, True)
-        assert J is not None
-        Jf = np.concatenate((J[:, : nd + 1], J[:, nd + 2:]), axis=1)[:, free_idx] * scale
-        val = float(np.sum(r ** 2) / n_w)
-        g = 2.0 / n_w * (Jf.T @ r)
-        H = 2.0 / n_w * (Jf.T @ Jf)  # Gauss-Newton: the cost is a sum of squares
-        if not (math.isfinite(val) and np.all(np.isfinite(g)) and np.all(np.isfinite(H))):
-            val, g, H = 1e30, np.zeros_like(xs), np.eye(xs.size)
-        memo["x"], memo["val"] = xs.copy(), (val, g, H)
-        return val, g, H
+#: Augmented Lagrangian (fixed coefficients other than the eliminated ones, magnitude bound):
+#: violation tolerances (scaled coefficient units; natural-log magnitude units) and outer rounds.
+_AL_TOL_COEF = 1e-12
+_AL_TOL_MAG = 1e-10
+_AL_ROUNDS = 30
 
-    def fun(xs: np.ndarray) -> tuple[float, np.ndarray]:
-        val, g, _ = evaluate(xs)
-        return val, g
+#: Smallest Hurwitz margin used internally (scaled units), so that roots stay strictly Hurwitz
+#: with ``min_root_real = 0``.
+_MIN_MARGIN = 1e-12
 
-    def hess(xs: np.ndarray) -> np.ndarray:
-        return evaluate(xs)[2]
 
-    cons = []
+class _Fit:
+    """The MP-approximation problem in root parameters, on the scaled frequency σ = s/ω_max.
 
-    # Both root constraints ask for the same roots at the same points (their finite-difference
-    # Jacobians step through the same x): compute them once per x. Same np.roots calls, so the
-    # optimiser's path is unchanged.
-    roots_memo: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
+    ``A(s) = M·g·∏F_num(σ)/∏F_den(σ)`` with ``M = max |N_P(jω)|`` on the grid. Every polynomial
+    is a product of quadratic factors (parameters ``t, v ≥ 0``) and at most one linear factor
+    (``a``); ``D_approx`` and a numerator with a bounded or fixed leading coefficient in forward
+    form ``σ² + bσ + c`` / ``σ + a``, an unbounded numerator in reversed form ``1 + bσ + cσ²`` /
+    ``1 + aσ`` (``c = 0``: a root at infinity, the degree drop of a causal optimum). With
+    ``c = t²`` and ``b = max(2ζt, 2m) + v`` (forward) or ``max(2ζt, 2mt²) + v`` (reversed) every
+    complex pair has damping ≥ ζ and real part ≤ −m, real pairs damping 1 (ζ = min_damping,
+    m = min_root_real/ω_max); a linear factor has the box ``a ≥ m`` (forward) or
+    ``0 ≤ a ≤ 1/m`` (reversed). The remaining condition, a real pair's root right of −m, is a
+    rejected step (:meth:`feasible`). The gain ``g`` is ``K`` (reversed), ``sgn·(ℓ + q)``
+    (``|n_nd| ≥ ℓ``, ``q ≥ 0``) or fixed.
+    """
 
-    def rhos(xs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        key = np.ascontiguousarray(xs, dtype=float).tobytes()
-        hit = roots_memo.get(key)
-        if hit is None:
-            if len(roots_memo) >= 256:
-                roots_memo.clear()
-            num, den = split(xs)
-            hit = roots_memo[key] = (_reversed_roots(num, nd) * w0,
-                                     _reversed_roots(den, dd) * w0)
-        return hit
-
-    def hurwitz(xs: np.ndarray) -> np.ndarray:  # E1
-        rn, rd = rhos(xs)
-        return np.concatenate((_root_margin_of(rn, margin, w0), _root_margin_of(rd, margin, w0)))
-
-    if nd + dd > 0:
-        cons.append(NonlinearConstraint(hurwitz, 0.0, np.inf))
-    if min_damp is not None and nd + dd > 0:
-        def damping(xs: np.ndarray) -> np.ndarray:
-            rn, rd = rhos(xs)
-            return np.concatenate((_damping_margin_of(rn, min_damp), _damping_margin_of(rd,
-                                                                                   min_damp)))
-        cons.append(NonlinearConstraint(damping, 0.0, np.inf))
-    if min_lead is not None and f"n{nd}" not in fixed:
-        j = free.index(f"n{nd}")
-        sj = float(scale[j])
-        lead_s = min_lead / sj
-        cons.append(NonlinearConstraint(lambda xs: np.array([xs[j] ** 2 - lead_s ** 2]),
-                                        0.0, np.inf,
-                                        jac=lambda xs: np.eye(1, xs.size, j) * 2.0 * xs[j]))
-
-    rng = np.random.default_rng(params["seed"])
-    results = []
-    for _ in range(params["starts"]):
-        x0 = _start(rng, n_p, nd, dd, w0, min_lead, min_damp)[free_idx] / scale
-        if x0.size == 0:
-            num, den = split(x0)
-            results.append((num, den, True))
-            continue
-        with warnings.catch_warnings():
-            # trust-constr's quasi-Newton updates warn on skipped updates and singular
-            # Jacobians; they are internal to the optimiser, the result is checked below.
-            warnings.simplefilter("ignore")
-            try:
-                res = minimize(fun, x0, jac=True, hess=hess, method="trust-constr",
-                               constraints=cons,
-                               options={"maxiter": params["maxiter"], "gtol": _GTOL,
-                                        "xtol": _XTOL, "verbose": 0})
-            except (ValueError, np.linalg.LinAlgError) as exc:  # pragma: no cover - defensive
-                _log.debug("trust-constr failed from %s: %s", x0, exc)
+    def __init__(self, params: Mapping[str, Any], *, xa: np.ndarray, xp: np.ndarray) -> None:
+        n_p = params["n_p"]
+        self.nd, self.dd = nd, dd = params["num_degree"], params["den_degree"]
+        w = params["w"]
+        self.w0 = w0 = params["omega_max"]
+        n = w.size
+        npw = np.polyval(n_p, 1j * w)
+        self.mg = float(np.max(np.abs(npw)))
+        self.target = npw / self.mg
+        self.log_abs_target = np.log(np.abs(self.target))
+        self.s = (1j * w / w0)[None, :]
+        self.s2 = self.s * self.s
+        self.wa = xa / n * self.mg ** 2
+        self.wp = xp / n
+        self.cost_name = params["cost"]
+        self.zeta = params["min_damping"] or 0.0
+        self.m = max(params["min_root_real"] / w0, _MIN_MARGIN)
+        # n_k = mg·w0^(dd−k)·ñ_k (ñ: coefficients in σ, D monic in s ⇔ monic in σ)
+        self.num_scale = self.mg * w0 ** (dd - np.arange(nd, -1, -1, dtype=float))
+        self.den_scale = w0 ** (dd - np.arange(dd, -1, -1, dtype=float))
+        fixed = dict(params["fixed"])
+        lead_fixed = fixed.get(f"n{nd}")
+        self.sgn = 1.0 if float(np.polyval(n_p, 0.0)) >= 0 else -1.0
+        if lead_fixed is not None or params["min_leading"] is not None:
+            self.rev = False
+            self.lead = None if lead_fixed is None else lead_fixed / self.num_scale[0]
+            self.lead_min = (None if lead_fixed is not None
+                             else params["min_leading"] / self.num_scale[0])
+            eliminated = {f"n{nd}"} if lead_fixed is not None else set()
+        else:
+            self.rev = True
+            self.lead = self.lead_min = None
+            eliminated = set()
+        self.gain_free = self.lead is None
+        ng = int(self.gain_free)
+        self.nqn, self.nln = divmod(nd, 2)
+        self.nqd, self.nld = divmod(dd, 2)
+        self.off_num, self.off_den = ng, ng + nd
+        self.n_par = ng + nd + dd
+        # bounds: reversed (t, v ≥ 0, 0 ≤ a ≤ 1/m); forward (ln t free, δ ≥ 0, ln a ≥ ln m)
+        lb = np.zeros(self.n_par)
+        ub = np.full(self.n_par, np.inf)
+        for num in (True, False):
+            off, nq, nl, rev = self._layout(num)
+            if not rev:
+                lb[off:off + 2 * nq:2] = -np.inf
+            if nl:
+                if rev:
+                    ub[off + 2 * nq] = 1.0 / self.m
+                else:
+                    lb[off + 2 * nq] = math.log(self.m)
+        if self.rev:
+            lb[0] = -np.inf
+            # the gain in logarithms too, K = sgn_K·exp(p₀): ln A(0) is linear in p
+            self.sgn_k = self.sgn
+            if "n0" in fixed and fixed["n0"] != 0:  # ñ_0 = K: a degenerate box
+                k0 = fixed["n0"] / self.num_scale[-1]
+                self.sgn_k = math.copysign(1.0, k0)
+                lb[0] = ub[0] = math.log(abs(k0))
+                eliminated.add("n0")
+        self.lb, self.ub = lb, ub
+        # equality constraints on coefficients not eliminated (augmented Lagrangian)
+        # index into [ñ, d̃] (d̃ with its monic leading 1)
+        self.eq = []
+        for k, v in params["fixed"]:
+            if k in eliminated:
                 continue
-        num, den = split(np.asarray(res.x, dtype=float))
-        _log.debug("trust-constr: nit %d, status %d, cost %.6g", res.nit, res.status, res.fun)
-        if not _checks(params, num, den).satisfied and min_lead is None:
-            num = _project_leading(params, num, den, fixed)
-        results.append((num, den, bool(res.success)))
-    start_costs = []
-    best = None
-    n_success = sum(1 for _, _, ok in results if ok)
-    n_feasible = 0
-    for num, den, ok in results:
-        chk = _checks(params, num, den)
-        val, _, _ = _cost_and_grad(n_p, num, den, w, xa, xp, cost, False)
-        if not chk.satisfied or not math.isfinite(val):
-            start_costs.append(math.inf)
-            continue
-        n_feasible += 1
-        start_costs.append(val)
-        if best is None or val < best[0]:
-            best = (val, num, den, ok)
-    if best is None:
-        raise DesignError(
-            f"MP approximation: none of {params['starts']} starts satisfied the constraints "
-            f"(Hurwitz with margin {margin}, min_leading {min_lead}, min_damping {min_damp}) "
-            "on its roots")
-    _, num, den, ok = best
-    return {"num": [float(c) for c in num], "den": [float(c) for c in den],
-            "success": ok, "n_success": n_success, "n_feasible": n_feasible,
-            "start_costs": start_costs}
+            power = int(k[1:])
+            i = nd - power if k[0] == "n" else nd + 1 + dd - power
+            scale = self.num_scale[nd - power] if k[0] == "n" else self.den_scale[dd - power]
+            self.eq.append((i, v / scale))
+        mag = params.get("max_mag_db")
+        self.mag_bound = None if mag is None else mag * math.log(10.0) / 20.0
+        self.constrained = bool(self.eq) or self.mag_bound is not None
 
+    # -- factors -----------------------------------------------------------------------------
 
-def _project_leading(params: Mapping[str, Any], num: np.ndarray, den: np.ndarray,
-                     fixed: Mapping[str, float]) -> np.ndarray:
-    """Project a result whose only violation is a root "at infinity" on the wrong side onto
-    the boundary of E1.
+    def _b0(self, t: np.ndarray, rev: bool) -> tuple[np.ndarray, np.ndarray]:
+        """``max(2ζt, 2m)`` (forward) or ``max(2ζt, 2mt²)`` (reversed) and its derivative."""
+        z, m = self.zeta, self.m
+        damp = 2.0 * z * t
+        edge = 2.0 * m * t * t if rev else np.full(t.shape, 2.0 * m)
+        use = damp >= edge
+        return np.where(use, damp, edge), np.where(use, 2.0 * z, 4.0 * m * t if rev else 0.0)
 
-    At a degenerate (causal) optimum the leading numerator coefficients tend to 0 and the
-    interior-point iterate may end a hair on the wrong side (|ρ̃| = |w0/r| < 1e-6 with
-    Re ρ̃ > 0, a root beyond +1e6·w0). Such leading coefficients are set to exactly 0 (the
-    cost changes by ~|ρ̃|). Anything else is left for the check to reject.
-    """
-    nd = params["num_degree"]
-    w0 = params["omega_max"]
-    out = num.copy()
-    for i in range(nd):
-        if f"n{nd - i}" in fixed:
-            break
-        rho = _reversed_roots(out, nd) * w0
-        bad = np.isfinite(rho) & (-rho.real - (params["min_root_real"] / w0) * np.abs(rho) ** 2
-                                  < 0)
-        if not np.any(bad) or np.max(np.abs(rho[bad])) > 1e-6:
-            break
-        out[i] = 0.0
-        if _checks(params, out, den).satisfied:
-            return out
-    return num
+    def _layout(self, num: bool) -> tuple[int, int, int, bool]:
+        return ((self.off_num, self.nqn, self.nln, self.rev) if num
+                else (self.off_den, self.nqd, self.nld, False))
 
+    def _factors(self, p: np.ndarray, num: bool):
+        """Factor coefficients of one polynomial and their parameter derivatives.
 
-def _start(rng: np.random.Generator, n_p: np.ndarray, nd: int, dd: int, scale: float,
-           min_lead: float | None, min_damp: float | None) -> np.ndarray:
-    """A Hurwitz, DC-matched starting point (full coefficient vector without the monic d)."""
-    def roots(k: int) -> list[complex]:
-        out: list[complex] = []
-        while len(out) < k:
-            mag = scale * 10.0 ** rng.uniform(-1.0, 1.0)
-            if k - len(out) >= 2 and rng.uniform() < 0.5:
-                zeta = rng.uniform(max(min_damp or 0.0, 0.3), 1.0)
-                re_, im_ = -zeta * mag, mag * math.sqrt(1.0 - zeta ** 2)
-                out += [complex(re_, im_), complex(re_, -im_)]
+        Quadratics: ``b, c`` and ``∂b/∂p₁, ∂b/∂p₂, ∂c/∂p₁`` (``∂c/∂p₂ = 0``); linear: ``a``
+        and ``∂a/∂p``. Reversed form: ``p = (t, v)``, ``c = t²``, ``b = b₀(t) + v`` and
+        ``a = p``. Forward form in logarithms of the root sizes, which makes the DC gain
+        linear in the parameters: ``p = (ln t, δ)``, ``b = b₀(t) + 2tδ`` and ``a = exp p``.
+        """
+        off, nq, nl, rev = self._layout(num)
+        p1 = p[off:off + 2 * nq:2]
+        p2 = p[off + 1:off + 2 * nq:2]
+        pl = p[off + 2 * nq:off + 2 * nq + nl]
+        if rev:
+            t = p1
+            b0, db0 = self._b0(t, True)
+            b, b1, b2 = b0 + p2, db0, np.ones_like(t)
+            a, a1 = pl, np.ones_like(pl)
+        else:
+            t = np.exp(p1)
+            b0, db0 = self._b0(t, False)
+            b, b1, b2 = b0 + 2.0 * t * p2, (db0 + 2.0 * p2) * t, 2.0 * t
+            a = np.exp(pl)
+            a1 = a
+        c = t * t
+        return b, c, b1, b2, 2.0 * c if not rev else 2.0 * t, a, a1
+
+    def gain(self, p: np.ndarray) -> float:
+        if self.rev:
+            return self.sgn_k * float(np.exp(p[0]))
+        if self.lead is not None:
+            return float(self.lead)
+        return self.sgn * float(self.lead_min) * float(np.exp(p[0]))  # |n_nd| = ℓ·e^q, q ≥ 0
+
+    def _poly_on_grid(self, p: np.ndarray, num: bool, rows: np.ndarray | None,
+                      second: list | None) -> np.ndarray:
+        """One polynomial's factors on the grid: their product; ∂ln/∂p into ``rows`` (sign
+        flipped for the denominator); the within-factor ∂²ln/∂p∂q appended to ``second`` as
+        ``(i, j, array)``."""
+        off, nq, nl, rev = self._layout(num)
+        s, s2 = self.s, self.s2
+        b, c, b1, b2, c1, a, a1 = (x[:, None] for x in self._factors(p, num))
+        if rev:
+            f = 1.0 + b * s + c * s2
+            g = 1.0 + a * s
+        else:
+            f = s2 + b * s + c
+            g = s + a
+        prod = np.prod(f, axis=0) * np.prod(g, axis=0)
+        if rows is None:
+            return prod
+        sign = 1.0 if num else -1.0
+        l1 = (b1 * s + (c1 * s2 if rev else c1)) / f
+        l2 = b2 * s / f
+        la = (a1 * s if rev else a1) / g
+        rows[off:off + 2 * nq:2] = sign * l1
+        rows[off + 1:off + 2 * nq:2] = sign * l2
+        rows[off + 2 * nq:off + 2 * nq + nl] = sign * la
+        if second is not None:
+            if rev:   # f = 1 + bσ + cσ², c = t², b = b₀(t) + v
+                t = p[off:off + 2 * nq:2, None]
+                edge = 2.0 * self.zeta * t < 2.0 * self.m * t * t     # b₀ = 2mt²
+                f11 = np.where(edge, 4.0 * self.m, 0.0) * s + 2.0 * s2
+                f12 = 0.0
+            else:     # f = σ² + bσ + c, t = e^p₁: ∂²b/∂p₁² = ∂b/∂p₁, ∂²c/∂p₁² = 2∂c/∂p₁
+                f11 = b1 * s + 2.0 * c1
+                f12 = b2 * s
+            d11 = f11 / f - l1 * l1
+            d12 = f12 / f - l1 * l2
+            d22 = -l2 * l2
+            daa = (0.0 if rev else a1) / g - la * la
+            for i in range(nq):
+                k = off + 2 * i
+                second += [(k, k, sign * d11[i]), (k, k + 1, sign * d12[i]),
+                           (k + 1, k + 1, sign * d22[i])]
+            for j in range(nl):
+                k = off + 2 * nq + j
+                second.append((k, k, sign * daa[j]))
+        return prod
+
+    def response(self, p: np.ndarray, rows: np.ndarray | None = None,
+                 second: list | None = None) -> np.ndarray:
+        """Scaled ``A(jω)/M``; ``rows`` (n_par × n) receives ∂ln A/∂p, ``second`` the
+        non-zero ∂²ln A/∂p∂q (within one factor)."""
+        g = self.gain(p)
+        if rows is not None and self.gain_free:
+            rows[0] = 1.0  # ∂ln A/∂p₀ (the gain is exp p₀ times a sign), ∂² = 0
+        num = self._poly_on_grid(p, True, rows, second)
+        den = self._poly_on_grid(p, False, rows, second)
+        return g * num / den
+
+    def feasible(self, p: np.ndarray) -> bool:
+        """Every real root right of −m excluded (see the class docstring), finite."""
+        if not np.all(np.isfinite(p)):
+            return False
+        m = self.m
+        for num in (True, False):
+            _, nq, _, rev = self._layout(num)
+            if nq == 0:
+                continue
+            b, c = self._factors(p, num)[:2]
+            lhs = 1.0 - b * m + c * m * m if rev else c - b * m + m * m
+            if not np.all(lhs >= 0):
+                return False
+        return True
+
+    # -- cost --------------------------------------------------------------------------------
+
+    def _phase(self, a: np.ndarray, e: np.ndarray) -> np.ndarray:
+        if self.cost_name == "literal":
+            return np.arctan2(e.imag, e.real)
+        x = self.target * np.conj(a)  # arg N_P − arg A, wrapped
+        ph = np.arctan2(x.imag, x.real)
+        return np.unwrap(ph) if self.cost_name == "phase_difference" else ph
+
+    def value(self, p: np.ndarray, aug: _Aug | None = None) -> float:
+        """Cost ``‖r‖²`` (``inf`` outside the feasible set). Call under ``np.errstate``."""
+        if not self.feasible(p):
+            return math.inf
+        a = self.response(p)
+        e = self.target - a
+        ph = self._phase(a, e)
+        f = float(self.wa @ (e.real * e.real + e.imag * e.imag) + self.wp @ (ph * ph))
+        if aug is not None:
+            f += aug.value(self, p, a)
+        return f if math.isfinite(f) else math.inf
+
+    def derivs(self, p: np.ndarray, aug: _Aug | None = None, exact: bool = False
+               ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray | None]:
+        """Cost ``f = ‖r‖²``, ``Jᵀr``, the Gauss–Newton ``JᵀJ`` and, with ``exact``, the
+        second-order term ``Σ rᵢ∇²rᵢ`` of the Hessian (closed forms on the grid). Call under
+        ``np.errstate``."""
+        rows = np.empty((self.n_par, self.s.shape[1]), dtype=complex)
+        second: list | None = [] if exact else None
+        a = self.response(p, rows, second)
+        e = self.target - a
+        ph = self._phase(a, e)
+        wa, wp = self.wa, self.wp
+        f = float(wa @ (e.real * e.real + e.imag * e.imag) + wp @ (ph * ph))
+        da = a * rows                              # ∂A/∂p; ∂e/∂p = −∂A/∂p
+        wda = da * wa
+        g = -np.real(wda @ np.conj(e))
+        h = np.real(wda @ da.conj().T)
+        literal = self.cost_name == "literal"
+        if literal:
+            inv_e = 1.0 / np.where(e == 0, 1.0, e)
+            dph = np.imag(-da * inv_e)
+        else:
+            dph = -rows.imag                       # ∂(arg N_P − arg A)/∂p
+        wph = wp * ph
+        g += dph @ wph
+        h += (dph * wp) @ dph.T
+        sec = None
+        if exact:
+            # Σ r∇²r: amplitude −Re Σ wa ē ∇²A, ∇²A = A(LLᵀ + D); phase Σ wp φ ∇²φ with
+            # ∇²φ = −Im D (phase difference) or Im(∇²e/e − ∇e∇eᵀ/e²) (literal)
+            cw = wa * np.conj(e) * a
+            sec = -np.real((rows * cw) @ rows.T)
+            if literal:
+                q = -a * inv_e
+                sec += np.imag(((q * wph) * rows) @ rows.T) - np.imag(((da * inv_e) * wph) @ (
+                    da * inv_e).T)
+                ww = wph * q
+                for i, j, x in second:
+                    val = -np.real(x @ cw) + np.imag(x @ ww)
+                    sec[i, j] += val
+                    if i != j:
+                        sec[j, i] += val
             else:
-                out.append(complex(-mag, 0.0))
+                for i, j, x in second:
+                    val = -np.real(x @ cw) - np.imag(x) @ wph
+                    sec[i, j] += val
+                    if i != j:
+                        sec[j, i] += val
+        if aug is not None:
+            fa, ga, ha = aug.derivs(self, p, a, rows)
+            f, g, h = f + fa, g + ga, h + ha
+        if not (math.isfinite(f) and np.all(np.isfinite(g)) and np.all(np.isfinite(h))
+                and (sec is None or np.all(np.isfinite(sec)))):
+            return math.inf, np.zeros(self.n_par), np.eye(self.n_par), None
+        return f, g, h, sec
+
+    # -- coefficients ------------------------------------------------------------------------
+
+    def _factor_polys(self, p: np.ndarray, num: bool) -> list[tuple[np.ndarray, list[int],
+                                                                  list[np.ndarray]]]:
+        """Each factor as (coefficients in σ, its parameter indices, their derivative polys)."""
+        off, nq, nl, rev = self._layout(num)
+        b, c, b1, b2, c1, a, a1 = self._factors(p, num)
+        out = []
+        for i in range(nq):
+            idx = [off + 2 * i, off + 2 * i + 1]
+            if rev:
+                out.append((np.array([c[i], b[i], 1.0]), idx,
+                            [np.array([c1[i], b1[i], 0.0]), np.array([0.0, b2[i], 0.0])]))
+            else:
+                out.append((np.array([1.0, b[i], c[i]]), idx,
+                            [np.array([0.0, b1[i], c1[i]]), np.array([0.0, b2[i], 0.0])]))
+        for j in range(nl):
+            k = off + 2 * nq + j
+            out.append((np.array([a[j], 1.0]) if rev else np.array([1.0, a[j]]), [k],
+                        [np.array([a1[j], 0.0]) if rev else np.array([0.0, a1[j]])]))
         return out
-    num_monic = np.real(np.poly(roots(nd))) if nd else np.ones(1)
-    den = np.real(np.poly(roots(dd))) if dd else np.ones(1)
-    target = float(np.polyval(n_p, 0.0))
-    gain = target * den[-1] / num_monic[-1]  # A(0) = N_P(0)
-    if min_lead is not None and abs(gain) < min_lead:
-        gain = math.copysign(2.0 * min_lead, gain)
-    return np.concatenate((gain * num_monic, den[1:]))
+
+    def polys(self, p: np.ndarray, jac: bool = False
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """σ-coefficients ``ñ`` (length nd+1) and ``d̃`` (monic), optionally ∂[ñ, d̃]/∂p."""
+        out = []
+        jrows = np.zeros((self.nd + self.dd + 2, self.n_par)) if jac else None
+        for num in (True, False):
+            factors = self._factor_polys(p, num)
+            prod = np.ones(1)
+            for poly, _, _ in factors:
+                prod = np.convolve(prod, poly)
+            g = self.gain(p) if num else 1.0
+            out.append(g * prod)
+            if jrows is not None:
+                r0 = 0 if num else self.nd + 1
+                for i, (_, idx, dpolys) in enumerate(factors):
+                    rest = np.ones(1)
+                    for j, (poly, _, _) in enumerate(factors):
+                        if j != i:
+                            rest = np.convolve(rest, poly)
+                    for k, dp in zip(idx, dpolys, strict=True):
+                        jrows[r0:r0 + prod.size, k] = g * np.convolve(rest, dp)
+                if num and self.gain_free:
+                    jrows[0:prod.size, 0] = g * prod
+        return out[0], out[1], jrows
+
+    def coefficients(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``N_approx`` and ``D_approx`` in descending powers of ``s``."""
+        num, den, _ = self.polys(p)
+        return num * self.num_scale, den * self.den_scale
+
+    def params_from(self, num: np.ndarray, den: np.ndarray) -> np.ndarray | None:
+        """Parameters nearest to the coefficients ``num``, ``den`` (in ``s``): roots grouped
+        into the factors, damping and margin clipped into the feasible set; ``None`` if the
+        degrees do not fit."""
+        num = np.asarray(num, dtype=float) / self.num_scale
+        den = np.asarray(den, dtype=float) / self.den_scale
+        if num.size != self.nd + 1 or den.size != self.dd + 1 or den[0] == 0:
+            return None
+        den = den / den[0]
+        p = np.zeros(self.n_par)
+        if self.rev:
+            lead_idx = np.flatnonzero(num)
+            if lead_idx.size == 0 or num[-1] == 0:
+                return None
+            if math.copysign(1.0, num[-1]) != self.sgn_k:
+                return None
+            p[0] = math.log(abs(num[-1]))
+            rho = _roots_of(num[::-1] / num[-1])          # 1/r, the degree drop as ρ = 0
+            rho = np.concatenate((rho, np.zeros(self.nd - rho.size)))
+            self._pack(p, -rho, True, True)               # factor 1 + aσ: ρ = −a
+        else:
+            if num[0] == 0:
+                return None
+            if self.gain_free:
+                p[0] = max(math.log(abs(num[0]) / self.lead_min), 0.0)
+            self._pack(p, -_roots_of(num / num[0]), True, False)
+        self._pack(p, -_roots_of(den), False, False)
+        p = np.clip(p, self.lb, self.ub)
+        return p if self.feasible(p) else None
+
+    def _pack(self, p: np.ndarray, neg_roots: np.ndarray, num: bool, rev: bool) -> None:
+        """Factor parameters from the negated roots ``−r`` (``−ρ`` reversed): complex pairs,
+        then real ones paired by size, the smallest left for the linear factor."""
+        off, nq, nl, _ = self._layout(num)
+        x = np.asarray(neg_roots, dtype=complex)
+        tol = 1e-9 * np.maximum(1.0, np.abs(x))
+        cpx = sorted((r for r, tl in zip(x, tol, strict=True) if r.imag > tl), key=abs)
+        real = sorted(float(r.real) for r, tl in zip(x, tol, strict=True) if abs(r.imag) <= tl)
+        pairs = [(complex(r), complex(r).conjugate()) for r in cpx]
+        while len(pairs) < nq and len(real) >= 2:
+            pairs.append((complex(real.pop()), complex(real.pop())))
+        tiny = self.m
+        for i, (r1, r2) in enumerate(pairs[:nq]):
+            b, c = float((r1 + r2).real), float((r1 * r2).real)
+            if rev:
+                t = math.sqrt(max(c, 0.0))
+                b0 = float(self._b0(np.array([t]), True)[0][0])
+                p[off + 2 * i], p[off + 2 * i + 1] = t, max(b - b0, 0.0)
+            else:
+                t = math.sqrt(max(c, tiny * tiny))
+                b0 = float(self._b0(np.array([t]), False)[0][0])
+                p[off + 2 * i], p[off + 2 * i + 1] = math.log(t), max((b - b0) / (2 * t), 0.0)
+        for j in range(nl):
+            a = real.pop() if real else (0.0 if rev else 1.0)
+            p[off + 2 * nq + j] = a if rev else math.log(max(a, tiny))
 
 
-def _reversed_roots(p: np.ndarray, degree: int) -> np.ndarray:
-    """Roots ρ = 1/r of the reversed polynomial, ``degree`` of them.
+class _Aug:
+    """Augmented-Lagrangian terms (Powell–Hestenes–Rockafellar) for the constraints the
+    parametrisation does not hold by construction: fixed coefficients that are not eliminated
+    (``c = ñ_k − value = 0``) and the magnitude bound (``B ∓ ln|A/N_P| ≥ 0`` on the grid)."""
 
-    A root r escaping to ∞ as the leading coefficient passes through 0 is a ρ passing smoothly
-    through 0, so constraints written on ρ stay continuous across that degree drop (on r they
-    would jump from −∞ to +∞). A vanished constant coefficient (r = 0) has no ρ: it is
-    reported as ``nan`` and mapped to a violated constraint by the callers.
+    def __init__(self, fit: _Fit, mu: float) -> None:
+        self.mu = mu
+        self.lam_eq = np.zeros(len(fit.eq))
+        n = fit.s.shape[1]
+        self.lam_in = np.zeros(2 * n if fit.mag_bound is not None else 0)
+
+    @staticmethod
+    def constraints(fit: _Fit, p: np.ndarray, a: np.ndarray | None = None,
+                    rows: np.ndarray | None = None, jac: bool = False):
+        ceq = np.zeros(0)
+        jeq = np.zeros((0, fit.n_par))
+        if fit.eq:
+            num, den, jr = fit.polys(p, jac=jac)
+            full = np.concatenate((num, den))
+            idx = [i for i, _ in fit.eq]
+            ceq = np.array([full[i] - v for i, v in fit.eq])
+            if jac and jr is not None:
+                jeq = jr[idx]
+        cin = np.zeros(0)
+        jin = np.zeros((0, fit.n_par))
+        if fit.mag_bound is not None:
+            if a is None:
+                a = fit.response(p)
+            ell = np.log(np.abs(a)) - fit.log_abs_target
+            cin = np.concatenate((fit.mag_bound - ell, fit.mag_bound + ell))
+            if jac and rows is not None:
+                dl = rows.real
+                jin = np.concatenate((-dl.T, dl.T))
+        return ceq, jeq, cin, jin
+
+    def _terms(self, ceq, cin):
+        req = math.sqrt(self.mu) * (ceq + self.lam_eq / self.mu)
+        shifted = cin - self.lam_in / self.mu
+        active = shifted < 0
+        rin = math.sqrt(self.mu) * np.where(active, shifted, 0.0)
+        return req, rin, active
+
+    def value(self, fit: _Fit, p: np.ndarray, a: np.ndarray) -> float:
+        ceq, _, cin, _ = self.constraints(fit, p, a)
+        req, rin, _ = self._terms(ceq, cin)
+        return float(req @ req + rin @ rin)
+
+    def derivs(self, fit: _Fit, p: np.ndarray, a: np.ndarray, rows: np.ndarray):
+        ceq, jeq, cin, jin = self.constraints(fit, p, a, rows, jac=True)
+        req, rin, active = self._terms(ceq, cin)
+        sm = math.sqrt(self.mu)
+        ja = sm * jin[active]
+        je = sm * jeq
+        f = float(req @ req + rin @ rin)
+        g = je.T @ req + ja.T @ rin[active]
+        h = je.T @ je + ja.T @ ja
+        return f, g, h
+
+    def update(self, fit: _Fit, p: np.ndarray) -> float:
+        """Multiplier update; returns the largest violation before it (tolerance-scaled)."""
+        ceq, _, cin, _ = self.constraints(fit, p)
+        viol = 0.0
+        if ceq.size:
+            tol = _AL_TOL_COEF * np.maximum(1.0, np.abs([v for _, v in fit.eq]))
+            viol = max(viol, float(np.max(np.abs(ceq) / tol)))
+        if cin.size:
+            viol = max(viol, float(np.max(np.maximum(-cin, 0.0))) / _AL_TOL_MAG)
+        self.lam_eq = self.lam_eq + self.mu * ceq
+        self.lam_in = np.maximum(0.0, self.lam_in - self.mu * cin)
+        return viol
+
+
+def _roots_of(p: np.ndarray) -> np.ndarray:
+    p = np.trim_zeros(np.asarray(p, dtype=float), "f")
+    return np.roots(p) if p.size > 1 else np.zeros(0, dtype=complex)
+
+
+def _lm(fit: _Fit, x0: np.ndarray, maxiter: int, aug: _Aug | None = None,
+        trace: list | None = None) -> tuple[np.ndarray, float, bool, int]:
+    """Projected Levenberg–Marquardt on the box ``lb ≤ p ≤ ub``.
+
+    Gauss–Newton model ``JᵀJ`` damped by ``λ·diag(JᵀJ)``, Nielsen's update of ``λ``. Returns
+    ``(p, cost, converged, iterations)``; ``converged`` when two accepted steps in a row lower
+    the cost by less than ``_LM_RTOL`` (relative), or no step lowers it (the rounding floor).
     """
-    out = np.full(degree, np.nan + 0j)
-    if degree == 0:
-        return out
-    q = np.asarray(p[::-1], dtype=float)
-    if not np.all(np.isfinite(q)):
-        return out
-    nz = np.flatnonzero(q)
-    if nz.size == 0:
-        return out
-    rho = np.roots(q[nz[0]:]) if q.size - nz[0] > 1 else np.zeros(0, dtype=complex)
-    out[: rho.size] = rho
+    lb, ub = fit.lb, fit.ub
+    x = np.clip(x0, lb, ub)
+    with np.errstate(all="ignore"):
+        if not fit.feasible(x):
+            return x, math.inf, False, 0
+        f, g, h, _ = fit.derivs(x, aug)
+        if not math.isfinite(f):
+            return x, f, False, 0
+        lam, nu = 1e-3, 2.0
+        small = 0
+        it = 0
+        while it < maxiter:
+            it += 1
+            free = ~(((x <= lb) & (g > 0)) | ((x >= ub) & (g < 0)))
+            if not np.any(free):
+                return x, f, True, it
+            idx = np.flatnonzero(free)
+            hf = h[np.ix_(idx, idx)]
+            gf = g[idx]
+            dg = np.diag(hf).copy()
+            dg = np.maximum(dg, 1e-12 * max(float(np.max(dg)), 1e-300))
+            try:
+                step = np.linalg.solve(hf + np.diag(lam * dg), -gf)
+            except np.linalg.LinAlgError:
+                lam, nu = lam * nu, 2.0 * nu
+                continue
+            xn = x.copy()
+            xn[idx] += step
+            np.clip(xn, lb, ub, out=xn)
+            fn = fit.value(xn, aug)
+            if trace is not None:
+                trace.append((it, f, fn, lam))
+            if fn < f:
+                dx = (xn - x)[idx]
+                pred = -(2.0 * gf @ dx + dx @ hf @ dx)
+                rho = (f - fn) / pred if pred > 0 else 0.0
+                lam *= max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
+                nu = 2.0
+                done = f - fn <= _LM_RTOL * f
+                x = xn
+                f, g, h, _ = fit.derivs(x, aug)
+                small = small + 1 if done else 0
+                if small >= 2:
+                    return x, f, True, it
+            else:
+                lam, nu = lam * nu, 2.0 * nu
+                if nu > 2.0 ** 40:  # no step lowers the cost: the rounding floor
+                    return x, f, True, it
+    return x, f, False, it
+
+
+def _optimise(fit: _Fit, x0: np.ndarray, maxiter: int) -> tuple[np.ndarray, bool]:
+    """One start: LM, with an augmented-Lagrangian loop around it when ``fit.constrained``."""
+    if not fit.constrained:
+        x, _, ok, _ = _lm(fit, x0, maxiter)
+        return x, ok
+    with np.errstate(all="ignore"):
+        f0 = fit.value(x0)
+    aug = _Aug(fit, mu=10.0 * max(f0 if math.isfinite(f0) else 1.0, 1e-6))
+    x, ok, prev = x0, False, math.inf
+    for _ in range(_AL_ROUNDS):
+        x, _, ok, _ = _lm(fit, x, maxiter, aug)
+        viol = aug.update(fit, x)
+        if viol <= 1.0 and ok:
+            return x, True
+        if viol > 0.25 * prev:
+            aug.mu *= 10.0
+        prev = viol
+    return x, False
+
+
+def _dc_match(fit: _Fit, p: np.ndarray) -> np.ndarray:
+    """Scale a start so that ``A(0) = N_P(0)``: the gain ``K`` (reversed form) or the
+    numerator's roots (forward form, gain at its bound or fixed)."""
+    p = p.copy()
+    target = float(np.real(fit.target[0]))
+    if fit.cost_name == "literal":  # arg e(0) jumps at e(0) = 0: start with e(0) > 0
+        target -= 0.5 * abs(target)
+    if fit.gain_free and not fit.rev:
+        p[0] = 0.0
+    num, den, _ = fit.polys(p)
+    a0 = num[-1] / den[-1]
+    if not (math.isfinite(a0) and a0 != 0 and target != 0):
+        return p
+    if fit.rev:
+        if fit.lb[0] < fit.ub[0] and target / a0 > 0:
+            p[0] += math.log(target / a0)
+    elif fit.nd:  # every root ×κ: ln t, ln a + ln κ
+        off, nq, nl, _ = fit._layout(True)
+        lk = math.log(abs(target / a0)) / fit.nd
+        p[off:off + 2 * nq:2] += lk
+        p[off + 2 * nq:off + 2 * nq + nl] += lk
+    return np.clip(p, fit.lb, fit.ub)
+
+
+def _start_from_roots(fit: _Fit, num_roots: Sequence[complex], den_roots: Sequence[complex]
+                      ) -> np.ndarray | None:
+    """Parameters for the roots (σ units, shifted left by the margin), DC-matched."""
+    shift = 2.0 * fit.m
+    num = np.real(np.poly(np.asarray(num_roots, dtype=complex) - shift)) if fit.nd else np.ones(1)
+    den = np.real(np.poly(np.asarray(den_roots, dtype=complex) - shift)) if fit.dd else np.ones(1)
+    if fit.rev:
+        num = num * fit.sgn_k
+    elif fit.lead is not None:
+        num = num * fit.lead
+    else:
+        num = num * fit.sgn * fit.lead_min
+    p = fit.params_from(num * fit.num_scale, den * fit.den_scale)
+    return None if p is None else _dc_match(fit, p)
+
+
+def _mirrored(fit: _Fit, z: np.ndarray, k: int) -> list[complex]:
+    """``k`` roots from the mirror images −z of the RHP zeros (σ units), smallest first, pairs
+    kept together; a pair that does not fit gives a real root of its size; more at σ = −3, −6…
+    """
+    out: list[complex] = []
+    for r in sorted((complex(-x) for x in z if x.imag >= 0), key=abs):
+        if r.imag > 0 and len(out) + 2 <= k:
+            out += [r, r.conjugate()]
+        elif len(out) < k:
+            out.append(complex(-abs(r), 0.0))
+    extra = 3.0
+    while len(out) < k:
+        out.append(complex(-extra, 0.0))
+        extra *= 2.0
     return out
 
 
-def _root_margin(p: np.ndarray, degree: int, margin: float, w0: float) -> np.ndarray:
-    """E1 as smooth inequalities ≥ 0: Re r ≤ −margin for every root r of ``p``.
+def _starts(fit: _Fit, params: Mapping[str, Any], count: int, seed: int) -> list[np.ndarray]:
+    """``count`` deterministic starting points (module docstring "Solver").
 
-    Written on ρ̃ = w0/r (dimensionless) as −Re ρ̃ − (margin/w0)|ρ̃|² ≥ 0, which is equivalent
-    (Re r = Re ρ/|ρ|²) and smooth where the leading coefficient vanishes. Sorted.
+    Candidates: two structured ones, the denominator at the mirror images of the RHP zeros
+    (the exact phase match ``N_P(0)²/N_P(−s)`` when ``den_degree ≥ deg N_P``) with the
+    numerator's roots far out, or with a lightly damped numerator pair just above the band;
+    then ``max(_CANDIDATES, 4·count)`` random ones from ``seed`` (log-uniform magnitudes in
+    [0.1, 10]·ω_max; damping uniform, light, or a real pair). All DC-matched. The ``count``
+    of lowest cost are returned, best first (ties: the earlier candidate).
     """
-    return _root_margin_of(_reversed_roots(p, degree) * w0, margin, w0)
+    z = np.roots(params["n_p"]) / fit.w0
+    den = _mirrored(fit, z, fit.dd)
+    extra = den[z.size:]
+    far = 10.0 if fit.rev else 3.0
+    structured = []
+    num1 = (list(extra) + [complex(-far * 2.0 ** i, 0.0) for i in range(fit.nd)])[:fit.nd]
+    structured.append((num1, den))
+    if fit.nd >= 2:
+        zeta = max(fit.zeta, 0.05)
+        pair = [complex(-2.0 * zeta, 2.0 * math.sqrt(1 - zeta ** 2))]
+        pair.append(pair[0].conjugate())
+        structured.append((pair + num1[:fit.nd - 2], den))
+    else:
+        structured.append(([complex(-1.0, 0.0)] * fit.nd, _mirrored(fit, z * 2.0, fit.dd)))
+    cands = [p for p in (_start_from_roots(fit, n_, d_) for n_, d_ in structured)
+             if p is not None]
+    rng = np.random.default_rng(seed)
+
+    def draw(k: int) -> list[complex]:
+        out: list[complex] = []
+        while len(out) < k:
+            mag = 10.0 ** rng.uniform(-1.0, 1.0)
+            kind = rng.uniform()
+            if k - len(out) >= 2 and kind < 2.0 / 3.0:
+                lo = fit.zeta
+                zeta = (rng.uniform(lo, 1.0) if kind < 1.0 / 3.0
+                        else lo + (1.0 - lo) * rng.uniform() ** 3)
+                r = complex(-zeta * mag, mag * math.sqrt(max(1.0 - zeta ** 2, 0.0)))
+                out += [r, r.conjugate()]
+            else:
+                out.append(complex(-mag, 0.0))
+        return out
+
+    n_random = max(_CANDIDATES, 4 * count)
+    for _ in range(10 * n_random):
+        if len(cands) >= n_random + len(structured):
+            break
+        p = _start_from_roots(fit, draw(fit.nd), draw(fit.dd))
+        if p is not None:
+            cands.append(p)
+    with np.errstate(all="ignore"):
+        costs = [fit.value(p) for p in cands]
+    order = sorted(range(len(cands)), key=lambda i: (costs[i], i))
+    return [cands[i] for i in order[:count]]
 
 
-def _root_margin_of(rho: np.ndarray, margin: float, w0: float) -> np.ndarray:
-    """:func:`_root_margin` from the scaled reversed roots ρ̃ = w0/r."""
-    val = -rho.real - (margin / w0) * np.abs(rho) ** 2
-    return np.sort(np.where(np.isfinite(val), val, -1e6))
+def _fitted(params: Mapping[str, Any], fit: _Fit, x: np.ndarray
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """Coefficients of ``x``, fixed ones set exactly (the augmented Lagrangian holds them to
+    ~1e-12 relative)."""
+    num, den = fit.coefficients(x)
+    nd, dd = params["num_degree"], params["den_degree"]
+    for k, v in params["fixed"]:
+        power = int(k[1:])
+        if k[0] == "n":
+            num[nd - power] = v
+        else:
+            den[dd - power] = v
+    den[0] = 1.0
+    return num, den
 
 
-def _damping_margin(p: np.ndarray, degree: int, zeta: float, w0: float) -> np.ndarray:
-    """ζ = −Re r/|r| ≥ zeta for every root, as −Re ρ̃ − zeta·|ρ̃| ≥ 0 (same ζ in ρ). Sorted."""
-    return _damping_margin_of(_reversed_roots(p, degree) * w0, zeta)
+def _reduced(params: Mapping[str, Any]) -> Mapping[str, Any] | None:
+    """A fixed leading coefficient 0 lowers the numerator's degree: the reduced problem."""
+    nd = params["num_degree"]
+    fixed = dict(params["fixed"])
+    if fixed.get(f"n{nd}") != 0.0 or nd == 0:
+        return None
+    return {**params, "num_degree": nd - 1, "min_leading": None,
+            "fixed": tuple((k, v) for k, v in params["fixed"] if k != f"n{nd}")}
 
 
-def _damping_margin_of(rho: np.ndarray, zeta: float) -> np.ndarray:
-    """:func:`_damping_margin` from the scaled reversed roots ρ̃ = w0/r."""
-    val = -rho.real - zeta * np.abs(rho)
-    return np.sort(np.where(np.isfinite(val), val, -1e6))
+def _solve(params: Mapping[str, Any]) -> dict[str, Any]:
+    reduced = _reduced(params)
+    if reduced is not None:
+        raw = _solve(reduced)
+        raw["num"] = [0.0, *raw["num"]]
+        return raw
+    w = params["w"]
+    xa, xp = params["xa"](w), params["xp"](w)
+    fit = _Fit(params, xa=xa, xp=xp)
+    x0s = list(_starts(fit, params, params["starts"], params["seed"]))
+    if fit.constrained:
+        results = [_optimise(fit, x0, params["maxiter"]) for x0 in x0s]
+    else:
+        results = _halving(fit, x0s, params["maxiter"])
+    return _pick(params, fit, results, xa, xp, polish=not fit.constrained)
+
+
+def _halving(fit: _Fit, x0s: list[np.ndarray], maxiter: int) -> list[tuple[np.ndarray, bool]]:
+    """Multi-start by successive halving: every start runs ``_ROUND`` iterations, the better
+    half of the others (ties: the earlier start) twice as many more, and so on; the first
+    start (the best screened candidate, :func:`_starts`) always goes on. The last two run to
+    convergence (or ``maxiter`` in all); starts that converge stop early. Most of a cold
+    design's time went to starts crawling along the valley of a worse optimum; this spends it
+    on the promising ones."""
+    runs = [[x, math.inf, False, 0] for x in x0s]   # x, cost, converged, iterations used
+    alive = list(range(len(runs)))
+    budget = _ROUND
+    while True:
+        final = len(alive) <= 2
+        for i in alive:
+            x, _, ok, used = runs[i]
+            if ok or used >= maxiter:
+                continue
+            x, f, ok, it = _lm(fit, x, maxiter - used if final else min(budget, maxiter - used))
+            runs[i] = [x, f, ok, used + it]
+        if final:
+            break
+        rest = sorted((i for i in alive if i != 0), key=lambda i: (runs[i][1], i))
+        alive = [0, *sorted(rest[:max(1, len(rest) // 2)])]
+        budget *= 2
+    return [(x, ok) for x, _, ok, _ in runs]
+
+
+def _pick(params: Mapping[str, Any], fit: _Fit, results: list[tuple[np.ndarray, bool]],
+          xa: np.ndarray, xp: np.ndarray, polish: bool = False) -> dict[str, Any]:
+    """The best start among those satisfying every constraint on its roots; costs within
+    ``_TIE_RTOL`` of the best count as equal and the earliest start wins. With ``polish``, an
+    unconverged winner (a start cut short by :func:`_halving`) runs on to convergence."""
+    def evaluate(x):
+        num, den = _fitted(params, fit, x)
+        chk = _checks(params, num, den)
+        val, _, _ = _cost_and_grad(params["n_p"], num, den, params["w"], xa, xp,
+                                   params["cost"], False)
+        ok_ = chk.satisfied and math.isfinite(val)
+        return (val if ok_ else math.inf), num, den
+
+    start_costs: list[float] = []
+    cand = []
+    for i, (x, ok) in enumerate(results):
+        val, num, den = evaluate(x)
+        start_costs.append(val)
+        if math.isfinite(val):
+            cand.append((val, i, num, den, ok))
+    if cand and polish:
+        best = min(c[0] for c in cand)
+        _, i, _, _, ok = min((c for c in cand if c[0] <= best * (1 + _TIE_RTOL) + 1e-300),
+                             key=lambda c: c[1])
+        if not ok:
+            x, _, ok, _ = _lm(fit, results[i][0], params["maxiter"])
+            val, num, den = evaluate(x)
+            if val <= start_costs[i]:
+                results[i] = (x, ok)
+                start_costs[i] = val
+                cand = [c if c[1] != i else (val, i, num, den, ok) for c in cand]
+    if not cand:
+        raise DesignError(
+            f"MP approximation: none of {len(results)} starts satisfied the constraints "
+            f"(Hurwitz with margin {params['min_root_real']}, min_leading "
+            f"{params['min_leading']}, min_damping {params['min_damping']}, fixed "
+            f"{dict(params['fixed']) or None}, max_magnitude_error_db "
+            f"{params.get('max_mag_db')}) on its roots")
+    best = min(c[0] for c in cand)
+    val, _, num, den, ok = min((c for c in cand if c[0] <= best * (1 + _TIE_RTOL) + 1e-300),
+                               key=lambda c: c[1])
+    return {"num": [float(c) for c in num], "den": [float(c) for c in den],
+            "success": bool(ok), "n_success": sum(1 for _, ok_ in results if ok_),
+            "n_feasible": len(cand), "start_costs": start_costs}
 
 
 def _roots(p: np.ndarray) -> np.ndarray:
