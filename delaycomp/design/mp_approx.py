@@ -102,6 +102,7 @@ __all__ = [
     "ThesisApproximation",
     "check_approximation",
     "mp_approximation",
+    "rescale_approximation",
     "rhp_factor",
     "score",
 ]
@@ -124,6 +125,30 @@ _CHECK_TOL = 1e-6
 
 #: A result is non-causal when its s^num_degree term weighs at least this much at the band edge.
 _NONCAUSAL_RATIO = 1e-3
+
+#: Random candidate starting points screened by their cost (:func:`_starts`).
+_CANDIDATES = 32
+
+#: Levenberg–Marquardt: a start has converged when two accepted steps in a row lower the cost by
+#: less than this (relative), or no step lowers it at all (the rounding floor).
+_LM_RTOL = 1e-14
+
+#: Iterations of every start in the first round of the successive halving (:func:`_halving`).
+_ROUND = 25
+
+#: Starts whose costs agree to this (relative) count as the same optimum: the earliest is kept,
+#: so that the choice does not flip with rounding (module docstring "Solver").
+_TIE_RTOL = 1e-9
+
+#: Augmented Lagrangian (fixed coefficients other than the eliminated ones, magnitude bound):
+#: violation tolerances (scaled coefficient units; natural-log magnitude units) and outer rounds.
+_AL_TOL_COEF = 1e-12
+_AL_TOL_MAG = 1e-10
+_AL_ROUNDS = 30
+
+#: Smallest Hurwitz margin used internally (scaled units), so that roots stay strictly Hurwitz
+#: with ``min_root_real = 0``.
+_MIN_MARGIN = 1e-12
 
 WeightSpec = float | str | Callable[[np.ndarray], Any]
 
@@ -445,7 +470,16 @@ class MPChecks:
     dc_error : float
         ``(A(0) − N_P(0))/|N_P(0)|`` (dimensionless; +0.162 for eq. 5-9: −10.43 vs −12.45).
     satisfied : bool
-        Hurwitz, margin, leading and damping constraints all hold.
+        Hurwitz, margin, leading, damping and magnitude constraints all hold.
+    max_magnitude_error_db : float
+        How far the approximation's magnitude drifts from the factor's on the band:
+        ``max |20·log10|A(jω)/N_P(jω)||`` over ``linspace(0, ω_max, n_omega)``, dB (9.8 dB for
+        eq. 5-9, at the band edge).
+    magnitude_error_db_at_edge : float
+        ``20·log10|A(jω_max)/N_P(jω_max)|``, dB, signed (−9.8 for eq. 5-9).
+    magnitude_ok : bool
+        ``max_magnitude_error_db ≤ max_magnitude_error_db`` requested (within 1e-6 dB), or
+        none requested.
     """
 
     hurwitz_num: bool
@@ -464,6 +498,9 @@ class MPChecks:
     dc_target: float
     dc_error: float
     satisfied: bool
+    max_magnitude_error_db: float = math.nan
+    magnitude_error_db_at_edge: float = math.nan
+    magnitude_ok: bool = True
 
 
 @dataclasses.dataclass(frozen=True)
@@ -538,7 +575,12 @@ class MPApproximation:
     start_costs : tuple of float
         Final cost of every start (``inf`` where the result violated a constraint).
     cache_key : str or None
-        sha256 of every input (``None`` with a callable weight: not cached).
+        sha256 of every input (``None`` with a callable weight or a warm start: not cached).
+    max_magnitude_error_db : float or None
+        The magnitude bound requested, dB (the drift reached is
+        :attr:`MPChecks.max_magnitude_error_db`).
+    warm_started : bool
+        Solved from ``warm_start`` alone (or made by :func:`rescale_approximation`).
     """
 
     n_p: tuple[float, ...]
@@ -563,6 +605,8 @@ class MPApproximation:
     success: bool
     start_costs: tuple[float, ...]
     cache_key: str | None
+    max_magnitude_error_db: float | None = None
+    warm_started: bool = False
 
     @property
     def num_degree(self) -> int:
@@ -677,7 +721,9 @@ class MPApproximation:
 def check_approximation(n_p: Sequence[float], num: Sequence[float], den: Sequence[float], *,
                         omega_max: float | None = None, min_leading: float | None = None,
                         min_damping: float | None = None,
-                        min_root_real: float | None = None) -> MPChecks:
+                        min_root_real: float | None = None,
+                        max_magnitude_error_db: float | None = None,
+                        n_omega: int = 200) -> MPChecks:
     """The checks of :class:`MPChecks` for any coefficient set (e.g. a thesis one).
 
     Parameters
@@ -686,21 +732,25 @@ def check_approximation(n_p: Sequence[float], num: Sequence[float], den: Sequenc
         ``N_P``, ``N_approx``, ``D_approx``, descending powers of s (``den`` need not be monic).
     omega_max : float, optional
         Band edge for ``leading_band_ratio``, rad/s (default ``min Re`` of the roots of ``n_p``).
-    min_leading, min_damping, min_root_real : float, optional
+    min_leading, min_damping, min_root_real, max_magnitude_error_db : float, optional
         Constraints to check, as in :func:`mp_approximation` (``min_root_real`` default 1e-6).
+    n_omega : int, optional
+        Grid points of the band for the magnitude drift (default 200, the cost's grid).
 
     Returns
     -------
     MPChecks
     """
     n_p_a, num_a, den_a = _poly(n_p, "n_p"), _poly(num, "num"), _poly(den, "den")
-    _, w0 = _grid(n_p_a, omega_max, 2)
+    _, w0 = _grid(n_p_a, omega_max, n_omega)
     params = {
         "n_p": n_p_a, "num_degree": num_a.size - 1, "den_degree": den_a.size - 1,
         "omega_max": w0, "min_leading": _opt_nonneg(min_leading, "min_leading"),
         "min_damping": _opt_nonneg(min_damping, "min_damping", 1.0),
         "min_root_real": 1e-6 if min_root_real is None else _opt_nonneg(min_root_real,
                                                                           "min_root_real"),
+        "max_mag_db": _opt_nonneg(max_magnitude_error_db, "max_magnitude_error_db"),
+        "n_omega": n_omega,
     }
     return _checks(params, num_a, den_a)
 
@@ -727,13 +777,19 @@ def mp_approximation(
     starts: int = 8,
     seed: int = 0,
     maxiter: int = 500,
+    max_magnitude_error_db: float | None = None,
+    warm_start: MPApproximation | ThesisApproximation | tuple[Sequence[float], Sequence[float]]
+    | None = None,
     cache_dir: str | os.PathLike[str] | bool | None = None,
 ) -> MPApproximation:
     """MP approximation ``N_approx/D_approx`` of the RHP-zero polynomial ``n_p`` (eq. 2-17, 5-7).
 
     Minimises the cost (mean over ``linspace(0, omega_max, n_omega)``, module docstring) under
-    E1 (Hurwitz ``N_approx``, ``D_approx``), optional minimum damping and non-causality, with
-    ``scipy.optimize.minimize(method="trust-constr")`` from ``starts`` starting points.
+    E1 (Hurwitz ``N_approx``, ``D_approx``), optional minimum damping, non-causality and
+    magnitude bound. The polynomials are parametrised by their roots so that Hurwitz, damping
+    and margin hold by construction; a projected Levenberg–Marquardt solve runs from
+    ``starts`` deterministic starting points, or from ``warm_start`` alone
+    (docs/methods/mp_approximation_solver.md).
 
     Parameters
     ----------
@@ -761,11 +817,21 @@ def mp_approximation(
     fixed : mapping of str to float, optional
         Coefficients held fixed, e.g. ``{"n2": -0.183}``.
     starts : int, optional
-        Number of starting points (default 8), drawn deterministically from ``seed``.
+        Number of starting points (default 8): the lowest-cost of two structured and
+        ``max(32, 4·starts)`` random candidates drawn from ``seed``.
     seed : int, optional
-        Seed of ``numpy.random.default_rng`` for the starting points.
+        Seed of ``numpy.random.default_rng`` for the random candidates.
     maxiter : int, optional
-        Iteration limit of each trust-constr run.
+        Iteration limit of each start's Levenberg–Marquardt run.
+    max_magnitude_error_db : float, optional
+        Keep ``|20·log10|A(jω)/N_P(jω)|| ≤`` this, dB, on the grid (beside the thesis's weights,
+        which stay the default; :attr:`MPChecks.max_magnitude_error_db` reports the drift of
+        every result).
+    warm_start : MPApproximation, ThesisApproximation or (num, den), optional
+        Start from this approximation only (e.g. the previous design for a nearby factor):
+        frequency-scaled by the ratio of the bands and DC-matched, then one local solve, no
+        multi-start and no cache. If that result violates a constraint, the cold multi-start
+        runs instead. Degrees must match ``num_degree``, ``den_degree``.
     cache_dir : path-like, bool or None, optional
         Cache directory; ``None`` (default) is ``$DELAYCOMP_CACHE`` or ``~/.cache/delaycomp``,
         ``False`` disables the cache. Callable weights are never cached.
@@ -774,21 +840,42 @@ def mp_approximation(
     -------
     MPApproximation
         The lowest-cost start among those whose result satisfies every constraint, checked on
-        its roots.
+        its roots (costs within 1e-9 relative count as equal: the earlier start).
 
     Raises
     ------
     ValueError
         Invalid arguments (bad degrees, unknown cost or weight, an unknown or monic coefficient
-        in ``fixed``, ``n_p`` with a root not in the open RHP).
+        in ``fixed``, ``n_p`` with a root not in the open RHP, a ``warm_start`` of other
+        degrees).
     DesignError
         No start produced a result satisfying the constraints.
+
+    Examples
+    --------
+    The non-causal design of ``delaycomp design mp-approx`` for eq. 5-8's factor, then a
+    warm-started re-design for a zero that moved to 13 rad/s:
+
+    >>> from delaycomp.design.mp_approx import mp_approximation
+    >>> a = mp_approximation((1.0, -12.449088), min_leading=0.1, min_damping=0.75,
+    ...                      cache_dir=False)
+    >>> round(a.cost, 4), [round(c, 4) for c in a.num], [round(c, 4) for c in a.den]
+    (0.1977, [-0.1, -4.2535, -80.4105], [1.0, 5.8354])
+    >>> b = mp_approximation((1.0, -13.0), min_leading=0.1, min_damping=0.75,
+    ...                      warm_start=a, cache_dir=False)
+    >>> b.warm_started, b.checks.satisfied
+    (True, True)
     """
     params = _validated(n_p=n_p, num_degree=num_degree, den_degree=den_degree, cost=cost,
                         x_amp=x_amp, x_phase=x_phase, omega_max=omega_max, n_omega=n_omega,
                         min_leading=min_leading, min_damping=min_damping,
                         min_root_real=min_root_real, fixed=fixed, starts=starts, seed=seed,
-                        maxiter=maxiter)
+                        maxiter=maxiter, max_magnitude_error_db=max_magnitude_error_db)
+    if warm_start is not None:
+        raw = _solve_warm(params, warm_start)
+        if raw is not None:
+            return _result(params, raw, None, warm=True)
+        _log.info("MP approximation: the warm start failed the constraints; cold multi-start")
     cacheable = params["xa"].cacheable and params["xp"].cacheable and cache_dir is not False
     key = _cache_key(params) if params["xa"].cacheable and params["xp"].cacheable else None
     path = _cache_path(cache_dir, key) if cacheable and key else None
@@ -812,29 +899,124 @@ def mp_approximation(
     return _result(params, raw, key)
 
 
-#: Random candidate starting points screened by their cost (:func:`_starts`).
-_CANDIDATES = 32
+def rescale_approximation(approx: MPApproximation, n_p: Sequence[float]) -> MPApproximation:
+    """The frequency-scaled copy of ``approx`` for the scaled factor ``n_p``.
 
-#: Levenberg–Marquardt: a start has converged when two accepted steps in a row lower the cost by
-#: less than this (relative), or no step lowers it at all (the rounding floor).
-_LM_RTOL = 1e-14
+    If ``n_p(s) = c·κ^k·N_P(s/κ)`` (every root ×κ, ``k`` the degree; for one real zero
+    ``κ = z_new/z_old``), then ``A_new(s) = c·κ^k·A(s/κ)`` makes the same error on the band
+    scaled by κ: ``e_new(jω) = c·κ^k·e(jω/κ)``. It is the optimum of the scaled problem when
+    the weights scale too (``x_amp`` as ``1/(c²κ^2k)`` and both as functions of ω/κ); with the
+    thesis's ``exp(−10ω)`` they do not, and the rescaled approximation is a good warm start
+    rather than the optimum (docs/methods/mp_approximation_solver.md measures the gap).
 
-#: Iterations of every start in the first round of the successive halving (:func:`_halving`).
-_ROUND = 25
+    Parameters
+    ----------
+    approx : MPApproximation
+        A design for ``approx.n_p``.
+    n_p : sequence of float
+        The new factor, a frequency scaling of ``approx.n_p``.
 
-#: Starts whose costs agree to this (relative) count as the same optimum: the earliest is kept,
-#: so that the choice does not flip with rounding (module docstring "Solver").
-_TIE_RTOL = 1e-9
+    Returns
+    -------
+    MPApproximation
+        ``num``, ``den`` scaled (``den`` monic), scored and checked under ``approx``'s cost
+        reading, weights, grid size and constraints on the band ``κ·approx.omega_max``;
+        ``warm_started`` is True, ``cache_key`` None. Fixed coefficients are not carried over
+        (they scale; with ``num_degree − den_degree = deg N_P`` the leading one is invariant).
 
-#: Augmented Lagrangian (fixed coefficients other than the eliminated ones, magnitude bound):
-#: violation tolerances (scaled coefficient units; natural-log magnitude units) and outer rounds.
-_AL_TOL_COEF = 1e-12
-_AL_TOL_MAG = 1e-10
-_AL_ROUNDS = 30
+    Raises
+    ------
+    ValueError
+        ``n_p`` is not a frequency scaling of ``approx.n_p``, or ``approx`` used a callable
+        weight.
 
-#: Smallest Hurwitz margin used internally (scaled units), so that roots stay strictly Hurwitz
-#: with ``min_root_real = 0``.
-_MIN_MARGIN = 1e-12
+    Examples
+    --------
+    >>> from delaycomp.design.mp_approx import mp_approximation, rescale_approximation
+    >>> a = mp_approximation((1.0, -12.449088), min_leading=0.1, min_damping=0.75,
+    ...                      cache_dir=False)
+    >>> b = rescale_approximation(a, (1.0, -24.898176))       # the zero ×2
+    >>> [round(x, 4) for x in b.num], [round(x, 4) for x in b.den]
+    ([-0.1, -8.507, -321.6421], [1.0, 11.6707])
+    >>> b.omega_max, b.checks.satisfied
+    (24.898176, True)
+    """
+    old = np.asarray(approx.n_p, dtype=float)
+    new = _poly(n_p, "n_p")
+    k = old.size - 1
+    if new.size != old.size:
+        raise ValueError(f"n_p has degree {new.size - 1}, approx.n_p degree {k}")
+    c = new[0] / old[0]
+    ratio = (new[-1] / c) / old[-1]
+    if not ratio > 0:
+        raise ValueError(f"n_p = {tuple(new)} is not a frequency scaling of {approx.n_p}")
+    kappa = ratio ** (1.0 / k)
+    powers = np.arange(old.size, dtype=float)       # coefficient of s^(k−i) scales by κ^i
+    if not np.allclose(new, c * old * kappa ** powers, rtol=1e-9, atol=0.0):
+        raise ValueError(f"n_p = {tuple(new)} is not a frequency scaling of {approx.n_p}")
+    if approx.x_amp.startswith("<callable") or approx.x_phase.startswith("<callable"):
+        raise ValueError("approx used a callable weight: its cost cannot be re-evaluated")
+    nd, dd = approx.num_degree, approx.den_degree
+    num = np.array([c * kappa ** (k + dd - j) * approx.num[nd - j] for j in range(nd, -1, -1)])
+    den = np.array([kappa ** (dd - j) * approx.den[dd - j] for j in range(dd, -1, -1)])
+    params = _validated(n_p=new, num_degree=nd, den_degree=dd, cost=approx.cost_name,
+                        x_amp=approx.x_amp, x_phase=approx.x_phase,
+                        omega_max=kappa * approx.omega_max, n_omega=approx.n_omega,
+                        min_leading=approx.min_leading, min_damping=approx.min_damping,
+                        min_root_real=approx.min_root_real, fixed=None, starts=1, seed=0,
+                        maxiter=1, max_magnitude_error_db=approx.max_magnitude_error_db)
+    chk = _checks(params, num, den)
+    raw = {"num": list(num), "den": list(den), "success": True, "n_success": 0,
+           "n_feasible": int(chk.satisfied), "start_costs": [math.nan]}
+    res = _result(params, raw, None, warm=True)
+    return dataclasses.replace(res, start_costs=(res.cost,))
+
+
+def _warm_coefficients(params: Mapping[str, Any], previous: Any
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """``previous`` (num, den) frequency-scaled from its band onto this one."""
+    if isinstance(previous, MPApproximation):
+        num, den, w_prev = previous.num, previous.den, previous.omega_max
+    elif isinstance(previous, ThesisApproximation):
+        num, den = previous.num, previous.den
+        w_prev = float(np.min(np.roots(previous.n_p).real))
+    else:
+        try:
+            num, den = previous
+        except (TypeError, ValueError) as exc:
+            raise ValueError("warm_start must be an MPApproximation, a ThesisApproximation "
+                             f"or (num, den), got {previous!r}") from exc
+        w_prev = params["omega_max"]
+    num = np.asarray(num, dtype=float)
+    den = np.asarray(den, dtype=float)
+    nd, dd = params["num_degree"], params["den_degree"]
+    if num.size != nd + 1 or den.size != dd + 1:
+        raise ValueError(f"warm_start has degrees {num.size - 1}/{den.size - 1}, expected "
+                         f"num_degree {nd}, den_degree {dd}")
+    kappa = params["omega_max"] / w_prev
+    num = num * kappa ** (dd - np.arange(nd, -1, -1, dtype=float))
+    den = den / den[0] * kappa ** (dd - np.arange(dd, -1, -1, dtype=float))
+    return num, den
+
+
+def _solve_warm(params: Mapping[str, Any], previous: Any) -> dict[str, Any] | None:
+    """One local solve from ``previous`` (rescaled and DC-matched); ``None`` when it cannot be
+    used or its result violates a constraint."""
+    num, den = _warm_coefficients(params, previous)
+    if _reduced(params) is not None:
+        return None
+    w = params["w"]
+    xa, xp = params["xa"](w), params["xp"](w)
+    fit = _Fit(params, xa=xa, xp=xp)
+    with np.errstate(all="ignore"):
+        p0 = fit.params_from(num, den)
+    if p0 is None:
+        return None
+    x, ok = _optimise(fit, _dc_match(fit, p0), params["maxiter"])
+    try:
+        return _pick(params, fit, [(x, ok)], xa, xp)
+    except DesignError:
+        return None
 
 
 class _Fit:
@@ -982,7 +1164,12 @@ class _Fit:
         ``(i, j, array)``."""
         off, nq, nl, rev = self._layout(num)
         s, s2 = self.s, self.s2
-        b, c, b1, b2, c1, a, a1 = (x[:, None] for x in self._factors(p, num))
+        fac = self._factors(p, num)
+        if nq and rows is None:  # a real root right of −m (class docstring): infeasible
+            m, bq, cq = self.m, fac[0], fac[1]
+            if not np.all((1.0 - bq * m + cq * m * m if rev else cq - bq * m + m * m) >= 0):
+                return None
+        b, c, b1, b2, c1, a, a1 = (x[:, None] for x in fac)
         if rev:
             f = 1.0 + b * s + c * s2
             g = 1.0 + a * s
@@ -1030,6 +1217,8 @@ class _Fit:
             rows[0] = 1.0  # ∂ln A/∂p₀ (the gain is exp p₀ times a sign), ∂² = 0
         num = self._poly_on_grid(p, True, rows, second)
         den = self._poly_on_grid(p, False, rows, second)
+        if num is None or den is None:
+            return None
         return g * num / den
 
     def feasible(self, p: np.ndarray) -> bool:
@@ -1058,9 +1247,11 @@ class _Fit:
 
     def value(self, p: np.ndarray, aug: _Aug | None = None) -> float:
         """Cost ``‖r‖²`` (``inf`` outside the feasible set). Call under ``np.errstate``."""
-        if not self.feasible(p):
+        if not np.all(np.isfinite(p)):
             return math.inf
         a = self.response(p)
+        if a is None:
+            return math.inf
         e = self.target - a
         ph = self._phase(a, e)
         f = float(self.wa @ (e.real * e.real + e.imag * e.imag) + self.wp @ (ph * ph))
@@ -1328,6 +1519,7 @@ def _lm(fit: _Fit, x0: np.ndarray, maxiter: int, aug: _Aug | None = None,
         lam, nu = 1e-3, 2.0
         small = 0
         it = 0
+        new_point, decrement = True, None
         while it < maxiter:
             it += 1
             free = ~(((x <= lb) & (g > 0)) | ((x >= ub) & (g < 0)))
@@ -1343,6 +1535,8 @@ def _lm(fit: _Fit, x0: np.ndarray, maxiter: int, aug: _Aug | None = None,
             except np.linalg.LinAlgError:
                 lam, nu = lam * nu, 2.0 * nu
                 continue
+            if new_point:
+                decrement, new_point = None, False
             xn = x.copy()
             xn[idx] += step
             np.clip(xn, lb, ub, out=xn)
@@ -1358,12 +1552,16 @@ def _lm(fit: _Fit, x0: np.ndarray, maxiter: int, aug: _Aug | None = None,
                 done = f - fn <= _LM_RTOL * f
                 x = xn
                 f, g, h, _ = fit.derivs(x, aug)
+                new_point = True
                 small = small + 1 if done else 0
                 if small >= 2:
                     return x, f, True, it
             else:
                 lam, nu = lam * nu, 2.0 * nu
-                if nu > 2.0 ** 40:  # no step lowers the cost: the rounding floor
+                # at the rounding floor: Gauss–Newton itself promises no relative decrease
+                if decrement is None:
+                    decrement = float(gf @ np.linalg.lstsq(hf, gf, rcond=1e-13)[0])
+                if decrement <= _LM_RTOL * f or nu > 2.0 ** 40:
                     return x, f, True, it
     return x, f, False, it
 
@@ -1654,6 +1852,14 @@ def _checks(params: Mapping[str, Any], num: np.ndarray, den: np.ndarray) -> MPCh
     with np.errstate(divide="ignore", invalid="ignore"):
         dc_value = float(num[-1] / den[-1])
     dc_error = (dc_value - dc_target) / abs(dc_target) if dc_target != 0 else math.nan
+    # magnitude drift on the band, dB (on the cost's grid)
+    wg = 1j * np.linspace(0.0, w0, int(params.get("n_omega", 200)))
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        drift = 20.0 * np.log10(np.abs(np.polyval(num, wg) / np.polyval(den, wg))
+                                / np.abs(np.polyval(params["n_p"], wg)))
+    max_drift = float(np.max(np.abs(drift))) if np.all(np.isfinite(drift)) else math.inf
+    mb = params.get("max_mag_db")
+    magnitude_ok = bool(mb is None or max_drift <= mb + _CHECK_TOL)
     return MPChecks(
         hurwitz_num=hur_n, hurwitz_den=hur_d, max_real_num=max_n, max_real_den=max_d,
         margin_ok=margin_ok, leading=lead, leading_band_ratio=band_ratio,
@@ -1661,11 +1867,14 @@ def _checks(params: Mapping[str, Any], num: np.ndarray, den: np.ndarray) -> MPCh
         min_damping_num=zn, min_damping_den=zd, damping_ok=damping_ok, dc_value=dc_value,
         dc_target=dc_target, dc_error=float(dc_error),
         satisfied=bool(hur_n and hur_d and margin_ok and leading_ok and damping_ok
-                       and np.all(np.isfinite(num)) and np.all(np.isfinite(den))))
+                       and magnitude_ok and np.all(np.isfinite(num))
+                       and np.all(np.isfinite(den))),
+        max_magnitude_error_db=max_drift, magnitude_error_db_at_edge=float(drift[-1]),
+        magnitude_ok=magnitude_ok)
 
 
-def _result(params: Mapping[str, Any], raw: Mapping[str, Any], key: str | None
-            ) -> MPApproximation:
+def _result(params: Mapping[str, Any], raw: Mapping[str, Any], key: str | None,
+            warm: bool = False) -> MPApproximation:
     num = np.asarray(raw["num"], dtype=float)
     den = np.asarray(raw["den"], dtype=float)
     if num.size != params["num_degree"] + 1 or den.size != params["den_degree"] + 1:
@@ -1683,9 +1892,10 @@ def _result(params: Mapping[str, Any], raw: Mapping[str, Any], key: str | None
         den_roots=tuple(complex(r) for r in _roots(den)),
         checks=chk, min_leading=params["min_leading"], min_damping=params["min_damping"],
         min_root_real=params["min_root_real"], fixed=params["fixed"],
-        n_starts=params["starts"], n_success=int(raw["n_success"]),
+        n_starts=len(raw["start_costs"]), n_success=int(raw["n_success"]),
         n_feasible=int(raw["n_feasible"]), success=bool(raw["success"]),
-        start_costs=tuple(float(c) for c in raw["start_costs"]), cache_key=key)
+        start_costs=tuple(float(c) for c in raw["start_costs"]), cache_key=key,
+        max_magnitude_error_db=params.get("max_mag_db"), warm_started=warm)
 
 
 # --------------------------------------------------------------------------------------------
@@ -1710,6 +1920,15 @@ def _opt_nonneg(value: Any, name: str, hi: float = math.inf) -> float | None:
     v = float(value)
     if not (math.isfinite(v) and 0.0 <= v <= hi):
         raise ValueError(f"{name} must be a finite number in [0, {hi:g}], got {value!r}")
+    return v
+
+
+def _positive(value: Any, name: str) -> float | None:
+    if value is None:
+        return None
+    v = float(value)
+    if not (math.isfinite(v) and v > 0.0):
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
     return v
 
 
@@ -1750,6 +1969,7 @@ def _validated(**kw: Any) -> dict[str, Any]:
         "min_leading": min_leading, "min_damping": min_damping, "min_root_real": min_root_real,
         "fixed": tuple(fixed), "starts": _int(kw["starts"], "starts", 1),
         "seed": _int(kw["seed"], "seed", 0), "maxiter": _int(kw["maxiter"], "maxiter", 1),
+        "max_mag_db": _positive(kw.get("max_magnitude_error_db"), "max_magnitude_error_db"),
     }
 
 
@@ -1766,6 +1986,7 @@ def _cache_key(params: Mapping[str, Any]) -> str:
         "min_root_real": h(params["min_root_real"]),
         "fixed": [[k, h(v)] for k, v in params["fixed"]], "starts": params["starts"],
         "seed": params["seed"], "maxiter": params["maxiter"],
+        "max_magnitude_error_db": h(params.get("max_mag_db")),
         "_algorithm": _ALGORITHM_VERSION, "_scipy": scipy.__version__,
         "_numpy": np.__version__,
     }
