@@ -18,6 +18,7 @@ from delaycomp.design.mp_approx import (
     THESIS_APPROXIMATIONS,
     check_approximation,
     mp_approximation,
+    rescale_approximation,
     rhp_factor,
     score,
 )
@@ -311,3 +312,151 @@ def test_evaluate_bode_yaml_and_report(forced):
 
 def test_costs_tuple():
     assert COSTS == ("literal", "phase_difference", "wrapped_phase_difference")
+
+
+# ------------------------------------------------------------------ solver: optimum, not path
+
+#: Costs the trust-constr solver (commit 9bbfda7, 8 starts) reached where it converged.
+OLD_FORCED = 0.6217354122891408     # n2 = -0.183, min_damping 0.75
+OLD_CLI = 0.19770854161595725       # min_leading 0.1, min_damping 0.75 (`design mp-approx`)
+
+
+def test_the_old_solvers_optima_are_reached(forced, cache_dir):
+    # same optimum (relative 1e-6), never worse; the coefficients the optimum determines
+    assert forced.cost == pytest.approx(OLD_FORCED, rel=1e-6)
+    assert forced.cost <= OLD_FORCED * (1 + 1e-12)
+    cli = mp_approximation(N_P, min_leading=0.1, min_damping=0.75, cache_dir=cache_dir)
+    assert cli.cost == pytest.approx(OLD_CLI, rel=1e-6)
+    assert cli.cost <= OLD_CLI * (1 + 1e-12)
+    np.testing.assert_allclose(cli.num, (-0.1, -4.2535, -80.41), rtol=1e-4)
+    np.testing.assert_allclose(cli.den, (1.0, 5.8354), rtol=1e-4)
+    # both constraints active on the roots: |n2| = 0.1 and the zeros' damping 0.75
+    zeros = np.roots(cli.num)
+    assert np.min(-zeros.real / np.abs(zeros)) == pytest.approx(0.75, abs=1e-9)
+    assert abs(cli.num[0]) == pytest.approx(0.1, rel=1e-12)
+
+
+@pytest.mark.parametrize("kwargs", [
+    {},                                                     # degenerate causal optimum
+    {"min_leading": 0.1, "min_damping": 0.75},
+    {"n_p": np.real(np.poly([4 + 3j, 4 - 3j])), "num_degree": 3, "den_degree": 2,
+     "min_leading": 0.1, "min_damping": 0.5},
+])
+def test_the_optimum_does_not_depend_on_rounding_or_the_starts(kwargs):
+    kw = dict(kwargs)
+    n_p = np.asarray(kw.pop("n_p", N_P), dtype=float)
+    ref = mp_approximation(n_p, cache_dir=False, **kw)
+    # a 1e-12 perturbation of the factor, and other random starts
+    runs = [mp_approximation(n_p * (1 + 1e-12), cache_dir=False, **kw),
+            mp_approximation(n_p, seed=3, cache_dir=False, **kw),
+            mp_approximation(n_p, starts=2, seed=7, cache_dir=False, **kw)]
+    for r in runs:
+        assert r.cost == pytest.approx(ref.cost, rel=1e-8, abs=1e-14)
+        np.testing.assert_allclose(r.num, ref.num, rtol=1e-5, atol=1e-6 * np.max(np.abs(ref.num)))
+        np.testing.assert_allclose(r.den, ref.den, rtol=1e-5)
+        assert r.checks.satisfied
+
+
+def test_degenerate_optimum_is_the_phase_match():
+    # the causal optimum is -z^2/(s + z) up to its amplitude error: independent score of it
+    r = mp_approximation(N_P, cache_dir=False)
+    assert r.num[0] == 0.0
+    assert r.num[1] == 0.0
+    assert r.cost <= score(N_P, (0.0, 0.0, -Z * Z), (1.0, Z)) * (1 + 1e-9)
+    assert r.den[1] == pytest.approx(Z, rel=1e-5)
+
+
+# --------------------------------------------------------------------- warm start, rescaling
+
+
+def test_warm_start_reaches_the_cold_optimum():
+    cold = mp_approximation(N_P, min_leading=0.1, min_damping=0.75, cache_dir=False)
+    for z in (12.0, 13.0, 16.0):
+        n_p = (1.0, -z)
+        warm = mp_approximation(n_p, min_leading=0.1, min_damping=0.75, warm_start=cold,
+                                cache_dir=False)
+        ref = mp_approximation(n_p, min_leading=0.1, min_damping=0.75, cache_dir=False)
+        assert warm.warm_started
+        assert warm.cache_key is None
+        assert warm.n_starts == 1
+        assert warm.checks.satisfied
+        assert warm.cost == pytest.approx(ref.cost, rel=1e-9)
+    # a thesis set and a plain (num, den) pair work as warm starts too
+    w59 = mp_approximation(N_P, min_leading=0.1, min_damping=0.75, warm_start=EQ59,
+                           cache_dir=False)
+    wnd = mp_approximation(N_P, min_leading=0.1, min_damping=0.75,
+                           warm_start=(EQ59.num, EQ59.den), cache_dir=False)
+    assert w59.cost == pytest.approx(cold.cost, rel=1e-9)
+    assert wnd.cost == pytest.approx(cold.cost, rel=1e-9)
+    with pytest.raises(ValueError, match="warm_start has degrees 2/1"):
+        mp_approximation(N_P, num_degree=3, den_degree=2, min_leading=0.1, warm_start=cold,
+                         cache_dir=False)
+
+
+def test_rescaling_is_a_frequency_scaling():
+    a = mp_approximation(N_P, min_leading=0.1, min_damping=0.75, cache_dir=False)
+    kappa = 2.5
+    b = rescale_approximation(a, (1.0, -kappa * Z))
+    s = 1j * np.array([0.0, 1.0, 7.0, 30.0])
+    np.testing.assert_allclose(b.evaluate(s), kappa * a.evaluate(s / kappa), rtol=1e-12)
+    assert b.den[0] == 1.0
+    assert b.omega_max == pytest.approx(kappa * Z)
+    assert b.warm_started
+    assert b.checks.satisfied                      # leading coefficient and damping invariant
+    assert b.num[0] == pytest.approx(a.num[0])
+    with pytest.raises(ValueError, match="not a frequency scaling"):
+        rescale_approximation(a, (1.0, 3.0))
+    with pytest.raises(ValueError, match="degree"):
+        rescale_approximation(a, (1.0, -3.0, 2.0))
+    # two zeros: every root ×κ
+    two = np.poly([5.0, 20.0])
+    c = mp_approximation(two, num_degree=3, den_degree=2, min_leading=1.0, min_damping=0.5,
+                         cache_dir=False)
+    d = rescale_approximation(c, np.poly([10.0, 40.0]))
+    np.testing.assert_allclose(d.evaluate(s), 4.0 * c.evaluate(s / 2.0), rtol=1e-12)
+
+
+def test_rescaling_is_the_optimum_when_the_weights_scale():
+    # constant weights with x_amp ∝ 1/κ² make the problem exactly scale-invariant (module
+    # docstring of rescale_approximation): the rescaled design is the re-optimised one
+    kw = {"min_leading": 0.1, "min_damping": 0.75, "x_phase": 10.0, "cache_dir": False}
+    a = mp_approximation((1.0, -10.0), x_amp=1.0, **kw)
+    b = rescale_approximation(a, (1.0, -20.0))
+    rescaled = score((1.0, -20.0), b.num, b.den, x_amp=0.25, x_phase=10.0)
+    assert rescaled == pytest.approx(a.cost, rel=1e-12)
+    again = mp_approximation((1.0, -20.0), x_amp=0.25, **kw)
+    assert again.cost == pytest.approx(rescaled, rel=1e-6)
+    np.testing.assert_allclose(again.num, b.num, rtol=1e-4)
+
+
+# ----------------------------------------------------------------------------- magnitude
+
+
+def _drift_db(n_p, num, den, w0, n=200):
+    s = 1j * np.linspace(0.0, w0, n)
+    return 20 * np.log10(np.abs(np.polyval(num, s) / np.polyval(den, s) / np.polyval(n_p, s)))
+
+
+def test_magnitude_drift_is_reported():
+    c = check_approximation(N_P, EQ59.num, EQ59.den)
+    d = _drift_db(N_P, EQ59.num, EQ59.den, Z)
+    assert c.max_magnitude_error_db == pytest.approx(np.max(np.abs(d)), rel=1e-12)
+    assert c.magnitude_error_db_at_edge == pytest.approx(-9.787, abs=1e-3)   # eq. 5-9
+    assert c.magnitude_ok
+    assert not check_approximation(N_P, EQ59.num, EQ59.den, max_magnitude_error_db=3).satisfied
+
+
+def test_magnitude_bound_is_kept():
+    free = mp_approximation(N_P, min_leading=0.1, min_damping=0.75, cache_dir=False)
+    assert free.checks.max_magnitude_error_db == pytest.approx(9.2165, abs=1e-3)
+    r = mp_approximation(N_P, min_leading=0.1, min_damping=0.75, max_magnitude_error_db=3.0,
+                         cache_dir=False)
+    d = _drift_db(N_P, r.num, r.den, Z)
+    assert np.max(np.abs(d)) <= 3.0 + 1e-6
+    assert r.checks.magnitude_ok
+    assert r.checks.satisfied
+    assert r.max_magnitude_error_db == 3.0
+    assert r.cost > free.cost                       # the bound is active: it costs
+    assert np.max(np.abs(d)) == pytest.approx(3.0, abs=1e-6)
+    with pytest.raises(ValueError, match="max_magnitude_error_db"):
+        mp_approximation(N_P, max_magnitude_error_db=0.0, cache_dir=False)

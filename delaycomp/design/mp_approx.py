@@ -776,7 +776,7 @@ def mp_approximation(
     fixed: Mapping[str, float] | None = None,
     starts: int = 8,
     seed: int = 0,
-    maxiter: int = 500,
+    maxiter: int = 1000,
     max_magnitude_error_db: float | None = None,
     warm_start: MPApproximation | ThesisApproximation | tuple[Sequence[float], Sequence[float]]
     | None = None,
@@ -822,7 +822,8 @@ def mp_approximation(
     seed : int, optional
         Seed of ``numpy.random.default_rng`` for the random candidates.
     maxiter : int, optional
-        Iteration limit of each start's Levenberg–Marquardt run.
+        Iteration limit of each start's Levenberg–Marquardt run (default 1000; the 2/1
+        designs converge in ~20–60, degree-4 factors at 5/4 need up to ~1000).
     max_magnitude_error_db : float, optional
         Keep ``|20·log10|A(jω)/N_P(jω)|| ≤`` this, dB, on the grid (beside the thesis's weights,
         which stay the default; :attr:`MPChecks.max_magnitude_error_db` reports the drift of
@@ -1096,6 +1097,7 @@ class _Fit:
                 lb[0] = ub[0] = math.log(abs(k0))
                 eliminated.add("n0")
         self.lb, self.ub = lb, ub
+        self._index()
         # equality constraints on coefficients not eliminated (augmented Lagrangian)
         # index into [ñ, d̃] (d̃ with its monic leading 1)
         self.eq = []
@@ -1157,69 +1159,59 @@ class _Fit:
             return float(self.lead)
         return self.sgn * float(self.lead_min) * float(np.exp(p[0]))  # |n_nd| = ℓ·e^q, q ≥ 0
 
-    def _poly_on_grid(self, p: np.ndarray, num: bool, rows: np.ndarray | None,
-                      second: list | None) -> np.ndarray:
-        """One polynomial's factors on the grid: their product; ∂ln/∂p into ``rows`` (sign
-        flipped for the denominator); the within-factor ∂²ln/∂p∂q appended to ``second`` as
-        ``(i, j, array)``."""
-        off, nq, nl, rev = self._layout(num)
-        s, s2 = self.s, self.s2
-        fac = self._factors(p, num)
-        if nq and rows is None:  # a real root right of −m (class docstring): infeasible
-            m, bq, cq = self.m, fac[0], fac[1]
-            if not np.all((1.0 - bq * m + cq * m * m if rev else cq - bq * m + m * m) >= 0):
-                return None
-        b, c, b1, b2, c1, a, a1 = (x[:, None] for x in fac)
-        if rev:
-            f = 1.0 + b * s + c * s2
-            g = 1.0 + a * s
-        else:
-            f = s2 + b * s + c
-            g = s + a
-        prod = np.prod(f, axis=0) * np.prod(g, axis=0)
-        if rows is None:
-            return prod
-        sign = 1.0 if num else -1.0
-        l1 = (b1 * s + (c1 * s2 if rev else c1)) / f
-        l2 = b2 * s / f
-        la = (a1 * s if rev else a1) / g
-        rows[off:off + 2 * nq:2] = sign * l1
-        rows[off + 1:off + 2 * nq:2] = sign * l2
-        rows[off + 2 * nq:off + 2 * nq + nl] = sign * la
-        if second is not None:
-            if rev:   # f = 1 + bσ + cσ², c = t², b = b₀(t) + v
-                t = p[off:off + 2 * nq:2, None]
-                edge = 2.0 * self.zeta * t < 2.0 * self.m * t * t     # b₀ = 2mt²
-                f11 = np.where(edge, 4.0 * self.m, 0.0) * s + 2.0 * s2
-                f12 = 0.0
-            else:     # f = σ² + bσ + c, t = e^p₁: ∂²b/∂p₁² = ∂b/∂p₁, ∂²c/∂p₁² = 2∂c/∂p₁
-                f11 = b1 * s + 2.0 * c1
-                f12 = b2 * s
-            d11 = f11 / f - l1 * l1
-            d12 = f12 / f - l1 * l2
-            d22 = -l2 * l2
-            daa = (0.0 if rev else a1) / g - la * la
-            for i in range(nq):
-                k = off + 2 * i
-                second += [(k, k, sign * d11[i]), (k, k + 1, sign * d12[i]),
-                           (k + 1, k + 1, sign * d22[i])]
-            for j in range(nl):
-                k = off + 2 * nq + j
-                second.append((k, k, sign * daa[j]))
-        return prod
+    def _index(self) -> None:
+        """Index arrays of every factor's parameters, numerator first (for :meth:`response`)."""
+        qi, qrev, qsgn, li, lrev, lsgn = [], [], [], [], [], []
+        for num in (True, False):
+            off, nq, nl, rev = self._layout(num)
+            qi += [off + 2 * i for i in range(nq)]
+            qrev += [rev] * nq
+            qsgn += [1.0 if num else -1.0] * nq
+            li += [off + 2 * nq + j for j in range(nl)]
+            lrev += [rev] * nl
+            lsgn += [1.0 if num else -1.0] * nl
+        self._qi = np.array(qi, dtype=int)
+        self._qrev = np.array(qrev, dtype=bool)
+        self._qsgn = np.array(qsgn)[:, None]
+        self._li = np.array(li, dtype=int)
+        self._lrev = np.array(lrev, dtype=bool)
+        self._lsgn = np.array(lsgn)[:, None]
 
-    def response(self, p: np.ndarray, rows: np.ndarray | None = None,
-                 second: list | None = None) -> np.ndarray:
-        """Scaled ``A(jω)/M``; ``rows`` (n_par × n) receives ∂ln A/∂p, ``second`` the
-        non-zero ∂²ln A/∂p∂q (within one factor)."""
-        g = self.gain(p)
-        if rows is not None and self.gain_free:
-            rows[0] = 1.0  # ∂ln A/∂p₀ (the gain is exp p₀ times a sign), ∂² = 0
-        num = self._poly_on_grid(p, True, rows, second)
-        den = self._poly_on_grid(p, False, rows, second)
-        if num is None or den is None:
+    def response(self, p: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray | None:
+        """Scaled ``A(jω)/M``, every factor at once; ``rows`` (n_par × n) receives ∂ln A/∂p.
+        Without ``rows``, ``None`` if a real root lies right of −m (the class docstring).
+        Call under ``np.errstate``: the forward entries of ``exp`` overflow harmlessly."""
+        s, s2, m, z = self.s, self.s2, self.m, self.zeta
+        qrev, lrev = self._qrev, self._lrev
+        p1, p2, pl = p[self._qi], p[self._qi + 1], p[self._li]
+        t = np.where(qrev, p1, np.exp(p1))
+        damp = 2.0 * z * t
+        edge = np.where(qrev, 2.0 * m * t * t, 2.0 * m)
+        use = damp >= edge
+        b0 = np.where(use, damp, edge)
+        b = b0 + np.where(qrev, p2, 2.0 * t * p2)
+        c = t * t
+        if rows is None and b.size and not np.all(
+                np.where(qrev, 1.0 - b * m + c * m * m, c - b * m + m * m) >= 0):
             return None
-        return g * num / den
+        a = np.where(lrev, pl, np.exp(pl))
+        f = np.where(qrev, 1.0, c)[:, None] + b[:, None] * s + np.where(qrev, c, 1.0)[:, None] * s2
+        g = np.where(lrev, 1.0, a)[:, None] + np.where(lrev, a, 1.0)[:, None] * s
+        kq, kl = self.nqn, self.nln
+        resp = (self.gain(p) * (np.prod(f[:kq], axis=0) * np.prod(g[:kl], axis=0))
+                / (np.prod(f[kq:], axis=0) * np.prod(g[kl:], axis=0)))
+        if rows is not None:
+            if self.gain_free:
+                rows[0] = 1.0  # ∂ln A/∂p₀: the gain is a sign times exp p₀
+            db0 = np.where(use, 2.0 * z, np.where(qrev, 4.0 * m * t, 0.0))
+            b1 = np.where(qrev, db0, (db0 + 2.0 * p2) * t)[:, None]
+            b2 = np.where(qrev, 1.0, 2.0 * t)[:, None]
+            c1 = np.where(qrev, 2.0 * t, 2.0 * c)[:, None]
+            df1 = b1 * s + np.where(qrev[:, None], c1 * s2, c1)
+            rows[self._qi] = self._qsgn * df1 / f
+            rows[self._qi + 1] = self._qsgn * b2 * s / f
+            rows[self._li] = self._lsgn * np.where(lrev[:, None], s, a[:, None]) / g
+        return resp
 
     def feasible(self, p: np.ndarray) -> bool:
         """Every real root right of −m excluded (see the class docstring), finite."""
@@ -1259,14 +1251,12 @@ class _Fit:
             f += aug.value(self, p, a)
         return f if math.isfinite(f) else math.inf
 
-    def derivs(self, p: np.ndarray, aug: _Aug | None = None, exact: bool = False
-               ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray | None]:
-        """Cost ``f = ‖r‖²``, ``Jᵀr``, the Gauss–Newton ``JᵀJ`` and, with ``exact``, the
-        second-order term ``Σ rᵢ∇²rᵢ`` of the Hessian (closed forms on the grid). Call under
-        ``np.errstate``."""
+    def derivs(self, p: np.ndarray, aug: _Aug | None = None
+               ) -> tuple[float, np.ndarray, np.ndarray]:
+        """Cost ``f = ‖r‖²``, ``Jᵀr`` and the Gauss–Newton ``JᵀJ`` (closed forms on the grid)
+        at a feasible ``p``. Call under ``np.errstate``."""
         rows = np.empty((self.n_par, self.s.shape[1]), dtype=complex)
-        second: list | None = [] if exact else None
-        a = self.response(p, rows, second)
+        a = self.response(p, rows)
         e = self.target - a
         ph = self._phase(a, e)
         wa, wp = self.wa, self.wp
@@ -1275,44 +1265,17 @@ class _Fit:
         wda = da * wa
         g = -np.real(wda @ np.conj(e))
         h = np.real(wda @ da.conj().T)
-        literal = self.cost_name == "literal"
-        if literal:
-            inv_e = 1.0 / np.where(e == 0, 1.0, e)
-            dph = np.imag(-da * inv_e)
-        else:
-            dph = -rows.imag                       # ∂(arg N_P − arg A)/∂p
-        wph = wp * ph
-        g += dph @ wph
+        # ∂ arg e/∂p (literal) or ∂(arg N_P − arg A)/∂p
+        dph = (np.imag(-da / np.where(e == 0, 1.0, e)) if self.cost_name == "literal"
+               else -rows.imag)
+        g += dph @ (wp * ph)
         h += (dph * wp) @ dph.T
-        sec = None
-        if exact:
-            # Σ r∇²r: amplitude −Re Σ wa ē ∇²A, ∇²A = A(LLᵀ + D); phase Σ wp φ ∇²φ with
-            # ∇²φ = −Im D (phase difference) or Im(∇²e/e − ∇e∇eᵀ/e²) (literal)
-            cw = wa * np.conj(e) * a
-            sec = -np.real((rows * cw) @ rows.T)
-            if literal:
-                q = -a * inv_e
-                sec += np.imag(((q * wph) * rows) @ rows.T) - np.imag(((da * inv_e) * wph) @ (
-                    da * inv_e).T)
-                ww = wph * q
-                for i, j, x in second:
-                    val = -np.real(x @ cw) + np.imag(x @ ww)
-                    sec[i, j] += val
-                    if i != j:
-                        sec[j, i] += val
-            else:
-                for i, j, x in second:
-                    val = -np.real(x @ cw) - np.imag(x) @ wph
-                    sec[i, j] += val
-                    if i != j:
-                        sec[j, i] += val
         if aug is not None:
             fa, ga, ha = aug.derivs(self, p, a, rows)
             f, g, h = f + fa, g + ga, h + ha
-        if not (math.isfinite(f) and np.all(np.isfinite(g)) and np.all(np.isfinite(h))
-                and (sec is None or np.all(np.isfinite(sec)))):
-            return math.inf, np.zeros(self.n_par), np.eye(self.n_par), None
-        return f, g, h, sec
+        if not (math.isfinite(f) and np.all(np.isfinite(g)) and np.all(np.isfinite(h))):
+            return math.inf, np.zeros(self.n_par), np.eye(self.n_par)
+        return f, g, h
 
     # -- coefficients ------------------------------------------------------------------------
 
@@ -1513,7 +1476,7 @@ def _lm(fit: _Fit, x0: np.ndarray, maxiter: int, aug: _Aug | None = None,
     with np.errstate(all="ignore"):
         if not fit.feasible(x):
             return x, math.inf, False, 0
-        f, g, h, _ = fit.derivs(x, aug)
+        f, g, h = fit.derivs(x, aug)
         if not math.isfinite(f):
             return x, f, False, 0
         lam, nu = 1e-3, 2.0
@@ -1551,7 +1514,7 @@ def _lm(fit: _Fit, x0: np.ndarray, maxiter: int, aug: _Aug | None = None,
                 nu = 2.0
                 done = f - fn <= _LM_RTOL * f
                 x = xn
-                f, g, h, _ = fit.derivs(x, aug)
+                f, g, h = fit.derivs(x, aug)
                 new_point = True
                 small = small + 1 if done else 0
                 if small >= 2:
