@@ -131,7 +131,7 @@ _CANDIDATES = 32
 
 #: Levenberg–Marquardt: a start has converged when two accepted steps in a row lower the cost by
 #: less than this (relative), or no step lowers it at all (the rounding floor).
-_LM_RTOL = 1e-14
+_LM_RTOL = 1e-12
 
 #: Iterations of every start in the first round of the successive halving (:func:`_halving`).
 _ROUND = 25
@@ -776,7 +776,7 @@ def mp_approximation(
     fixed: Mapping[str, float] | None = None,
     starts: int = 8,
     seed: int = 0,
-    maxiter: int = 1000,
+    maxiter: int = 500,
     max_magnitude_error_db: float | None = None,
     warm_start: MPApproximation | ThesisApproximation | tuple[Sequence[float], Sequence[float]]
     | None = None,
@@ -822,8 +822,8 @@ def mp_approximation(
     seed : int, optional
         Seed of ``numpy.random.default_rng`` for the random candidates.
     maxiter : int, optional
-        Iteration limit of each start's Levenberg–Marquardt run (default 1000; the 2/1
-        designs converge in ~20–60, degree-4 factors at 5/4 need up to ~1000).
+        Iteration limit of each start's Levenberg–Marquardt run (default 500; the 2/1
+        designs converge in ~20–60, a degree-4 factor at 5/4 in a few hundred).
     max_magnitude_error_db : float, optional
         Keep ``|20·log10|A(jω)/N_P(jω)|| ≤`` this, dB, on the grid (beside the thesis's weights,
         which stay the default; :attr:`MPChecks.max_magnitude_error_db` reports the drift of
@@ -975,12 +975,16 @@ def rescale_approximation(approx: MPApproximation, n_p: Sequence[float]) -> MPAp
 
 def _warm_coefficients(params: Mapping[str, Any], previous: Any
                        ) -> tuple[np.ndarray, np.ndarray]:
-    """``previous`` (num, den) frequency-scaled from its band onto this one."""
-    if isinstance(previous, MPApproximation):
-        num, den, w_prev = previous.num, previous.den, previous.omega_max
-    elif isinstance(previous, ThesisApproximation):
+    """``previous`` (num, den) scaled from its band and factor onto these: ``g·A(s/κ)`` with
+    κ the ratio of the bands and ``g = N_P(0)/N_P,prev(0)`` (:func:`rescale_approximation`
+    when the factors are frequency scalings of each other)."""
+    gain = 1.0
+    if isinstance(previous, (MPApproximation, ThesisApproximation)):
         num, den = previous.num, previous.den
-        w_prev = float(np.min(np.roots(previous.n_p).real))
+        w_prev = (previous.omega_max if isinstance(previous, MPApproximation)
+                  else float(np.min(np.roots(previous.n_p).real)))
+        old0 = float(np.polyval(previous.n_p, 0.0))
+        gain = float(np.polyval(params["n_p"], 0.0)) / old0 if old0 != 0 else 1.0
     else:
         try:
             num, den = previous
@@ -995,7 +999,7 @@ def _warm_coefficients(params: Mapping[str, Any], previous: Any
         raise ValueError(f"warm_start has degrees {num.size - 1}/{den.size - 1}, expected "
                          f"num_degree {nd}, den_degree {dd}")
     kappa = params["omega_max"] / w_prev
-    num = num * kappa ** (dd - np.arange(nd, -1, -1, dtype=float))
+    num = gain * num * kappa ** (dd - np.arange(nd, -1, -1, dtype=float))
     den = den / den[0] * kappa ** (dd - np.arange(dd, -1, -1, dtype=float))
     return num, den
 
@@ -1013,7 +1017,7 @@ def _solve_warm(params: Mapping[str, Any], previous: Any) -> dict[str, Any] | No
         p0 = fit.params_from(num, den)
     if p0 is None:
         return None
-    x, ok = _optimise(fit, _dc_match(fit, p0), params["maxiter"])
+    x, ok = _optimise(fit, p0, params["maxiter"], exact=True)
     try:
         return _pick(params, fit, [(x, ok)], xa, xp)
     except DesignError:
@@ -1177,9 +1181,12 @@ class _Fit:
         self._lrev = np.array(lrev, dtype=bool)
         self._lsgn = np.array(lsgn)[:, None]
 
-    def response(self, p: np.ndarray, rows: np.ndarray | None = None) -> np.ndarray | None:
+    def response(self, p: np.ndarray, rows: np.ndarray | None = None,
+                 second: list | None = None) -> np.ndarray | None:
         """Scaled ``A(jω)/M``, every factor at once; ``rows`` (n_par × n) receives ∂ln A/∂p.
-        Without ``rows``, ``None`` if a real root lies right of −m (the class docstring).
+        ``None`` if a real root lies right of −m (the class docstring). ``second`` (a list)
+        receives the non-zero ∂²ln A/∂p∂q, all within one factor: ``(D11, D12, D22)`` of the
+        quadratic factors and ``D`` of the linear ones, each (factors × n).
         Call under ``np.errstate``: the forward entries of ``exp`` overflow harmlessly."""
         s, s2, m, z = self.s, self.s2, self.m, self.zeta
         qrev, lrev = self._qrev, self._lrev
@@ -1191,8 +1198,7 @@ class _Fit:
         b0 = np.where(use, damp, edge)
         b = b0 + np.where(qrev, p2, 2.0 * t * p2)
         c = t * t
-        if rows is None and b.size and not np.all(
-                np.where(qrev, 1.0 - b * m + c * m * m, c - b * m + m * m) >= 0):
+        if b.size and not np.all(np.where(qrev, 1.0 - b * m + c * m * m, c - b * m + m * m) >= 0):
             return None
         a = np.where(lrev, pl, np.exp(pl))
         f = np.where(qrev, 1.0, c)[:, None] + b[:, None] * s + np.where(qrev, c, 1.0)[:, None] * s2
@@ -1208,9 +1214,20 @@ class _Fit:
             b2 = np.where(qrev, 1.0, 2.0 * t)[:, None]
             c1 = np.where(qrev, 2.0 * t, 2.0 * c)[:, None]
             df1 = b1 * s + np.where(qrev[:, None], c1 * s2, c1)
-            rows[self._qi] = self._qsgn * df1 / f
-            rows[self._qi + 1] = self._qsgn * b2 * s / f
-            rows[self._li] = self._lsgn * np.where(lrev[:, None], s, a[:, None]) / g
+            l1, l2 = df1 / f, b2 * s / f
+            la = np.where(lrev[:, None], s, a[:, None]) / g
+            rows[self._qi] = self._qsgn * l1
+            rows[self._qi + 1] = self._qsgn * l2
+            rows[self._li] = self._lsgn * la
+            if second is not None:
+                # reversed: f₁₁ = b₀''σ + 2σ², f₁₂ = 0; forward (ln t): f₁₁ = b₁σ + 2c₁,
+                # f₁₂ = b₂σ; linear: 0 (reversed) or a (forward, a = e^p)
+                b0pp = np.where(use, 0.0, 4.0 * m)[:, None]
+                f11 = np.where(qrev[:, None], b0pp * s + 2.0 * s2, b1 * s + 2.0 * c1)
+                f12 = np.where(qrev[:, None], 0.0, b2 * s)
+                second += [self._qsgn * (f11 / f - l1 * l1), self._qsgn * (f12 / f - l1 * l2),
+                           -self._qsgn * l2 * l2,
+                           self._lsgn * (np.where(lrev, 0.0, a)[:, None] / g - la * la)]
         return resp
 
     def feasible(self, p: np.ndarray) -> bool:
@@ -1251,12 +1268,17 @@ class _Fit:
             f += aug.value(self, p, a)
         return f if math.isfinite(f) else math.inf
 
-    def derivs(self, p: np.ndarray, aug: _Aug | None = None
-               ) -> tuple[float, np.ndarray, np.ndarray]:
-        """Cost ``f = ‖r‖²``, ``Jᵀr`` and the Gauss–Newton ``JᵀJ`` (closed forms on the grid)
-        at a feasible ``p``. Call under ``np.errstate``."""
+    def derivs(self, p: np.ndarray, aug: _Aug | None = None, exact: bool = False
+               ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray | None]:
+        """Cost ``f = ‖r‖²``, ``Jᵀr``, the Gauss–Newton ``JᵀJ`` and, with ``exact``, the
+        second-order term ``Σ rᵢ∇²rᵢ`` (``JᵀJ`` plus it is the Hessian of ``f/2``; closed
+        forms on the grid); cost ``inf`` outside the feasible set. Call under
+        ``np.errstate``."""
         rows = np.empty((self.n_par, self.s.shape[1]), dtype=complex)
-        a = self.response(p, rows)
+        second: list | None = [] if exact else None
+        a = self.response(p, rows, second) if np.all(np.isfinite(p)) else None
+        if a is None:
+            return math.inf, np.zeros(self.n_par), np.eye(self.n_par), None
         e = self.target - a
         ph = self._phase(a, e)
         wa, wp = self.wa, self.wp
@@ -1268,14 +1290,46 @@ class _Fit:
         # ∂ arg e/∂p (literal) or ∂(arg N_P − arg A)/∂p
         dph = (np.imag(-da / np.where(e == 0, 1.0, e)) if self.cost_name == "literal"
                else -rows.imag)
-        g += dph @ (wp * ph)
+        wph = wp * ph
+        g += dph @ wph
         h += (dph * wp) @ dph.T
+        sec = None if second is None else self._second_order(a, e, rows, da, wph, second)
         if aug is not None:
             fa, ga, ha = aug.derivs(self, p, a, rows)
             f, g, h = f + fa, g + ga, h + ha
         if not (math.isfinite(f) and np.all(np.isfinite(g)) and np.all(np.isfinite(h))):
-            return math.inf, np.zeros(self.n_par), np.eye(self.n_par)
-        return f, g, h
+            return math.inf, np.zeros(self.n_par), np.eye(self.n_par), None
+        if sec is not None and not np.all(np.isfinite(sec)):
+            sec = None
+        return f, g, h, sec
+
+    def _second_order(self, a, e, rows, da, wph, second) -> np.ndarray:
+        """``Σ rᵢ∇²rᵢ``: amplitude ``−Re Σ wa·ē·∇²A`` with ``∇²A = A(LLᵀ + D)``; phase
+        ``Σ wp·φ·∇²φ`` with ``∇²φ = −Im D`` (phase difference) or ``Im(∇²e/e − ∇e∇eᵀ/e²)``
+        (literal). ``D`` is block-diagonal by factor (``second``, :meth:`response`)."""
+        cw = self.wa * np.conj(e) * a
+        sec = -np.real((rows * cw) @ rows.T)
+        if self.cost_name == "literal":
+            inv_e = 1.0 / np.where(e == 0, 1.0, e)
+            q = -a * inv_e
+            de = da * inv_e
+            sec += np.imag(((q * wph) * rows) @ rows.T) - np.imag((de * wph) @ de.T)
+            ww = wph * q
+
+            def val(x):
+                return -np.real(x @ cw) + np.imag(x @ ww)
+        else:
+            def val(x):
+                return -np.real(x @ cw) - np.imag(x) @ wph
+        d11, d12, d22, daa = second
+        qi, li = self._qi, self._li
+        v12 = val(d12)
+        sec[qi, qi] += val(d11)
+        sec[qi, qi + 1] += v12
+        sec[qi + 1, qi] += v12
+        sec[qi + 1, qi + 1] += val(d22)
+        sec[li, li] += val(daa)
+        return sec
 
     # -- coefficients ------------------------------------------------------------------------
 
@@ -1464,19 +1518,26 @@ def _roots_of(p: np.ndarray) -> np.ndarray:
 
 
 def _lm(fit: _Fit, x0: np.ndarray, maxiter: int, aug: _Aug | None = None,
-        trace: list | None = None) -> tuple[np.ndarray, float, bool, int]:
+        exact: bool = False, trace: list | None = None) -> tuple[np.ndarray, float, bool, int]:
     """Projected Levenberg–Marquardt on the box ``lb ≤ p ≤ ub``.
 
-    Gauss–Newton model ``JᵀJ`` damped by ``λ·diag(JᵀJ)``, Nielsen's update of ``λ``. Returns
+    Model Hessian: Gauss–Newton ``JᵀJ``, or with ``exact`` the exact ``JᵀJ + Σ rᵢ∇²rᵢ``
+    wherever it is positive definite with the damping (Gauss–Newton converges only linearly
+    on these non-zero-residual fits, ~0.2 per step: the exact one finishes a warm start in a
+    few steps). Damping ``λ·diag(JᵀJ)``, Nielsen's update of ``λ``. Returns
     ``(p, cost, converged, iterations)``; ``converged`` when two accepted steps in a row lower
-    the cost by less than ``_LM_RTOL`` (relative), or no step lowers it (the rounding floor).
+    the cost by less than ``_LM_RTOL`` (relative), or the Gauss–Newton decrement promises no
+    more (the rounding floor).
     """
     lb, ub = fit.lb, fit.ub
-    x = np.clip(x0, lb, ub)
+    # a parameter within rounding of its bound is on it (a damping surplus of 1e-17 left by a
+    # conversion would otherwise count as free and let an indefinite direction in)
+    near = 1e-12 * (1.0 + np.abs(np.where(np.isfinite(lb), lb, 0.0)))
+    x = np.where(np.abs(x0 - lb) <= near, lb, np.clip(x0, lb, ub))
     with np.errstate(all="ignore"):
         if not fit.feasible(x):
             return x, math.inf, False, 0
-        f, g, h = fit.derivs(x, aug)
+        f, g, h, sec = fit.derivs(x, aug, exact)
         if not math.isfinite(f):
             return x, f, False, 0
         lam, nu = 1e-3, 2.0
@@ -1493,28 +1554,37 @@ def _lm(fit: _Fit, x0: np.ndarray, maxiter: int, aug: _Aug | None = None,
             gf = g[idx]
             dg = np.diag(hf).copy()
             dg = np.maximum(dg, 1e-12 * max(float(np.max(dg)), 1e-300))
-            try:
-                step = np.linalg.solve(hf + np.diag(lam * dg), -gf)
-            except np.linalg.LinAlgError:
-                lam, nu = lam * nu, 2.0 * nu
-                continue
+            step = None
+            if sec is not None:
+                model = hf + sec[np.ix_(idx, idx)]
+                try:
+                    chol = np.linalg.cholesky(model + np.diag(lam * dg))
+                    step = -np.linalg.solve(chol.T, np.linalg.solve(chol, gf))
+                except np.linalg.LinAlgError:
+                    step = None
+            if step is None:
+                model = hf
+                try:
+                    step = np.linalg.solve(hf + np.diag(lam * dg), -gf)
+                except np.linalg.LinAlgError:
+                    lam, nu = lam * nu, 2.0 * nu
+                    continue
             if new_point:
                 decrement, new_point = None, False
             xn = x.copy()
             xn[idx] += step
             np.clip(xn, lb, ub, out=xn)
-            fn = fit.value(xn, aug)
+            fn, gn, hn, secn = fit.derivs(xn, aug, exact)   # mostly accepted: Jacobian along
             if trace is not None:
                 trace.append((it, f, fn, lam))
             if fn < f:
                 dx = (xn - x)[idx]
-                pred = -(2.0 * gf @ dx + dx @ hf @ dx)
+                pred = -(2.0 * gf @ dx + dx @ model @ dx)
                 rho = (f - fn) / pred if pred > 0 else 0.0
                 lam *= max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
                 nu = 2.0
                 done = f - fn <= _LM_RTOL * f
-                x = xn
-                f, g, h = fit.derivs(x, aug)
+                x, f, g, h, sec = xn, fn, gn, hn, secn
                 new_point = True
                 small = small + 1 if done else 0
                 if small >= 2:
@@ -1529,17 +1599,18 @@ def _lm(fit: _Fit, x0: np.ndarray, maxiter: int, aug: _Aug | None = None,
     return x, f, False, it
 
 
-def _optimise(fit: _Fit, x0: np.ndarray, maxiter: int) -> tuple[np.ndarray, bool]:
+def _optimise(fit: _Fit, x0: np.ndarray, maxiter: int, exact: bool = False
+              ) -> tuple[np.ndarray, bool]:
     """One start: LM, with an augmented-Lagrangian loop around it when ``fit.constrained``."""
     if not fit.constrained:
-        x, _, ok, _ = _lm(fit, x0, maxiter)
+        x, _, ok, _ = _lm(fit, x0, maxiter, exact=exact)
         return x, ok
     with np.errstate(all="ignore"):
         f0 = fit.value(x0)
     aug = _Aug(fit, mu=10.0 * max(f0 if math.isfinite(f0) else 1.0, 1e-6))
     x, ok, prev = x0, False, math.inf
     for _ in range(_AL_ROUNDS):
-        x, _, ok, _ = _lm(fit, x, maxiter, aug)
+        x, _, ok, _ = _lm(fit, x, maxiter, aug, exact=exact)
         viol = aug.update(fit, x)
         if viol <= 1.0 and ok:
             return x, True
@@ -1721,7 +1792,8 @@ def _halving(fit: _Fit, x0s: list[np.ndarray], maxiter: int) -> list[tuple[np.nd
             x, _, ok, used = runs[i]
             if ok or used >= maxiter:
                 continue
-            x, f, ok, it = _lm(fit, x, maxiter - used if final else min(budget, maxiter - used))
+            x, f, ok, it = _lm(fit, x, maxiter - used if final else min(budget, maxiter - used),
+                               exact=final)
             runs[i] = [x, f, ok, used + it]
         if final:
             break
@@ -1756,7 +1828,7 @@ def _pick(params: Mapping[str, Any], fit: _Fit, results: list[tuple[np.ndarray, 
         _, i, _, _, ok = min((c for c in cand if c[0] <= best * (1 + _TIE_RTOL) + 1e-300),
                              key=lambda c: c[1])
         if not ok:
-            x, _, ok, _ = _lm(fit, results[i][0], params["maxiter"])
+            x, _, ok, _ = _lm(fit, results[i][0], params["maxiter"], exact=True)
             val, num, den = evaluate(x)
             if val <= start_costs[i]:
                 results[i] = (x, ok)
