@@ -45,24 +45,25 @@ CLI = {"min_leading": 0.1, "min_damping": 0.75}   # `delaycomp design mp-approx`
 #: trust-constr solver at commit 9bbfda7 (8 starts, maxiter 500), measured on this machine
 #: (AMD EPYC, OpenBLAS), one process at a time.
 CASES: dict[str, tuple[list[complex], dict[str, Any], float | None, float | None]] = {
-    "s - 12.449088": ([Z], {}, 2.463476626425095e-05, None),
-    "s - 12.449088, |n2|>=0.1, zeta>=0.75": ([Z], CLI, 0.19770854161595725, None),
+    "s - 12.449088": ([Z], {}, 2.463476626425095e-05, 13.0),
+    "s - 12.449088, |n2|>=0.1, zeta>=0.75": ([Z], CLI, 0.19770854161595725, 10.3),
     "s - 12.449088, n2=-0.183, zeta>=0.75": ([Z], {"fixed": {"n2": -0.183},
                                                    "min_damping": 0.75},
-                                             0.6217354122891408, None),
-    "s - 3": ([3.0], {}, 2.8877162090759043e-05, None),
-    "(s - 25)(s - 40)": ([25.0, 40.0], {}, 0.11116777596513107, None),
-    "s^2 - 2s + 10": ([1 + 3j, 1 - 3j], {}, 0.00013313413728535797, None),
+                                             0.6217354122891408, 10.1),
+    "s - 3": ([3.0], {}, 2.8877162090759043e-05, 12.0),
+    "(s - 25)(s - 40)": ([25.0, 40.0], {}, 0.11116777596513107, 10.1),
+    "s^2 - 2s + 10": ([1 + 3j, 1 - 3j], {}, 0.00013313413728535797, 15.9),
     "(s^2 - 6s + 25)(s - 5)(s - 20)": ([3 + 4j, 3 - 4j, 5.0, 20.0], {}, 7.264708557655286,
-                                       None),
+                                       13.4),
     "s^2 - 2s + 10, 3/2, |n3|>=0.1, zeta>=0.75": ([1 + 3j, 1 - 3j],
                                                   {"num_degree": 3, "den_degree": 2, **CLI},
-                                                  None, None),
+                                                  9.431450963e-05, 19.8),
     "(s - 25)(s - 40), 3/2, |n3|>=0.1, zeta>=0.75": ([25.0, 40.0],
                                                      {"num_degree": 3, "den_degree": 2, **CLI},
-                                                     None, None),
+                                                     0.1535942943, 15.4),
     "(s^2 - 6s + 25)(s - 5)(s - 20), 5/4, |n5|>=0.1, zeta>=0.75": (
-        [3 + 4j, 3 - 4j, 5.0, 20.0], {"num_degree": 5, "den_degree": 4, **CLI}, None, None),
+        [3 + 4j, 3 - 4j, 5.0, 20.0], {"num_degree": 5, "den_degree": 4, **CLI}, 0.9878488536,
+        25.5),
 }
 
 
@@ -133,14 +134,15 @@ def main(argv: list[str] | None = None) -> int:
              or any(c.strip() in n for c in args.cases.split(","))]
     out: dict[str, Any] = {"cases": []}
     print(f"{'factor, options':58s} {'cold':>8s} {'warm':>7s}  {'cost':>12s} "
-          f"{'9bbfda7':>12s}  {'drift':>7s}  warm vs cold at ×1.02")
+          f"{'9bbfda7':>12s} {'time':>6s}  {'edge':>7s}  warm vs cold at ×1.02")
     for name in names:
         r = bench_case(name, args.runs)
         out["cases"].append(r)
         ref = "—" if r["reference_cost"] is None else f"{r['reference_cost']:.7g}"
+        ref_t = "—" if r["reference_time_s"] is None else f"{r['reference_time_s']:.1f}s"
         rel = (r["warm_cost"] - r["warm_cold_cost"]) / r["warm_cold_cost"]
         print(f"{name:58s} {1e3 * r['cold_s']:6.0f}ms {1e3 * r['warm_s']:5.1f}ms  "
-              f"{r['cost']:12.7g} {ref:>12s}  {r['drift_edge_db']:+6.2f}dB  {rel:+.1e}"
+              f"{r['cost']:12.7g} {ref:>12s} {ref_t:>6s}  {r['drift_edge_db']:+6.2f}dB  {rel:+.1e}"
               + ("" if r["converged"] and r["satisfied"] else "  (not converged)"))
     if args.scale:
         zs = np.geomspace(3.0, 40.0, 12)

@@ -39,18 +39,19 @@ Degenerate optima
 For a real zero ``z`` the causal ``A = −z²/(s + z)`` has *exactly* the phase of ``s − z`` on the
 whole axis (``e = s²/(s + z)``), so under both phase-difference readings, and with the steep
 amplitude weight ``exp(−10ω)``, the unconstrained optimum drives the ``s²`` and ``s``
-coefficients of ``N_approx`` to 0 (measured, 8 starts: ``(−1.3e-5 s² − 0.090 s − 153.3)/(s +
-12.31)``, cost 5.9e-6; ``−z²/(s + z)`` itself scores 1.2e-7). The literal reading is degenerate
+coefficients of ``N_approx`` to 0, exactly (``−154.995/(s + 12.4491)``, cost 1.08e-7;
+``−z²/(s + z)`` itself scores 1.2e-7). The literal reading is degenerate
 too (``s²`` coefficient → 0) but its optimum is *not* ``−z²/(s + z)`` (which it scores 73.1):
-``(−4e-5 s² − 0.26 s − 415.6)/(s + 18.46)``, cost 1.38, an 81 % DC error. Eq. 5-9 scores worse
+``−420.97/(s + 18.732)``, cost 1.3563, an 81 % DC error. Eq. 5-9 scores worse
 than these optima under every reading (1.2426 phase readings, 62.6 literal), and has a 16 % DC
 error (``A(0) = −10.43`` against ``N_P(0) = −12.45``).
 
 A non-causal approximation (which the DOB needs, so that ``Q·Pm⁻¹`` inverts the RHP zero's gain
 at high frequency) must therefore be *forced*: ``fixed={"n2": ...}`` or ``min_leading``
 (``|n_{num_degree}| ≥ min_leading``), **with** ``min_damping``: with ``min_leading = 0.183``
-alone the optimiser parks an undamped numerator pair just above the band (ζ = 4e-4 at
-±20.4j rad/s, cost 3e-7), i.e. the causal optimum times ``(1 + s²/ω_n²)``. With ``n2 = −0.183``
+alone the optimiser parks an undamped numerator pair above the band (on the Hurwitz margin,
+Re = −1e-6, at ±29.1j rad/s, cost 1.5e-7), i.e. the causal optimum times ``(1 + s²/ω_n²)``.
+With ``n2 = −0.183``
 (or ``min_leading = 0.183``) and ``min_damping = 0.75`` (eq. 5-9's numerator has ζ = 0.752):
 ``(−0.183 s² − 5.9546 s − 86.113)/(s + 5.4896)``, cost 0.6217 against 1.2426 for eq. 5-9.
 ``min_leading`` is not scale-invariant: on higher-order problems the optimiser can satisfy it
@@ -59,16 +60,20 @@ band; :attr:`MPChecks.non_causal` therefore looks at the term's weight at the ba
 
 Constraints (E1, E2 of eq. 2-17)
 --------------------------------
-E1, Hurwitz ``N_approx`` and ``D_approx``, is imposed as smooth inequalities on the roots' real
-parts, ``Re(root) ≤ −min_root_real`` (scaled by ``1/(1 + |root|)`` so that a root escaping to
-−∞ as the leading coefficient vanishes stays bounded); ``min_damping`` bounds ζ = −Re r/|r| of
-every root. E2 is the frequency grid. The constraints are **always re-checked on the roots of
-the returned coefficients** (:class:`MPChecks`); the optimiser's own feasibility report is not
-trusted.
+E1, Hurwitz ``N_approx`` and ``D_approx`` with ``Re(root) ≤ −min_root_real``, and
+``min_damping`` (ζ = −Re r/|r| of every root) hold by construction: the polynomials are
+parametrised by their roots (class ``_Fit``). E2 is the frequency grid. The constraints are
+**always re-checked on the roots of the returned coefficients** (:class:`MPChecks`); the
+optimiser's own feasibility report is not trusted.
 
-The problem is solved with ``scipy.optimize.minimize(method="trust-constr")`` (interior point
-for the inequality constraints, analytic cost gradient) from ``starts`` deterministic starting
-points; results are cached on disk as JSON keyed by a sha256 of every input.
+Solver
+------
+Projected Levenberg–Marquardt on the root parameters (closed-form Jacobian on the grid, exact
+Hessian to finish), from ``starts`` deterministic starting points screened by their cost, by
+successive halving; fixed coefficients other than the leading one and the magnitude bound by
+an augmented Lagrangian. The optimum, not the path, is what it returns: costs within 1e-9 are
+one optimum (the earlier start). Details and measurements: docs/methods/mp_approximation_solver.md.
+Results are cached on disk as JSON keyed by a sha256 of every input.
 """
 
 from __future__ import annotations
@@ -674,13 +679,15 @@ class MPApproximation:
                        for k, v in dataclasses.asdict(self.checks).items()},
             "constraints": {"min_leading": self.min_leading, "min_damping": self.min_damping,
                             "min_root_real": self.min_root_real,
-                            "fixed": {k: v for k, v in self.fixed}},
+                            "fixed": {k: v for k, v in self.fixed},
+                            "max_magnitude_error_db": self.max_magnitude_error_db},
             "n_starts": self.n_starts,
             "n_success": self.n_success,
             "n_feasible": self.n_feasible,
             "success": bool(self.success),
             "start_costs": [float(c) for c in self.start_costs],
             "cache_key": self.cache_key,
+            "warm_started": bool(self.warm_started),
         }
 
     def report(self) -> str:
@@ -701,8 +708,12 @@ class MPApproximation:
             f"{c.min_damping_den:.4g}; DC A(0) = {c.dc_value:.6g} vs N_P(0) = "
             f"{c.dc_target:.6g} ({100 * c.dc_error:+.2f} %); constraints satisfied "
             f"{c.satisfied}",
+            f"  magnitude on the band: max |20 log10|A/N_P|| = {c.max_magnitude_error_db:.4g} dB "
+            f"(band edge {c.magnitude_error_db_at_edge:+.4g} dB)"
+            + ("" if self.max_magnitude_error_db is None
+               else f", bound {self.max_magnitude_error_db:g} dB"),
             f"  starts: {self.n_starts}, optimiser success {self.n_success}, feasible "
-            f"{self.n_feasible}",
+            f"{self.n_feasible}" + (", warm-started" if self.warm_started else ""),
         ]
         comparable = [t for t in THESIS_APPROXIMATIONS.values()
                       if len(t.n_p) == len(self.n_p)
