@@ -1565,21 +1565,19 @@ def _lm(fit: _Fit, x0: np.ndarray, maxiter: int, aug: _Aug | None = None,
             gf = g[idx]
             dg = np.diag(hf).copy()
             dg = np.maximum(dg, 1e-12 * max(float(np.max(dg)), 1e-300))
-            step = None
+            model = hf
+            damped = hf + np.diag(lam * dg)
             if sec is not None:
-                model = hf + sec[np.ix_(idx, idx)]
+                trial = hf + sec[np.ix_(idx, idx)]
                 try:
-                    chol = np.linalg.cholesky(model + np.diag(lam * dg))
-                    step = -np.linalg.solve(chol.T, np.linalg.solve(chol, gf))
+                    np.linalg.cholesky(trial + np.diag(lam * dg))
+                    model, damped = trial, trial + np.diag(lam * dg)
                 except np.linalg.LinAlgError:
-                    step = None
+                    pass
+            step = _bounded_step(damped, gf, x[idx], lb[idx], ub[idx])
             if step is None:
-                model = hf
-                try:
-                    step = np.linalg.solve(hf + np.diag(lam * dg), -gf)
-                except np.linalg.LinAlgError:
-                    lam, nu = lam * nu, 2.0 * nu
-                    continue
+                lam, nu = lam * nu, 2.0 * nu
+                continue
             if new_point:
                 decrement, new_point = None, False
             xn = x.copy()
@@ -1602,12 +1600,50 @@ def _lm(fit: _Fit, x0: np.ndarray, maxiter: int, aug: _Aug | None = None,
                     return x, f, True, it
             else:
                 lam, nu = lam * nu, 2.0 * nu
-                # at the rounding floor: Gauss–Newton itself promises no relative decrease
+                # at the rounding floor: the model promises no relative decrease (the exact
+                # Hessian's Newton decrement where it is positive definite, else Gauss–Newton's)
                 if decrement is None:
-                    decrement = float(gf @ np.linalg.lstsq(hf, gf, rcond=1e-13)[0])
+                    decrement = _decrement(model if model is not hf else None, hf, gf)
                 if decrement <= _LM_RTOL * f or nu > 2.0 ** 40:
                     return x, f, True, it
     return x, f, False, it
+
+
+def _bounded_step(m: np.ndarray, g: np.ndarray, x: np.ndarray, lb: np.ndarray,
+                  ub: np.ndarray) -> np.ndarray | None:
+    """Minimiser of ``gᵀd + dᵀmd/2`` with the variables that would leave the box stopped on
+    it, one round at a time (the rest re-solved for that move); ``None`` if ``m`` is singular.
+    """
+    d = np.zeros(g.size)
+    held = np.zeros(g.size, dtype=bool)
+    for _ in range(g.size):
+        r = ~held
+        try:
+            d[r] = np.linalg.solve(m[np.ix_(r, r)], -(g[r] + m[np.ix_(r, held)] @ d[held]))
+        except np.linalg.LinAlgError:
+            return None
+        t = x + d
+        hit = r & ((t < lb) | (t > ub))
+        if not np.any(hit):
+            break
+        d[hit] = np.clip(t[hit], lb[hit], ub[hit]) - x[hit]
+        held |= hit
+        if np.all(held):
+            break
+    return d
+
+
+def _decrement(exact: np.ndarray | None, gn: np.ndarray, g: np.ndarray) -> float:
+    """``gᵀH⁻¹g``: the decrease of ``‖r‖²``/2 the model promises (``exact`` if positive
+    definite, else the Gauss–Newton ``gn``, by least squares)."""
+    if exact is not None:
+        try:
+            chol = np.linalg.cholesky(exact)
+            y = np.linalg.solve(chol, g)
+            return float(y @ y)
+        except np.linalg.LinAlgError:
+            pass
+    return float(g @ np.linalg.lstsq(gn, g, rcond=1e-13)[0])
 
 
 def _optimise(fit: _Fit, x0: np.ndarray, maxiter: int, exact: bool = False
