@@ -1,11 +1,11 @@
 """Speed and optimum of the MP approximation (:mod:`delaycomp.design.mp_approx`).
 
 For every factor ``N_P`` below: the **cold** design time (a fresh, empty design cache per run,
-so nothing is reused), the **warm** re-design time (``warm_start=`` the cold design, for the
-factor with every root ×1.02), the median of ``--runs`` runs each, the cost reached beside
-the cost the trust-constr solver of commit 9bbfda7 reached (and its time, measured once on
-this machine: it took seconds to minutes), and the magnitude drift on the band. The warm
-result's cost is checked against a cold design of the moved factor.
+so nothing is reused) and the **warm** re-design time (``warm_start=`` the cold design, for
+the factor with every root ×1.02), medians of ``--runs`` runs (warm: 3× as many, at least
+15); the cost reached beside the cost and time of the trust-constr solver of commit 9bbfda7
+(measured once on this machine, one process at a time); the magnitude drift at the band edge;
+and the warm result's cost relative to a cold design of the moved factor.
 
 ``--scale`` measures what the thesis's weight ``exp(−10ω)`` costs the scale invariance: for a
 single real zero ``z`` from 3 to 40 rad/s, the cost of the (s − 12.449088) design rescaled to
@@ -92,7 +92,7 @@ def bench_case(name: str, runs: int) -> dict[str, Any]:
     t_cold, a = _median_time(cold, runs)
     moved = _n_p(roots, 1.02)
     t_warm, b = _median_time(lambda: mp_approximation(moved, warm_start=a, cache_dir=False,
-                                                      **opts), max(runs, 5))
+                                                      **opts), max(3 * runs, 15))
     b_cold = mp_approximation(moved, cache_dir=False, **opts)
     return {
         "case": name, "cold_s": t_cold, "warm_s": t_warm, "cost": a.cost,

@@ -6,7 +6,9 @@ the seeds are deterministic, so the results are too.
 
 from __future__ import annotations
 
+import cmath
 import json
+import math
 
 import numpy as np
 import pytest
@@ -460,3 +462,27 @@ def test_magnitude_bound_is_kept():
     assert np.max(np.abs(d)) == pytest.approx(3.0, abs=1e-6)
     with pytest.raises(ValueError, match="max_magnitude_error_db"):
         mp_approximation(N_P, max_magnitude_error_db=0.0, cache_dir=False)
+
+
+def test_closed_form_roots_give_the_same_optimum(monkeypatch):
+    # The old solver's path changed with np.roots -> closed-form quadratic roots (agreeing to
+    # 2e-15) enough to fail two tests. Here roots enter only the starting points' conversion.
+    cases = [(N_P, {"min_leading": 0.1, "min_damping": 0.75}),
+             (np.real(np.poly([4 + 3j, 4 - 3j])),
+              {"num_degree": 3, "den_degree": 2, "min_leading": 0.1, "min_damping": 0.5})]
+    ref = [mp_approximation(n_p, cache_dir=False, **kw) for n_p, kw in cases]
+    original = mp_approx._roots_of
+
+    def closed_form(p):
+        p = np.trim_zeros(np.asarray(p, dtype=float), "f")
+        if p.size != 3:
+            return original(p)
+        a, b, c = p
+        q = -0.5 * (b + math.copysign(1.0, b) * cmath.sqrt(b * b - 4 * a * c))
+        return np.array([q / a, c / q], dtype=complex)
+
+    monkeypatch.setattr(mp_approx, "_roots_of", closed_form)
+    for (n_p, kw), r0 in zip(cases, ref, strict=True):
+        r = mp_approximation(n_p, cache_dir=False, **kw)
+        assert r.cost == pytest.approx(r0.cost, rel=1e-9)
+        np.testing.assert_allclose(r.num, r0.num, rtol=1e-5)
