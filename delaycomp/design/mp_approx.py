@@ -1039,16 +1039,17 @@ class _Fit:
     """The MP-approximation problem in root parameters, on the scaled frequency σ = s/ω_max.
 
     ``A(s) = M·g·∏F_num(σ)/∏F_den(σ)`` with ``M = max |N_P(jω)|`` on the grid. Every polynomial
-    is a product of quadratic factors (parameters ``t, v ≥ 0``) and at most one linear factor
-    (``a``); ``D_approx`` and a numerator with a bounded or fixed leading coefficient in forward
-    form ``σ² + bσ + c`` / ``σ + a``, an unbounded numerator in reversed form ``1 + bσ + cσ²`` /
-    ``1 + aσ`` (``c = 0``: a root at infinity, the degree drop of a causal optimum). With
-    ``c = t²`` and ``b = max(2ζt, 2m) + v`` (forward) or ``max(2ζt, 2mt²) + v`` (reversed) every
-    complex pair has damping ≥ ζ and real part ≤ −m, real pairs damping 1 (ζ = min_damping,
-    m = min_root_real/ω_max); a linear factor has the box ``a ≥ m`` (forward) or
-    ``0 ≤ a ≤ 1/m`` (reversed). The remaining condition, a real pair's root right of −m, is a
-    rejected step (:meth:`feasible`). The gain ``g`` is ``K`` (reversed), ``sgn·(ℓ + q)``
-    (``|n_nd| ≥ ℓ``, ``q ≥ 0``) or fixed.
+    is a product of quadratic factors and at most one linear factor; ``D_approx`` and a
+    numerator with a bounded or fixed leading coefficient in forward form ``σ² + bσ + c`` /
+    ``σ + a``, an unbounded numerator in reversed form ``1 + bσ + cσ²`` / ``1 + aσ`` (``c = 0``:
+    a root at infinity, the degree drop of a causal optimum). ``c = t²`` and
+    ``b = max(2ζt, 2m) + 2tδ`` with ``t = exp p₁``, ``δ = p₂ ≥ 0``, ``a = exp p ≥ m`` (forward,
+    in logarithms of the root sizes) or ``b = max(2ζt, 2mt²) + v`` with ``t, v ≥ 0``,
+    ``0 ≤ a ≤ 1/m`` (reversed): every complex pair has damping ≥ ζ and real part ≤ −m, real
+    pairs damping 1 (ζ = min_damping, m = min_root_real/ω_max). The remaining condition, a real
+    pair's root right of −m, is a rejected step (:meth:`feasible`). The gain ``g`` is
+    ``sgn·exp p₀`` (reversed), ``sgn·ℓ·exp q`` (``|n_nd| ≥ ℓ``, ``q ≥ 0``) or fixed.
+    docs/methods/mp_approximation_solver.md has the details.
     """
 
     def __init__(self, params: Mapping[str, Any], *, xa: np.ndarray, xp: np.ndarray) -> None:
