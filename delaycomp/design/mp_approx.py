@@ -39,18 +39,19 @@ Degenerate optima
 For a real zero ``z`` the causal ``A = −z²/(s + z)`` has *exactly* the phase of ``s − z`` on the
 whole axis (``e = s²/(s + z)``), so under both phase-difference readings, and with the steep
 amplitude weight ``exp(−10ω)``, the unconstrained optimum drives the ``s²`` and ``s``
-coefficients of ``N_approx`` to 0 (measured, 8 starts: ``(−1.3e-5 s² − 0.090 s − 153.3)/(s +
-12.31)``, cost 5.9e-6; ``−z²/(s + z)`` itself scores 1.2e-7). The literal reading is degenerate
+coefficients of ``N_approx`` to 0, exactly (``−154.995/(s + 12.4491)``, cost 1.08e-7;
+``−z²/(s + z)`` itself scores 1.2e-7). The literal reading is degenerate
 too (``s²`` coefficient → 0) but its optimum is *not* ``−z²/(s + z)`` (which it scores 73.1):
-``(−4e-5 s² − 0.26 s − 415.6)/(s + 18.46)``, cost 1.38, an 81 % DC error. Eq. 5-9 scores worse
+``−420.97/(s + 18.732)``, cost 1.3563, an 81 % DC error. Eq. 5-9 scores worse
 than these optima under every reading (1.2426 phase readings, 62.6 literal), and has a 16 % DC
 error (``A(0) = −10.43`` against ``N_P(0) = −12.45``).
 
 A non-causal approximation (which the DOB needs, so that ``Q·Pm⁻¹`` inverts the RHP zero's gain
 at high frequency) must therefore be *forced*: ``fixed={"n2": ...}`` or ``min_leading``
 (``|n_{num_degree}| ≥ min_leading``), **with** ``min_damping``: with ``min_leading = 0.183``
-alone the optimiser parks an undamped numerator pair just above the band (ζ = 4e-4 at
-±20.4j rad/s, cost 3e-7), i.e. the causal optimum times ``(1 + s²/ω_n²)``. With ``n2 = −0.183``
+alone the optimiser parks an undamped numerator pair above the band (on the Hurwitz margin,
+Re = −1e-6, at ±29.1j rad/s, cost 1.5e-7), i.e. the causal optimum times ``(1 + s²/ω_n²)``.
+With ``n2 = −0.183``
 (or ``min_leading = 0.183``) and ``min_damping = 0.75`` (eq. 5-9's numerator has ζ = 0.752):
 ``(−0.183 s² − 5.9546 s − 86.113)/(s + 5.4896)``, cost 0.6217 against 1.2426 for eq. 5-9.
 ``min_leading`` is not scale-invariant: on higher-order problems the optimiser can satisfy it
@@ -59,16 +60,20 @@ band; :attr:`MPChecks.non_causal` therefore looks at the term's weight at the ba
 
 Constraints (E1, E2 of eq. 2-17)
 --------------------------------
-E1, Hurwitz ``N_approx`` and ``D_approx``, is imposed as smooth inequalities on the roots' real
-parts, ``Re(root) ≤ −min_root_real`` (scaled by ``1/(1 + |root|)`` so that a root escaping to
-−∞ as the leading coefficient vanishes stays bounded); ``min_damping`` bounds ζ = −Re r/|r| of
-every root. E2 is the frequency grid. The constraints are **always re-checked on the roots of
-the returned coefficients** (:class:`MPChecks`); the optimiser's own feasibility report is not
-trusted.
+E1, Hurwitz ``N_approx`` and ``D_approx`` with ``Re(root) ≤ −min_root_real``, and
+``min_damping`` (ζ = −Re r/|r| of every root) hold by construction: the polynomials are
+parametrised by their roots (class ``_Fit``). E2 is the frequency grid. The constraints are
+**always re-checked on the roots of the returned coefficients** (:class:`MPChecks`); the
+optimiser's own feasibility report is not trusted.
 
-The problem is solved with ``scipy.optimize.minimize(method="trust-constr")`` (interior point
-for the inequality constraints, analytic cost gradient) from ``starts`` deterministic starting
-points; results are cached on disk as JSON keyed by a sha256 of every input.
+Solver
+------
+Projected Levenberg–Marquardt on the root parameters (closed-form Jacobian on the grid, exact
+Hessian to finish), from ``starts`` deterministic starting points screened by their cost, by
+successive halving; fixed coefficients other than the leading one and the magnitude bound by
+an augmented Lagrangian. The optimum, not the path, is what it returns: costs within 1e-9 are
+one optimum (the earlier start). Details and measurements: docs/methods/mp_approximation_solver.md.
+Results are cached on disk as JSON keyed by a sha256 of every input.
 """
 
 from __future__ import annotations
@@ -82,7 +87,6 @@ import os
 import re
 import tempfile
 import types
-import warnings
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -90,7 +94,6 @@ from typing import Any, NamedTuple
 import control
 import numpy as np
 import scipy
-from scipy.optimize import NonlinearConstraint, minimize
 
 from delaycomp.errors import DesignError
 
@@ -104,6 +107,7 @@ __all__ = [
     "ThesisApproximation",
     "check_approximation",
     "mp_approximation",
+    "rescale_approximation",
     "rhp_factor",
     "score",
 ]
@@ -111,7 +115,7 @@ __all__ = [
 _log = logging.getLogger(__name__)
 
 #: Bump when the optimisation changes, so stale cache entries are not reused.
-_ALGORITHM_VERSION = 1
+_ALGORITHM_VERSION = 2
 
 #: The cost readings (see the module docstring).
 COSTS: tuple[str, ...] = ("literal", "phase_difference", "wrapped_phase_difference")
@@ -127,9 +131,29 @@ _CHECK_TOL = 1e-6
 #: A result is non-causal when its s^num_degree term weighs at least this much at the band edge.
 _NONCAUSAL_RATIO = 1e-3
 
-#: trust-constr tolerances (on the scaled problem, module docstring).
-_GTOL = 1e-9
-_XTOL = 1e-10
+#: Random candidate starting points screened by their cost (:func:`_starts`).
+_CANDIDATES = 32
+
+#: Levenberg–Marquardt: a start has converged when two accepted steps in a row lower the cost by
+#: less than this (relative), or no step lowers it at all (the rounding floor).
+_LM_RTOL = 1e-12
+
+#: Iterations of every start in the first round of the successive halving (:func:`_halving`).
+_ROUND = 25
+
+#: Starts whose costs agree to this (relative) count as the same optimum: the earliest is kept,
+#: so that the choice does not flip with rounding (module docstring "Solver").
+_TIE_RTOL = 1e-9
+
+#: Augmented Lagrangian (fixed coefficients other than the eliminated ones, magnitude bound):
+#: violation tolerances (scaled coefficient units; natural-log magnitude units) and outer rounds.
+_AL_TOL_COEF = 1e-12
+_AL_TOL_MAG = 1e-10
+_AL_ROUNDS = 30
+
+#: Smallest Hurwitz margin used internally (scaled units), so that roots stay strictly Hurwitz
+#: with ``min_root_real = 0``.
+_MIN_MARGIN = 1e-12
 
 WeightSpec = float | str | Callable[[np.ndarray], Any]
 
@@ -451,7 +475,16 @@ class MPChecks:
     dc_error : float
         ``(A(0) − N_P(0))/|N_P(0)|`` (dimensionless; +0.162 for eq. 5-9: −10.43 vs −12.45).
     satisfied : bool
-        Hurwitz, margin, leading and damping constraints all hold.
+        Hurwitz, margin, leading, damping and magnitude constraints all hold.
+    max_magnitude_error_db : float
+        How far the approximation's magnitude drifts from the factor's on the band:
+        ``max |20·log10|A(jω)/N_P(jω)||`` over ``linspace(0, ω_max, n_omega)``, dB (9.8 dB for
+        eq. 5-9, at the band edge).
+    magnitude_error_db_at_edge : float
+        ``20·log10|A(jω_max)/N_P(jω_max)|``, dB, signed (−9.8 for eq. 5-9).
+    magnitude_ok : bool
+        ``max_magnitude_error_db ≤ max_magnitude_error_db`` requested (within 1e-6 dB), or
+        none requested.
     """
 
     hurwitz_num: bool
@@ -470,6 +503,9 @@ class MPChecks:
     dc_target: float
     dc_error: float
     satisfied: bool
+    max_magnitude_error_db: float = math.nan
+    magnitude_error_db_at_edge: float = math.nan
+    magnitude_ok: bool = True
 
 
 @dataclasses.dataclass(frozen=True)
@@ -544,7 +580,12 @@ class MPApproximation:
     start_costs : tuple of float
         Final cost of every start (``inf`` where the result violated a constraint).
     cache_key : str or None
-        sha256 of every input (``None`` with a callable weight: not cached).
+        sha256 of every input (``None`` with a callable weight or a warm start: not cached).
+    max_magnitude_error_db : float or None
+        The magnitude bound requested, dB (the drift reached is
+        :attr:`MPChecks.max_magnitude_error_db`).
+    warm_started : bool
+        Solved from ``warm_start`` alone (or made by :func:`rescale_approximation`).
     """
 
     n_p: tuple[float, ...]
@@ -569,6 +610,8 @@ class MPApproximation:
     success: bool
     start_costs: tuple[float, ...]
     cache_key: str | None
+    max_magnitude_error_db: float | None = None
+    warm_started: bool = False
 
     @property
     def num_degree(self) -> int:
@@ -636,13 +679,15 @@ class MPApproximation:
                        for k, v in dataclasses.asdict(self.checks).items()},
             "constraints": {"min_leading": self.min_leading, "min_damping": self.min_damping,
                             "min_root_real": self.min_root_real,
-                            "fixed": {k: v for k, v in self.fixed}},
+                            "fixed": {k: v for k, v in self.fixed},
+                            "max_magnitude_error_db": self.max_magnitude_error_db},
             "n_starts": self.n_starts,
             "n_success": self.n_success,
             "n_feasible": self.n_feasible,
             "success": bool(self.success),
             "start_costs": [float(c) for c in self.start_costs],
             "cache_key": self.cache_key,
+            "warm_started": bool(self.warm_started),
         }
 
     def report(self) -> str:
@@ -663,8 +708,12 @@ class MPApproximation:
             f"{c.min_damping_den:.4g}; DC A(0) = {c.dc_value:.6g} vs N_P(0) = "
             f"{c.dc_target:.6g} ({100 * c.dc_error:+.2f} %); constraints satisfied "
             f"{c.satisfied}",
+            f"  magnitude on the band: max |20 log10|A/N_P|| = {c.max_magnitude_error_db:.4g} dB "
+            f"(band edge {c.magnitude_error_db_at_edge:+.4g} dB)"
+            + ("" if self.max_magnitude_error_db is None
+               else f", bound {self.max_magnitude_error_db:g} dB"),
             f"  starts: {self.n_starts}, optimiser success {self.n_success}, feasible "
-            f"{self.n_feasible}",
+            f"{self.n_feasible}" + (", warm-started" if self.warm_started else ""),
         ]
         comparable = [t for t in THESIS_APPROXIMATIONS.values()
                       if len(t.n_p) == len(self.n_p)
@@ -683,7 +732,9 @@ class MPApproximation:
 def check_approximation(n_p: Sequence[float], num: Sequence[float], den: Sequence[float], *,
                         omega_max: float | None = None, min_leading: float | None = None,
                         min_damping: float | None = None,
-                        min_root_real: float | None = None) -> MPChecks:
+                        min_root_real: float | None = None,
+                        max_magnitude_error_db: float | None = None,
+                        n_omega: int = 200) -> MPChecks:
     """The checks of :class:`MPChecks` for any coefficient set (e.g. a thesis one).
 
     Parameters
@@ -692,21 +743,25 @@ def check_approximation(n_p: Sequence[float], num: Sequence[float], den: Sequenc
         ``N_P``, ``N_approx``, ``D_approx``, descending powers of s (``den`` need not be monic).
     omega_max : float, optional
         Band edge for ``leading_band_ratio``, rad/s (default ``min Re`` of the roots of ``n_p``).
-    min_leading, min_damping, min_root_real : float, optional
+    min_leading, min_damping, min_root_real, max_magnitude_error_db : float, optional
         Constraints to check, as in :func:`mp_approximation` (``min_root_real`` default 1e-6).
+    n_omega : int, optional
+        Grid points of the band for the magnitude drift (default 200, the cost's grid).
 
     Returns
     -------
     MPChecks
     """
     n_p_a, num_a, den_a = _poly(n_p, "n_p"), _poly(num, "num"), _poly(den, "den")
-    _, w0 = _grid(n_p_a, omega_max, 2)
+    _, w0 = _grid(n_p_a, omega_max, n_omega)
     params = {
         "n_p": n_p_a, "num_degree": num_a.size - 1, "den_degree": den_a.size - 1,
         "omega_max": w0, "min_leading": _opt_nonneg(min_leading, "min_leading"),
         "min_damping": _opt_nonneg(min_damping, "min_damping", 1.0),
         "min_root_real": 1e-6 if min_root_real is None else _opt_nonneg(min_root_real,
                                                                           "min_root_real"),
+        "max_mag_db": _opt_nonneg(max_magnitude_error_db, "max_magnitude_error_db"),
+        "n_omega": n_omega,
     }
     return _checks(params, num_a, den_a)
 
@@ -733,13 +788,19 @@ def mp_approximation(
     starts: int = 8,
     seed: int = 0,
     maxiter: int = 500,
+    max_magnitude_error_db: float | None = None,
+    warm_start: MPApproximation | ThesisApproximation | tuple[Sequence[float], Sequence[float]]
+    | None = None,
     cache_dir: str | os.PathLike[str] | bool | None = None,
 ) -> MPApproximation:
     """MP approximation ``N_approx/D_approx`` of the RHP-zero polynomial ``n_p`` (eq. 2-17, 5-7).
 
     Minimises the cost (mean over ``linspace(0, omega_max, n_omega)``, module docstring) under
-    E1 (Hurwitz ``N_approx``, ``D_approx``), optional minimum damping and non-causality, with
-    ``scipy.optimize.minimize(method="trust-constr")`` from ``starts`` starting points.
+    E1 (Hurwitz ``N_approx``, ``D_approx``), optional minimum damping, non-causality and
+    magnitude bound. The polynomials are parametrised by their roots so that Hurwitz, damping
+    and margin hold by construction; a projected Levenberg–Marquardt solve runs from
+    ``starts`` deterministic starting points, or from ``warm_start`` alone
+    (docs/methods/mp_approximation_solver.md).
 
     Parameters
     ----------
@@ -767,11 +828,22 @@ def mp_approximation(
     fixed : mapping of str to float, optional
         Coefficients held fixed, e.g. ``{"n2": -0.183}``.
     starts : int, optional
-        Number of starting points (default 8), drawn deterministically from ``seed``.
+        Number of starting points (default 8): the lowest-cost of two structured and
+        ``max(32, 4·starts)`` random candidates drawn from ``seed``.
     seed : int, optional
-        Seed of ``numpy.random.default_rng`` for the starting points.
+        Seed of ``numpy.random.default_rng`` for the random candidates.
     maxiter : int, optional
-        Iteration limit of each trust-constr run.
+        Iteration limit of each start's Levenberg–Marquardt run (default 500; the 2/1
+        designs converge in ~20–60, a degree-4 factor at 5/4 in a few hundred).
+    max_magnitude_error_db : float, optional
+        Keep ``|20·log10|A(jω)/N_P(jω)|| ≤`` this, dB, on the grid (beside the thesis's weights,
+        which stay the default; :attr:`MPChecks.max_magnitude_error_db` reports the drift of
+        every result).
+    warm_start : MPApproximation, ThesisApproximation or (num, den), optional
+        Start from this approximation only (e.g. the previous design for a nearby factor):
+        frequency-scaled by the ratio of the bands and DC-matched, then one local solve, no
+        multi-start and no cache. If that result violates a constraint, the cold multi-start
+        runs instead. Degrees must match ``num_degree``, ``den_degree``.
     cache_dir : path-like, bool or None, optional
         Cache directory; ``None`` (default) is ``$DELAYCOMP_CACHE`` or ``~/.cache/delaycomp``,
         ``False`` disables the cache. Callable weights are never cached.
@@ -780,21 +852,42 @@ def mp_approximation(
     -------
     MPApproximation
         The lowest-cost start among those whose result satisfies every constraint, checked on
-        its roots.
+        its roots (costs within 1e-9 relative count as equal: the earlier start).
 
     Raises
     ------
     ValueError
         Invalid arguments (bad degrees, unknown cost or weight, an unknown or monic coefficient
-        in ``fixed``, ``n_p`` with a root not in the open RHP).
+        in ``fixed``, ``n_p`` with a root not in the open RHP, a ``warm_start`` of other
+        degrees).
     DesignError
         No start produced a result satisfying the constraints.
+
+    Examples
+    --------
+    The non-causal design of ``delaycomp design mp-approx`` for eq. 5-8's factor, then a
+    warm-started re-design for a zero that moved to 13 rad/s:
+
+    >>> from delaycomp.design.mp_approx import mp_approximation
+    >>> a = mp_approximation((1.0, -12.449088), min_leading=0.1, min_damping=0.75,
+    ...                      cache_dir=False)
+    >>> round(a.cost, 4), [round(c, 4) for c in a.num], [round(c, 4) for c in a.den]
+    (0.1977, [-0.1, -4.2535, -80.4105], [1.0, 5.8354])
+    >>> b = mp_approximation((1.0, -13.0), min_leading=0.1, min_damping=0.75,
+    ...                      warm_start=a, cache_dir=False)
+    >>> b.warm_started, b.checks.satisfied
+    (True, True)
     """
     params = _validated(n_p=n_p, num_degree=num_degree, den_degree=den_degree, cost=cost,
                         x_amp=x_amp, x_phase=x_phase, omega_max=omega_max, n_omega=n_omega,
                         min_leading=min_leading, min_damping=min_damping,
                         min_root_real=min_root_real, fixed=fixed, starts=starts, seed=seed,
-                        maxiter=maxiter)
+                        maxiter=maxiter, max_magnitude_error_db=max_magnitude_error_db)
+    if warm_start is not None:
+        raw = _solve_warm(params, warm_start)
+        if raw is not None:
+            return _result(params, raw, None, warm=True)
+        _log.info("MP approximation: the warm start failed the constraints; cold multi-start")
     cacheable = params["xa"].cacheable and params["xp"].cacheable and cache_dir is not False
     key = _cache_key(params) if params["xa"].cacheable and params["xp"].cacheable else None
     path = _cache_path(cache_dir, key) if cacheable and key else None
@@ -818,246 +911,990 @@ def mp_approximation(
     return _result(params, raw, key)
 
 
-def _solve(params: Mapping[str, Any]) -> dict[str, Any]:
-    n_p = params["n_p"]
+def rescale_approximation(approx: MPApproximation, n_p: Sequence[float]) -> MPApproximation:
+    """The frequency-scaled copy of ``approx`` for the scaled factor ``n_p``.
+
+    If ``n_p(s) = c·κ^k·N_P(s/κ)`` (every root ×κ, ``k`` the degree; for one real zero
+    ``κ = z_new/z_old``), then ``A_new(s) = c·κ^k·A(s/κ)`` makes the same error on the band
+    scaled by κ: ``e_new(jω) = c·κ^k·e(jω/κ)``. It is the optimum of the scaled problem when
+    the weights scale too (``x_amp`` as ``1/(c²κ^2k)`` and both as functions of ω/κ); with the
+    thesis's ``exp(−10ω)`` they do not, and the rescaled approximation is a good warm start
+    rather than the optimum (docs/methods/mp_approximation_solver.md measures the gap).
+
+    Parameters
+    ----------
+    approx : MPApproximation
+        A design for ``approx.n_p``.
+    n_p : sequence of float
+        The new factor, a frequency scaling of ``approx.n_p``.
+
+    Returns
+    -------
+    MPApproximation
+        ``num``, ``den`` scaled (``den`` monic), scored and checked under ``approx``'s cost
+        reading, weights, grid size and constraints on the band ``κ·approx.omega_max``;
+        ``warm_started`` is True, ``cache_key`` None. Fixed coefficients are not carried over
+        (they scale; with ``num_degree − den_degree = deg N_P`` the leading one is invariant).
+
+    Raises
+    ------
+    ValueError
+        ``n_p`` is not a frequency scaling of ``approx.n_p``, or ``approx`` used a callable
+        weight.
+
+    Examples
+    --------
+    >>> from delaycomp.design.mp_approx import mp_approximation, rescale_approximation
+    >>> a = mp_approximation((1.0, -12.449088), min_leading=0.1, min_damping=0.75,
+    ...                      cache_dir=False)
+    >>> b = rescale_approximation(a, (1.0, -24.898176))       # the zero ×2
+    >>> [round(x, 4) for x in b.num], [round(x, 4) for x in b.den]
+    ([-0.1, -8.507, -321.6421], [1.0, 11.6707])
+    >>> b.omega_max, b.checks.satisfied
+    (24.898176, True)
+    """
+    old = np.asarray(approx.n_p, dtype=float)
+    new = _poly(n_p, "n_p")
+    k = old.size - 1
+    if new.size != old.size:
+        raise ValueError(f"n_p has degree {new.size - 1}, approx.n_p degree {k}")
+    c = new[0] / old[0]
+    ratio = (new[-1] / c) / old[-1]
+    if not ratio > 0:
+        raise ValueError(f"n_p = {tuple(new)} is not a frequency scaling of {approx.n_p}")
+    kappa = ratio ** (1.0 / k)
+    powers = np.arange(old.size, dtype=float)       # coefficient of s^(k−i) scales by κ^i
+    if not np.allclose(new, c * old * kappa ** powers, rtol=1e-9, atol=0.0):
+        raise ValueError(f"n_p = {tuple(new)} is not a frequency scaling of {approx.n_p}")
+    if approx.x_amp.startswith("<callable") or approx.x_phase.startswith("<callable"):
+        raise ValueError("approx used a callable weight: its cost cannot be re-evaluated")
+    nd, dd = approx.num_degree, approx.den_degree
+    num = np.array([c * kappa ** (k + dd - j) * approx.num[nd - j] for j in range(nd, -1, -1)])
+    den = np.array([kappa ** (dd - j) * approx.den[dd - j] for j in range(dd, -1, -1)])
+    params = _validated(n_p=new, num_degree=nd, den_degree=dd, cost=approx.cost_name,
+                        x_amp=approx.x_amp, x_phase=approx.x_phase,
+                        omega_max=kappa * approx.omega_max, n_omega=approx.n_omega,
+                        min_leading=approx.min_leading, min_damping=approx.min_damping,
+                        min_root_real=approx.min_root_real, fixed=None, starts=1, seed=0,
+                        maxiter=1, max_magnitude_error_db=approx.max_magnitude_error_db)
+    chk = _checks(params, num, den)
+    raw = {"num": list(num), "den": list(den), "success": True, "n_success": 0,
+           "n_feasible": int(chk.satisfied), "start_costs": [math.nan]}
+    res = _result(params, raw, None, warm=True)
+    return dataclasses.replace(res, start_costs=(res.cost,))
+
+
+def _warm_coefficients(params: Mapping[str, Any], previous: Any
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """``previous`` (num, den) scaled from its band and factor onto these: ``g·A(s/κ)`` with
+    κ the ratio of the bands and ``g = N_P(0)/N_P,prev(0)`` (:func:`rescale_approximation`
+    when the factors are frequency scalings of each other)."""
+    gain = 1.0
+    if isinstance(previous, (MPApproximation, ThesisApproximation)):
+        num, den = previous.num, previous.den
+        w_prev = (previous.omega_max if isinstance(previous, MPApproximation)
+                  else float(np.min(np.roots(previous.n_p).real)))
+        old0 = float(np.polyval(previous.n_p, 0.0))
+        gain = float(np.polyval(params["n_p"], 0.0)) / old0 if old0 != 0 else 1.0
+    else:
+        try:
+            num, den = previous
+        except (TypeError, ValueError) as exc:
+            raise ValueError("warm_start must be an MPApproximation, a ThesisApproximation "
+                             f"or (num, den), got {previous!r}") from exc
+        w_prev = params["omega_max"]
+    num = np.asarray(num, dtype=float)
+    den = np.asarray(den, dtype=float)
     nd, dd = params["num_degree"], params["den_degree"]
+    if num.size != nd + 1 or den.size != dd + 1:
+        raise ValueError(f"warm_start has degrees {num.size - 1}/{den.size - 1}, expected "
+                         f"num_degree {nd}, den_degree {dd}")
+    kappa = params["omega_max"] / w_prev
+    num = gain * num * kappa ** (dd - np.arange(nd, -1, -1, dtype=float))
+    den = den / den[0] * kappa ** (dd - np.arange(dd, -1, -1, dtype=float))
+    return num, den
+
+
+def _solve_warm(params: Mapping[str, Any], previous: Any) -> dict[str, Any] | None:
+    """One local solve from ``previous`` (rescaled and DC-matched); ``None`` when it cannot be
+    used or its result violates a constraint."""
+    num, den = _warm_coefficients(params, previous)
+    if _reduced(params) is not None:
+        return None
     w = params["w"]
     xa, xp = params["xa"](w), params["xp"](w)
-    cost = params["cost"]
-    names = _coef_names(nd, dd)
-    fixed = dict(params["fixed"])
-    free = [k for k in names if k not in fixed]
-    idx = {k: i for i, k in enumerate(names)}
-    free_idx = np.array([idx[k] for k in free], dtype=int)
-    base = np.zeros(len(names))
-    for k, v in fixed.items():
-        base[idx[k]] = v
-    margin = params["min_root_real"]
-    min_lead = params["min_leading"]
-    min_damp = params["min_damping"]
+    fit = _Fit(params, xa=xa, xp=xp)
+    with np.errstate(all="ignore"):
+        p0 = fit.params_from(num, den)
+    if p0 is None:
+        return None
+    x, ok = _optimise(fit, p0, params["maxiter"], exact=True)
+    try:
+        return _pick(params, fit, [(x, ok)], xa, xp)
+    except DesignError:
+        return None
 
-    # Frequency scaling s = w0·σ: the optimiser works on x̃ = x/scale, O(1) for a good fit
-    # (n_k ≈ M·w0^(dd−k)·ñ_k, d_k = w0^(dd−k)·d̃_k, M the largest |N_P(jω)| on the grid).
-    w0 = params["omega_max"]
-    big_m = float(np.max(np.abs(np.polyval(n_p, 1j * w))))
-    scale_full = np.concatenate([[big_m * w0 ** (dd - k) for k in range(nd, -1, -1)],
-                                 [w0 ** (dd - k) for k in range(dd - 1, -1, -1)]])
-    scale = scale_full[free_idx]
 
-    def split(xs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        full = base.copy()
-        full[free_idx] = xs * scale
-        return full[: nd + 1], np.concatenate(([1.0], full[nd + 1:]))
+class _Fit:
+    """The MP-approximation problem in root parameters, on the scaled frequency σ = s/ω_max.
 
-    n_w = w.size
-    memo: dict[str, Any] = {}
+    ``A(s) = M·g·∏F_num(σ)/∏F_den(σ)`` with ``M = max |N_P(jω)|`` on the grid. Every polynomial
+    is a product of quadratic factors and at most one linear factor; ``D_approx`` and a
+    numerator with a bounded or fixed leading coefficient in forward form ``σ² + bσ + c`` /
+    ``σ + a``, an unbounded numerator in reversed form ``1 + bσ + cσ²`` / ``1 + aσ`` (``c = 0``:
+    a root at infinity, the degree drop of a causal optimum). ``c = t²`` and
+    ``b = max(2ζt, 2m) + 2tδ`` with ``t = exp p₁``, ``δ = p₂ ≥ 0``, ``a = exp p ≥ m`` (forward,
+    in logarithms of the root sizes) or ``b = max(2ζt, 2mt²) + v`` with ``t, v ≥ 0``,
+    ``0 ≤ a ≤ 1/m`` (reversed): every complex pair has damping ≥ ζ and real part ≤ −m, real
+    pairs damping 1 (ζ = min_damping, m = min_root_real/ω_max). The remaining condition, a real
+    pair's root right of −m, is a rejected step (:meth:`feasible`). The gain ``g`` is
+    ``sgn·exp p₀`` (reversed), ``sgn·ℓ·exp q`` (``|n_nd| ≥ ℓ``, ``q ≥ 0``) or fixed.
+    docs/methods/mp_approximation_solver.md has the details.
+    """
 
-    def evaluate(xs: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
-        if memo.get("x") is not None and np.array_equal(memo["x"], xs):
-            return memo["val"]
-        num, den = split(xs)
-        r, J = _residuals(n_p, num, den, w, xa, xp, cost, True)
-        assert J is not None
-        Jf = np.concatenate((J[:, : nd + 1], J[:, nd + 2:]), axis=1)[:, free_idx] * scale
-        val = float(np.sum(r ** 2) / n_w)
-        g = 2.0 / n_w * (Jf.T @ r)
-        H = 2.0 / n_w * (Jf.T @ Jf)  # Gauss-Newton: the cost is a sum of squares
-        if not (math.isfinite(val) and np.all(np.isfinite(g)) and np.all(np.isfinite(H))):
-            val, g, H = 1e30, np.zeros_like(xs), np.eye(xs.size)
-        memo["x"], memo["val"] = xs.copy(), (val, g, H)
-        return val, g, H
-
-    def fun(xs: np.ndarray) -> tuple[float, np.ndarray]:
-        val, g, _ = evaluate(xs)
-        return val, g
-
-    def hess(xs: np.ndarray) -> np.ndarray:
-        return evaluate(xs)[2]
-
-    cons = []
-
-    # Both root constraints ask for the same roots at the same points (their finite-difference
-    # Jacobians step through the same x): compute them once per x. Same np.roots calls, so the
-    # optimiser's path is unchanged.
-    roots_memo: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}
-
-    def rhos(xs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        key = np.ascontiguousarray(xs, dtype=float).tobytes()
-        hit = roots_memo.get(key)
-        if hit is None:
-            if len(roots_memo) >= 256:
-                roots_memo.clear()
-            num, den = split(xs)
-            hit = roots_memo[key] = (_reversed_roots(num, nd) * w0,
-                                     _reversed_roots(den, dd) * w0)
-        return hit
-
-    def hurwitz(xs: np.ndarray) -> np.ndarray:  # E1
-        rn, rd = rhos(xs)
-        return np.concatenate((_root_margin_of(rn, margin, w0), _root_margin_of(rd, margin, w0)))
-
-    if nd + dd > 0:
-        cons.append(NonlinearConstraint(hurwitz, 0.0, np.inf))
-    if min_damp is not None and nd + dd > 0:
-        def damping(xs: np.ndarray) -> np.ndarray:
-            rn, rd = rhos(xs)
-            return np.concatenate((_damping_margin_of(rn, min_damp), _damping_margin_of(rd,
-                                                                                   min_damp)))
-        cons.append(NonlinearConstraint(damping, 0.0, np.inf))
-    if min_lead is not None and f"n{nd}" not in fixed:
-        j = free.index(f"n{nd}")
-        sj = float(scale[j])
-        lead_s = min_lead / sj
-        cons.append(NonlinearConstraint(lambda xs: np.array([xs[j] ** 2 - lead_s ** 2]),
-                                        0.0, np.inf,
-                                        jac=lambda xs: np.eye(1, xs.size, j) * 2.0 * xs[j]))
-
-    rng = np.random.default_rng(params["seed"])
-    results = []
-    for _ in range(params["starts"]):
-        x0 = _start(rng, n_p, nd, dd, w0, min_lead, min_damp)[free_idx] / scale
-        if x0.size == 0:
-            num, den = split(x0)
-            results.append((num, den, True))
-            continue
-        with warnings.catch_warnings():
-            # trust-constr's quasi-Newton updates warn on skipped updates and singular
-            # Jacobians; they are internal to the optimiser, the result is checked below.
-            warnings.simplefilter("ignore")
-            try:
-                res = minimize(fun, x0, jac=True, hess=hess, method="trust-constr",
-                               constraints=cons,
-                               options={"maxiter": params["maxiter"], "gtol": _GTOL,
-                                        "xtol": _XTOL, "verbose": 0})
-            except (ValueError, np.linalg.LinAlgError) as exc:  # pragma: no cover - defensive
-                _log.debug("trust-constr failed from %s: %s", x0, exc)
+    def __init__(self, params: Mapping[str, Any], *, xa: np.ndarray, xp: np.ndarray) -> None:
+        n_p = params["n_p"]
+        self.nd, self.dd = nd, dd = params["num_degree"], params["den_degree"]
+        w = params["w"]
+        self.w0 = w0 = params["omega_max"]
+        n = w.size
+        npw = np.polyval(n_p, 1j * w)
+        self.mg = float(np.max(np.abs(npw)))
+        self.target = npw / self.mg
+        self.log_abs_target = np.log(np.abs(self.target))
+        self.s = (1j * w / w0)[None, :]
+        self.s2 = self.s * self.s
+        self.wa = xa / n * self.mg ** 2
+        self.wp = xp / n
+        self.cost_name = params["cost"]
+        self.zeta = params["min_damping"] or 0.0
+        self.m = max(params["min_root_real"] / w0, _MIN_MARGIN)
+        # n_k = mg·w0^(dd−k)·ñ_k (ñ: coefficients in σ, D monic in s ⇔ monic in σ)
+        self.num_scale = self.mg * w0 ** (dd - np.arange(nd, -1, -1, dtype=float))
+        self.den_scale = w0 ** (dd - np.arange(dd, -1, -1, dtype=float))
+        fixed = dict(params["fixed"])
+        lead_fixed = fixed.get(f"n{nd}")
+        self.sgn = 1.0 if float(np.polyval(n_p, 0.0)) >= 0 else -1.0
+        if lead_fixed is not None or params["min_leading"] is not None:
+            self.rev = False
+            self.lead = None if lead_fixed is None else lead_fixed / self.num_scale[0]
+            self.lead_min = (None if lead_fixed is not None
+                             else params["min_leading"] / self.num_scale[0])
+            eliminated = {f"n{nd}"} if lead_fixed is not None else set()
+        else:
+            self.rev = True
+            self.lead = self.lead_min = None
+            eliminated = set()
+        self.gain_free = self.lead is None
+        ng = int(self.gain_free)
+        self.nqn, self.nln = divmod(nd, 2)
+        self.nqd, self.nld = divmod(dd, 2)
+        self.off_num, self.off_den = ng, ng + nd
+        self.n_par = ng + nd + dd
+        # bounds: reversed (t, v ≥ 0, 0 ≤ a ≤ 1/m); forward (ln t free, δ ≥ 0, ln a ≥ ln m)
+        lb = np.zeros(self.n_par)
+        ub = np.full(self.n_par, np.inf)
+        for num in (True, False):
+            off, nq, nl, rev = self._layout(num)
+            if not rev:
+                lb[off:off + 2 * nq:2] = -np.inf
+            if nl:
+                if rev:
+                    ub[off + 2 * nq] = 1.0 / self.m
+                else:
+                    lb[off + 2 * nq] = math.log(self.m)
+        if self.rev:
+            lb[0] = -np.inf
+            # the gain in logarithms too, K = sgn_K·exp(p₀): ln A(0) is linear in p
+            self.sgn_k = self.sgn
+            if "n0" in fixed and fixed["n0"] != 0:  # ñ_0 = K: a degenerate box
+                k0 = fixed["n0"] / self.num_scale[-1]
+                self.sgn_k = math.copysign(1.0, k0)
+                lb[0] = ub[0] = math.log(abs(k0))
+                eliminated.add("n0")
+        self.lb, self.ub = lb, ub
+        self._index()
+        # equality constraints on coefficients not eliminated (augmented Lagrangian)
+        # index into [ñ, d̃] (d̃ with its monic leading 1)
+        self.eq = []
+        for k, v in params["fixed"]:
+            if k in eliminated:
                 continue
-        num, den = split(np.asarray(res.x, dtype=float))
-        _log.debug("trust-constr: nit %d, status %d, cost %.6g", res.nit, res.status, res.fun)
-        if not _checks(params, num, den).satisfied and min_lead is None:
-            num = _project_leading(params, num, den, fixed)
-        results.append((num, den, bool(res.success)))
-    start_costs = []
-    best = None
-    n_success = sum(1 for _, _, ok in results if ok)
-    n_feasible = 0
-    for num, den, ok in results:
-        chk = _checks(params, num, den)
-        val, _, _ = _cost_and_grad(n_p, num, den, w, xa, xp, cost, False)
-        if not chk.satisfied or not math.isfinite(val):
-            start_costs.append(math.inf)
-            continue
-        n_feasible += 1
-        start_costs.append(val)
-        if best is None or val < best[0]:
-            best = (val, num, den, ok)
-    if best is None:
-        raise DesignError(
-            f"MP approximation: none of {params['starts']} starts satisfied the constraints "
-            f"(Hurwitz with margin {margin}, min_leading {min_lead}, min_damping {min_damp}) "
-            "on its roots")
-    _, num, den, ok = best
-    return {"num": [float(c) for c in num], "den": [float(c) for c in den],
-            "success": ok, "n_success": n_success, "n_feasible": n_feasible,
-            "start_costs": start_costs}
+            power = int(k[1:])
+            i = nd - power if k[0] == "n" else nd + 1 + dd - power
+            scale = self.num_scale[nd - power] if k[0] == "n" else self.den_scale[dd - power]
+            self.eq.append((i, v / scale))
+        mag = params.get("max_mag_db")
+        self.mag_bound = None if mag is None else mag * math.log(10.0) / 20.0
+        self.constrained = bool(self.eq) or self.mag_bound is not None
 
+    # -- factors -----------------------------------------------------------------------------
 
-def _project_leading(params: Mapping[str, Any], num: np.ndarray, den: np.ndarray,
-                     fixed: Mapping[str, float]) -> np.ndarray:
-    """Project a result whose only violation is a root "at infinity" on the wrong side onto
-    the boundary of E1.
+    def _b0(self, t: np.ndarray, rev: bool) -> tuple[np.ndarray, np.ndarray]:
+        """``max(2ζt, 2m)`` (forward) or ``max(2ζt, 2mt²)`` (reversed) and its derivative."""
+        z, m = self.zeta, self.m
+        damp = 2.0 * z * t
+        edge = 2.0 * m * t * t if rev else np.full(t.shape, 2.0 * m)
+        use = damp >= edge
+        return np.where(use, damp, edge), np.where(use, 2.0 * z, 4.0 * m * t if rev else 0.0)
 
-    At a degenerate (causal) optimum the leading numerator coefficients tend to 0 and the
-    interior-point iterate may end a hair on the wrong side (|ρ̃| = |w0/r| < 1e-6 with
-    Re ρ̃ > 0, a root beyond +1e6·w0). Such leading coefficients are set to exactly 0 (the
-    cost changes by ~|ρ̃|). Anything else is left for the check to reject.
-    """
-    nd = params["num_degree"]
-    w0 = params["omega_max"]
-    out = num.copy()
-    for i in range(nd):
-        if f"n{nd - i}" in fixed:
-            break
-        rho = _reversed_roots(out, nd) * w0
-        bad = np.isfinite(rho) & (-rho.real - (params["min_root_real"] / w0) * np.abs(rho) ** 2
-                                  < 0)
-        if not np.any(bad) or np.max(np.abs(rho[bad])) > 1e-6:
-            break
-        out[i] = 0.0
-        if _checks(params, out, den).satisfied:
-            return out
-    return num
+    def _layout(self, num: bool) -> tuple[int, int, int, bool]:
+        return ((self.off_num, self.nqn, self.nln, self.rev) if num
+                else (self.off_den, self.nqd, self.nld, False))
 
+    def _factors(self, p: np.ndarray, num: bool):
+        """Factor coefficients of one polynomial and their parameter derivatives.
 
-def _start(rng: np.random.Generator, n_p: np.ndarray, nd: int, dd: int, scale: float,
-           min_lead: float | None, min_damp: float | None) -> np.ndarray:
-    """A Hurwitz, DC-matched starting point (full coefficient vector without the monic d)."""
-    def roots(k: int) -> list[complex]:
-        out: list[complex] = []
-        while len(out) < k:
-            mag = scale * 10.0 ** rng.uniform(-1.0, 1.0)
-            if k - len(out) >= 2 and rng.uniform() < 0.5:
-                zeta = rng.uniform(max(min_damp or 0.0, 0.3), 1.0)
-                re_, im_ = -zeta * mag, mag * math.sqrt(1.0 - zeta ** 2)
-                out += [complex(re_, im_), complex(re_, -im_)]
+        Quadratics: ``b, c`` and ``∂b/∂p₁, ∂b/∂p₂, ∂c/∂p₁`` (``∂c/∂p₂ = 0``); linear: ``a``
+        and ``∂a/∂p``. Reversed form: ``p = (t, v)``, ``c = t²``, ``b = b₀(t) + v`` and
+        ``a = p``. Forward form in logarithms of the root sizes, which makes the DC gain
+        linear in the parameters: ``p = (ln t, δ)``, ``b = b₀(t) + 2tδ`` and ``a = exp p``.
+        """
+        off, nq, nl, rev = self._layout(num)
+        p1 = p[off:off + 2 * nq:2]
+        p2 = p[off + 1:off + 2 * nq:2]
+        pl = p[off + 2 * nq:off + 2 * nq + nl]
+        if rev:
+            t = p1
+            b0, db0 = self._b0(t, True)
+            b, b1, b2 = b0 + p2, db0, np.ones_like(t)
+            a, a1 = pl, np.ones_like(pl)
+        else:
+            t = np.exp(p1)
+            b0, db0 = self._b0(t, False)
+            b, b1, b2 = b0 + 2.0 * t * p2, (db0 + 2.0 * p2) * t, 2.0 * t
+            a = np.exp(pl)
+            a1 = a
+        c = t * t
+        return b, c, b1, b2, 2.0 * c if not rev else 2.0 * t, a, a1
+
+    def gain(self, p: np.ndarray) -> float:
+        if self.rev:
+            return self.sgn_k * float(np.exp(p[0]))
+        if self.lead is not None:
+            return float(self.lead)
+        return self.sgn * float(self.lead_min) * float(np.exp(p[0]))  # |n_nd| = ℓ·e^q, q ≥ 0
+
+    def _index(self) -> None:
+        """Index arrays of every factor's parameters, numerator first (for :meth:`response`)."""
+        qi, qrev, qsgn, li, lrev, lsgn = [], [], [], [], [], []
+        for num in (True, False):
+            off, nq, nl, rev = self._layout(num)
+            qi += [off + 2 * i for i in range(nq)]
+            qrev += [rev] * nq
+            qsgn += [1.0 if num else -1.0] * nq
+            li += [off + 2 * nq + j for j in range(nl)]
+            lrev += [rev] * nl
+            lsgn += [1.0 if num else -1.0] * nl
+        self._qi = np.array(qi, dtype=int)
+        self._qrev = np.array(qrev, dtype=bool)
+        self._qsgn = np.array(qsgn)[:, None]
+        self._li = np.array(li, dtype=int)
+        self._lrev = np.array(lrev, dtype=bool)
+        self._lsgn = np.array(lsgn)[:, None]
+
+    def response(self, p: np.ndarray, rows: np.ndarray | None = None,
+                 second: list | None = None) -> np.ndarray | None:
+        """Scaled ``A(jω)/M``, every factor at once; ``rows`` (n_par × n) receives ∂ln A/∂p.
+        ``None`` if a real root lies right of −m (the class docstring). ``second`` (a list)
+        receives the non-zero ∂²ln A/∂p∂q, all within one factor: ``(D11, D12, D22)`` of the
+        quadratic factors and ``D`` of the linear ones, each (factors × n).
+        Call under ``np.errstate``: the forward entries of ``exp`` overflow harmlessly."""
+        s, s2, m, z = self.s, self.s2, self.m, self.zeta
+        qrev, lrev = self._qrev, self._lrev
+        p1, p2, pl = p[self._qi], p[self._qi + 1], p[self._li]
+        t = np.where(qrev, p1, np.exp(p1))
+        damp = 2.0 * z * t
+        edge = np.where(qrev, 2.0 * m * t * t, 2.0 * m)
+        use = damp >= edge
+        b0 = np.where(use, damp, edge)
+        b = b0 + np.where(qrev, p2, 2.0 * t * p2)
+        c = t * t
+        if b.size and not np.all(np.where(qrev, 1.0 - b * m + c * m * m, c - b * m + m * m) >= 0):
+            return None
+        a = np.where(lrev, pl, np.exp(pl))
+        f = np.where(qrev, 1.0, c)[:, None] + b[:, None] * s + np.where(qrev, c, 1.0)[:, None] * s2
+        g = np.where(lrev, 1.0, a)[:, None] + np.where(lrev, a, 1.0)[:, None] * s
+        kq, kl = self.nqn, self.nln
+        resp = (self.gain(p) * (np.prod(f[:kq], axis=0) * np.prod(g[:kl], axis=0))
+                / (np.prod(f[kq:], axis=0) * np.prod(g[kl:], axis=0)))
+        if rows is not None:
+            if self.gain_free:
+                rows[0] = 1.0  # ∂ln A/∂p₀: the gain is a sign times exp p₀
+            db0 = np.where(use, 2.0 * z, np.where(qrev, 4.0 * m * t, 0.0))
+            b1 = np.where(qrev, db0, (db0 + 2.0 * p2) * t)[:, None]
+            b2 = np.where(qrev, 1.0, 2.0 * t)[:, None]
+            c1 = np.where(qrev, 2.0 * t, 2.0 * c)[:, None]
+            df1 = b1 * s + np.where(qrev[:, None], c1 * s2, c1)
+            l1, l2 = df1 / f, b2 * s / f
+            la = np.where(lrev[:, None], s, a[:, None]) / g
+            rows[self._qi] = self._qsgn * l1
+            rows[self._qi + 1] = self._qsgn * l2
+            rows[self._li] = self._lsgn * la
+            if second is not None:
+                # reversed: f₁₁ = b₀''σ + 2σ², f₁₂ = 0; forward (ln t): f₁₁ = b₁σ + 2c₁,
+                # f₁₂ = b₂σ; linear: 0 (reversed) or a (forward, a = e^p)
+                b0pp = np.where(use, 0.0, 4.0 * m)[:, None]
+                f11 = np.where(qrev[:, None], b0pp * s + 2.0 * s2, b1 * s + 2.0 * c1)
+                f12 = np.where(qrev[:, None], 0.0, b2 * s)
+                second += [self._qsgn * (f11 / f - l1 * l1), self._qsgn * (f12 / f - l1 * l2),
+                           -self._qsgn * l2 * l2,
+                           self._lsgn * (np.where(lrev, 0.0, a)[:, None] / g - la * la)]
+        return resp
+
+    def feasible(self, p: np.ndarray) -> bool:
+        """Every real root right of −m excluded (see the class docstring), finite."""
+        if not np.all(np.isfinite(p)):
+            return False
+        m = self.m
+        for num in (True, False):
+            _, nq, _, rev = self._layout(num)
+            if nq == 0:
+                continue
+            b, c = self._factors(p, num)[:2]
+            lhs = 1.0 - b * m + c * m * m if rev else c - b * m + m * m
+            if not np.all(lhs >= 0):
+                return False
+        return True
+
+    # -- cost --------------------------------------------------------------------------------
+
+    def _phase(self, a: np.ndarray, e: np.ndarray) -> np.ndarray:
+        if self.cost_name == "literal":
+            return np.arctan2(e.imag, e.real)
+        x = self.target * np.conj(a)  # arg N_P − arg A, wrapped
+        ph = np.arctan2(x.imag, x.real)
+        return np.unwrap(ph) if self.cost_name == "phase_difference" else ph
+
+    def value(self, p: np.ndarray, aug: _Aug | None = None) -> float:
+        """Cost ``‖r‖²`` (``inf`` outside the feasible set). Call under ``np.errstate``."""
+        if not np.all(np.isfinite(p)):
+            return math.inf
+        a = self.response(p)
+        if a is None:
+            return math.inf
+        e = self.target - a
+        ph = self._phase(a, e)
+        f = float(self.wa @ (e.real * e.real + e.imag * e.imag) + self.wp @ (ph * ph))
+        if aug is not None:
+            f += aug.value(self, p, a)
+        return f if math.isfinite(f) else math.inf
+
+    def derivs(self, p: np.ndarray, aug: _Aug | None = None, exact: bool = False
+               ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray | None]:
+        """Cost ``f = ‖r‖²``, ``Jᵀr``, the Gauss–Newton ``JᵀJ`` and, with ``exact``, the
+        second-order term ``Σ rᵢ∇²rᵢ`` (``JᵀJ`` plus it is the Hessian of ``f/2``; closed
+        forms on the grid); cost ``inf`` outside the feasible set. Call under
+        ``np.errstate``."""
+        rows = np.empty((self.n_par, self.s.shape[1]), dtype=complex)
+        second: list | None = [] if exact else None
+        a = self.response(p, rows, second) if np.all(np.isfinite(p)) else None
+        if a is None:
+            return math.inf, np.zeros(self.n_par), np.eye(self.n_par), None
+        e = self.target - a
+        ph = self._phase(a, e)
+        wa, wp = self.wa, self.wp
+        f = float(wa @ (e.real * e.real + e.imag * e.imag) + wp @ (ph * ph))
+        da = a * rows                              # ∂A/∂p; ∂e/∂p = −∂A/∂p
+        wda = da * wa
+        g = -np.real(wda @ np.conj(e))
+        h = np.real(wda @ da.conj().T)
+        # ∂ arg e/∂p (literal) or ∂(arg N_P − arg A)/∂p
+        dph = (np.imag(-da / np.where(e == 0, 1.0, e)) if self.cost_name == "literal"
+               else -rows.imag)
+        wph = wp * ph
+        g += dph @ wph
+        h += (dph * wp) @ dph.T
+        sec = None if second is None else self._second_order(a, e, rows, da, wph, second)
+        if aug is not None:
+            fa, ga, ha = aug.derivs(self, p, a, rows)
+            f, g, h = f + fa, g + ga, h + ha
+        if not (math.isfinite(f) and np.all(np.isfinite(g)) and np.all(np.isfinite(h))):
+            return math.inf, np.zeros(self.n_par), np.eye(self.n_par), None
+        if sec is not None and not np.all(np.isfinite(sec)):
+            sec = None
+        return f, g, h, sec
+
+    def _second_order(self, a, e, rows, da, wph, second) -> np.ndarray:
+        """``Σ rᵢ∇²rᵢ``: amplitude ``−Re Σ wa·ē·∇²A`` with ``∇²A = A(LLᵀ + D)``; phase
+        ``Σ wp·φ·∇²φ`` with ``∇²φ = −Im D`` (phase difference) or ``Im(∇²e/e − ∇e∇eᵀ/e²)``
+        (literal). ``D`` is block-diagonal by factor (``second``, :meth:`response`)."""
+        cw = self.wa * np.conj(e) * a
+        sec = -np.real((rows * cw) @ rows.T)
+        if self.cost_name == "literal":
+            inv_e = 1.0 / np.where(e == 0, 1.0, e)
+            q = -a * inv_e
+            de = da * inv_e
+            sec += np.imag(((q * wph) * rows) @ rows.T) - np.imag((de * wph) @ de.T)
+            ww = wph * q
+
+            def val(x):
+                return -np.real(x @ cw) + np.imag(x @ ww)
+        else:
+            def val(x):
+                return -np.real(x @ cw) - np.imag(x) @ wph
+        d11, d12, d22, daa = second
+        qi, li = self._qi, self._li
+        v12 = val(d12)
+        sec[qi, qi] += val(d11)
+        sec[qi, qi + 1] += v12
+        sec[qi + 1, qi] += v12
+        sec[qi + 1, qi + 1] += val(d22)
+        sec[li, li] += val(daa)
+        return sec
+
+    # -- coefficients ------------------------------------------------------------------------
+
+    def _factor_polys(self, p: np.ndarray, num: bool) -> list[tuple[np.ndarray, list[int],
+                                                                  list[np.ndarray]]]:
+        """Each factor as (coefficients in σ, its parameter indices, their derivative polys)."""
+        off, nq, nl, rev = self._layout(num)
+        b, c, b1, b2, c1, a, a1 = self._factors(p, num)
+        out = []
+        for i in range(nq):
+            idx = [off + 2 * i, off + 2 * i + 1]
+            if rev:
+                out.append((np.array([c[i], b[i], 1.0]), idx,
+                            [np.array([c1[i], b1[i], 0.0]), np.array([0.0, b2[i], 0.0])]))
             else:
-                out.append(complex(-mag, 0.0))
+                out.append((np.array([1.0, b[i], c[i]]), idx,
+                            [np.array([0.0, b1[i], c1[i]]), np.array([0.0, b2[i], 0.0])]))
+        for j in range(nl):
+            k = off + 2 * nq + j
+            out.append((np.array([a[j], 1.0]) if rev else np.array([1.0, a[j]]), [k],
+                        [np.array([a1[j], 0.0]) if rev else np.array([0.0, a1[j]])]))
         return out
-    num_monic = np.real(np.poly(roots(nd))) if nd else np.ones(1)
-    den = np.real(np.poly(roots(dd))) if dd else np.ones(1)
-    target = float(np.polyval(n_p, 0.0))
-    gain = target * den[-1] / num_monic[-1]  # A(0) = N_P(0)
-    if min_lead is not None and abs(gain) < min_lead:
-        gain = math.copysign(2.0 * min_lead, gain)
-    return np.concatenate((gain * num_monic, den[1:]))
+
+    def polys(self, p: np.ndarray, jac: bool = False
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """σ-coefficients ``ñ`` (length nd+1) and ``d̃`` (monic), optionally ∂[ñ, d̃]/∂p."""
+        out = []
+        jrows = np.zeros((self.nd + self.dd + 2, self.n_par)) if jac else None
+        for num in (True, False):
+            factors = self._factor_polys(p, num)
+            prod = np.ones(1)
+            for poly, _, _ in factors:
+                prod = np.convolve(prod, poly)
+            g = self.gain(p) if num else 1.0
+            out.append(g * prod)
+            if jrows is not None:
+                r0 = 0 if num else self.nd + 1
+                for i, (_, idx, dpolys) in enumerate(factors):
+                    rest = np.ones(1)
+                    for j, (poly, _, _) in enumerate(factors):
+                        if j != i:
+                            rest = np.convolve(rest, poly)
+                    for k, dp in zip(idx, dpolys, strict=True):
+                        jrows[r0:r0 + prod.size, k] = g * np.convolve(rest, dp)
+                if num and self.gain_free:
+                    jrows[0:prod.size, 0] = g * prod
+        return out[0], out[1], jrows
+
+    def coefficients(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``N_approx`` and ``D_approx`` in descending powers of ``s``."""
+        num, den, _ = self.polys(p)
+        return num * self.num_scale, den * self.den_scale
+
+    def params_from(self, num: np.ndarray, den: np.ndarray) -> np.ndarray | None:
+        """Parameters nearest to the coefficients ``num``, ``den`` (in ``s``): roots grouped
+        into the factors, damping and margin clipped into the feasible set; ``None`` if the
+        degrees do not fit."""
+        num = np.asarray(num, dtype=float) / self.num_scale
+        den = np.asarray(den, dtype=float) / self.den_scale
+        if num.size != self.nd + 1 or den.size != self.dd + 1 or den[0] == 0:
+            return None
+        den = den / den[0]
+        p = np.zeros(self.n_par)
+        if self.rev:
+            lead_idx = np.flatnonzero(num)
+            if lead_idx.size == 0 or num[-1] == 0:
+                return None
+            if math.copysign(1.0, num[-1]) != self.sgn_k:
+                return None
+            p[0] = math.log(abs(num[-1]))
+            rho = _roots_of(num[::-1] / num[-1])          # 1/r, the degree drop as ρ = 0
+            rho = np.concatenate((rho, np.zeros(self.nd - rho.size)))
+            self._pack(p, -rho, True, True)               # factor 1 + aσ: ρ = −a
+        else:
+            if num[0] == 0:
+                return None
+            if self.gain_free:
+                p[0] = max(math.log(abs(num[0]) / self.lead_min), 0.0)
+            self._pack(p, -_roots_of(num / num[0]), True, False)
+        self._pack(p, -_roots_of(den), False, False)
+        p = np.clip(p, self.lb, self.ub)
+        return p if self.feasible(p) else None
+
+    def _pack(self, p: np.ndarray, neg_roots: np.ndarray, num: bool, rev: bool) -> None:
+        """Factor parameters from the negated roots ``−r`` (``−ρ`` reversed): complex pairs,
+        then real ones paired by size, the smallest left for the linear factor."""
+        off, nq, nl, _ = self._layout(num)
+        x = np.asarray(neg_roots, dtype=complex)
+        tol = 1e-9 * np.maximum(1.0, np.abs(x))
+        cpx = sorted((r for r, tl in zip(x, tol, strict=True) if r.imag > tl), key=abs)
+        real = sorted(float(r.real) for r, tl in zip(x, tol, strict=True) if abs(r.imag) <= tl)
+        pairs = [(complex(r), complex(r).conjugate()) for r in cpx]
+        while len(pairs) < nq and len(real) >= 2:
+            pairs.append((complex(real.pop()), complex(real.pop())))
+        tiny = self.m
+        for i, (r1, r2) in enumerate(pairs[:nq]):
+            b, c = float((r1 + r2).real), float((r1 * r2).real)
+            if rev:
+                t = math.sqrt(max(c, 0.0))
+                b0 = float(self._b0(np.array([t]), True)[0][0])
+                p[off + 2 * i], p[off + 2 * i + 1] = t, max(b - b0, 0.0)
+            else:
+                t = math.sqrt(max(c, tiny * tiny))
+                b0 = float(self._b0(np.array([t]), False)[0][0])
+                p[off + 2 * i], p[off + 2 * i + 1] = math.log(t), max((b - b0) / (2 * t), 0.0)
+        for j in range(nl):
+            a = real.pop() if real else (0.0 if rev else 1.0)
+            p[off + 2 * nq + j] = a if rev else math.log(max(a, tiny))
 
 
-def _reversed_roots(p: np.ndarray, degree: int) -> np.ndarray:
-    """Roots ρ = 1/r of the reversed polynomial, ``degree`` of them.
+class _Aug:
+    """Augmented-Lagrangian terms (Powell–Hestenes–Rockafellar) for the constraints the
+    parametrisation does not hold by construction: fixed coefficients that are not eliminated
+    (``c = ñ_k − value = 0``) and the magnitude bound (``B ∓ ln|A/N_P| ≥ 0`` on the grid)."""
 
-    A root r escaping to ∞ as the leading coefficient passes through 0 is a ρ passing smoothly
-    through 0, so constraints written on ρ stay continuous across that degree drop (on r they
-    would jump from −∞ to +∞). A vanished constant coefficient (r = 0) has no ρ: it is
-    reported as ``nan`` and mapped to a violated constraint by the callers.
+    def __init__(self, fit: _Fit, mu: float) -> None:
+        self.mu = mu
+        self.lam_eq = np.zeros(len(fit.eq))
+        n = fit.s.shape[1]
+        self.lam_in = np.zeros(2 * n if fit.mag_bound is not None else 0)
+
+    @staticmethod
+    def constraints(fit: _Fit, p: np.ndarray, a: np.ndarray | None = None,
+                    rows: np.ndarray | None = None, jac: bool = False):
+        ceq = np.zeros(0)
+        jeq = np.zeros((0, fit.n_par))
+        if fit.eq:
+            num, den, jr = fit.polys(p, jac=jac)
+            full = np.concatenate((num, den))
+            idx = [i for i, _ in fit.eq]
+            ceq = np.array([full[i] - v for i, v in fit.eq])
+            if jac and jr is not None:
+                jeq = jr[idx]
+        cin = np.zeros(0)
+        jin = np.zeros((0, fit.n_par))
+        if fit.mag_bound is not None:
+            if a is None:
+                a = fit.response(p)
+            ell = np.log(np.abs(a)) - fit.log_abs_target
+            cin = np.concatenate((fit.mag_bound - ell, fit.mag_bound + ell))
+            if jac and rows is not None:
+                dl = rows.real
+                jin = np.concatenate((-dl.T, dl.T))
+        return ceq, jeq, cin, jin
+
+    def _terms(self, ceq, cin):
+        req = math.sqrt(self.mu) * (ceq + self.lam_eq / self.mu)
+        shifted = cin - self.lam_in / self.mu
+        active = shifted < 0
+        rin = math.sqrt(self.mu) * np.where(active, shifted, 0.0)
+        return req, rin, active
+
+    def value(self, fit: _Fit, p: np.ndarray, a: np.ndarray) -> float:
+        ceq, _, cin, _ = self.constraints(fit, p, a)
+        req, rin, _ = self._terms(ceq, cin)
+        return float(req @ req + rin @ rin)
+
+    def derivs(self, fit: _Fit, p: np.ndarray, a: np.ndarray, rows: np.ndarray):
+        ceq, jeq, cin, jin = self.constraints(fit, p, a, rows, jac=True)
+        req, rin, active = self._terms(ceq, cin)
+        sm = math.sqrt(self.mu)
+        ja = sm * jin[active]
+        je = sm * jeq
+        f = float(req @ req + rin @ rin)
+        g = je.T @ req + ja.T @ rin[active]
+        h = je.T @ je + ja.T @ ja
+        return f, g, h
+
+    def update(self, fit: _Fit, p: np.ndarray) -> float:
+        """Multiplier update; returns the largest violation before it (tolerance-scaled)."""
+        ceq, _, cin, _ = self.constraints(fit, p)
+        viol = 0.0
+        if ceq.size:
+            tol = _AL_TOL_COEF * np.maximum(1.0, np.abs([v for _, v in fit.eq]))
+            viol = max(viol, float(np.max(np.abs(ceq) / tol)))
+        if cin.size:
+            viol = max(viol, float(np.max(np.maximum(-cin, 0.0))) / _AL_TOL_MAG)
+        self.lam_eq = self.lam_eq + self.mu * ceq
+        self.lam_in = np.maximum(0.0, self.lam_in - self.mu * cin)
+        return viol
+
+
+def _roots_of(p: np.ndarray) -> np.ndarray:
+    p = np.trim_zeros(np.asarray(p, dtype=float), "f")
+    return np.roots(p) if p.size > 1 else np.zeros(0, dtype=complex)
+
+
+def _lm(fit: _Fit, x0: np.ndarray, maxiter: int, aug: _Aug | None = None,
+        exact: bool = False, trace: list | None = None) -> tuple[np.ndarray, float, bool, int]:
+    """Projected Levenberg–Marquardt on the box ``lb ≤ p ≤ ub``.
+
+    Model Hessian: Gauss–Newton ``JᵀJ``, or with ``exact`` the exact ``JᵀJ + Σ rᵢ∇²rᵢ``
+    wherever it is positive definite with the damping (Gauss–Newton converges only linearly
+    on these non-zero-residual fits, ~0.2 per step: the exact one finishes a warm start in a
+    few steps). Damping ``λ·diag(JᵀJ)``, Nielsen's update of ``λ``. Returns
+    ``(p, cost, converged, iterations)``; ``converged`` when two accepted steps in a row lower
+    the cost by less than ``_LM_RTOL`` (relative), or the Gauss–Newton decrement promises no
+    more (the rounding floor).
     """
-    out = np.full(degree, np.nan + 0j)
-    if degree == 0:
-        return out
-    q = np.asarray(p[::-1], dtype=float)
-    if not np.all(np.isfinite(q)):
-        return out
-    nz = np.flatnonzero(q)
-    if nz.size == 0:
-        return out
-    rho = np.roots(q[nz[0]:]) if q.size - nz[0] > 1 else np.zeros(0, dtype=complex)
-    out[: rho.size] = rho
+    lb, ub = fit.lb, fit.ub
+    # a parameter within rounding of its bound is on it (a damping surplus of 1e-17 left by a
+    # conversion would otherwise count as free and let an indefinite direction in)
+    near = 1e-12 * (1.0 + np.abs(np.where(np.isfinite(lb), lb, 0.0)))
+    x = np.where(np.abs(x0 - lb) <= near, lb, np.clip(x0, lb, ub))
+    with np.errstate(all="ignore"):
+        if not fit.feasible(x):
+            return x, math.inf, False, 0
+        f, g, h, sec = fit.derivs(x, aug, exact)
+        if not math.isfinite(f):
+            return x, f, False, 0
+        lam, nu = 1e-3, 2.0
+        small = 0
+        it = 0
+        new_point, decrement = True, None
+        while it < maxiter:
+            it += 1
+            free = ~(((x <= lb) & (g > 0)) | ((x >= ub) & (g < 0)))
+            if not np.any(free):
+                return x, f, True, it
+            idx = np.flatnonzero(free)
+            hf = h[np.ix_(idx, idx)]
+            gf = g[idx]
+            dg = np.diag(hf).copy()
+            dg = np.maximum(dg, 1e-12 * max(float(np.max(dg)), 1e-300))
+            model = hf
+            damped = hf + np.diag(lam * dg)
+            if sec is not None:
+                trial = hf + sec[np.ix_(idx, idx)]
+                try:
+                    np.linalg.cholesky(trial + np.diag(lam * dg))
+                    model, damped = trial, trial + np.diag(lam * dg)
+                except np.linalg.LinAlgError:
+                    pass
+            step = _bounded_step(damped, gf, x[idx], lb[idx], ub[idx])
+            if step is None:
+                lam, nu = lam * nu, 2.0 * nu
+                continue
+            if new_point:
+                decrement, new_point = None, False
+            xn = x.copy()
+            xn[idx] += step
+            np.clip(xn, lb, ub, out=xn)
+            fn, gn, hn, secn = fit.derivs(xn, aug, exact)   # mostly accepted: Jacobian along
+            if trace is not None:
+                trace.append((it, f, fn, lam))
+            if fn < f:
+                dx = (xn - x)[idx]
+                pred = -(2.0 * gf @ dx + dx @ model @ dx)
+                rho = (f - fn) / pred if pred > 0 else 0.0
+                lam *= max(1.0 / 3.0, 1.0 - (2.0 * rho - 1.0) ** 3)
+                nu = 2.0
+                done = f - fn <= _LM_RTOL * f
+                x, f, g, h, sec = xn, fn, gn, hn, secn
+                new_point = True
+                small = small + 1 if done else 0
+                if small >= 2:
+                    return x, f, True, it
+            else:
+                lam, nu = lam * nu, 2.0 * nu
+                # at the rounding floor: the model promises no relative decrease (the exact
+                # Hessian's Newton decrement where it is positive definite, else Gauss–Newton's)
+                if decrement is None:
+                    decrement = _decrement(model if model is not hf else None, hf, gf)
+                if decrement <= _LM_RTOL * f or nu > 2.0 ** 40:
+                    return x, f, True, it
+    return x, f, False, it
+
+
+def _bounded_step(m: np.ndarray, g: np.ndarray, x: np.ndarray, lb: np.ndarray,
+                  ub: np.ndarray) -> np.ndarray | None:
+    """Minimiser of ``gᵀd + dᵀmd/2`` with the variables that would leave the box stopped on
+    it, one round at a time (the rest re-solved for that move); ``None`` if ``m`` is singular.
+    """
+    d = np.zeros(g.size)
+    held = np.zeros(g.size, dtype=bool)
+    for _ in range(g.size):
+        r = ~held
+        try:
+            d[r] = np.linalg.solve(m[np.ix_(r, r)], -(g[r] + m[np.ix_(r, held)] @ d[held]))
+        except np.linalg.LinAlgError:
+            return None
+        t = x + d
+        hit = r & ((t < lb) | (t > ub))
+        if not np.any(hit):
+            break
+        d[hit] = np.clip(t[hit], lb[hit], ub[hit]) - x[hit]
+        held |= hit
+        if np.all(held):
+            break
+    return d
+
+
+def _decrement(exact: np.ndarray | None, gn: np.ndarray, g: np.ndarray) -> float:
+    """``gᵀH⁻¹g``: the decrease of ``‖r‖²``/2 the model promises (``exact`` if positive
+    definite, else the Gauss–Newton ``gn``, by least squares)."""
+    if exact is not None:
+        try:
+            chol = np.linalg.cholesky(exact)
+            y = np.linalg.solve(chol, g)
+            return float(y @ y)
+        except np.linalg.LinAlgError:
+            pass
+    return float(g @ np.linalg.lstsq(gn, g, rcond=1e-13)[0])
+
+
+def _optimise(fit: _Fit, x0: np.ndarray, maxiter: int, exact: bool = False
+              ) -> tuple[np.ndarray, bool]:
+    """One start: LM, with an augmented-Lagrangian loop around it when ``fit.constrained``."""
+    if not fit.constrained:
+        x, _, ok, _ = _lm(fit, x0, maxiter, exact=exact)
+        return x, ok
+    with np.errstate(all="ignore"):
+        f0 = fit.value(x0)
+    aug = _Aug(fit, mu=10.0 * max(f0 if math.isfinite(f0) else 1.0, 1e-6))
+    x, ok, prev = x0, False, math.inf
+    for _ in range(_AL_ROUNDS):
+        x, _, ok, _ = _lm(fit, x, maxiter, aug, exact=exact)
+        viol = aug.update(fit, x)
+        if viol <= 1.0 and ok:
+            return x, True
+        if viol > 0.25 * prev:
+            aug.mu *= 10.0
+        prev = viol
+    return x, False
+
+
+def _dc_match(fit: _Fit, p: np.ndarray) -> np.ndarray:
+    """Scale a start so that ``A(0) = N_P(0)``: the gain ``K`` (reversed form) or the
+    numerator's roots (forward form, gain at its bound or fixed)."""
+    p = p.copy()
+    target = float(np.real(fit.target[0]))
+    if fit.cost_name == "literal":  # arg e(0) jumps at e(0) = 0: start with e(0) > 0
+        target -= 0.5 * abs(target)
+    if fit.gain_free and not fit.rev:
+        p[0] = 0.0
+    num, den, _ = fit.polys(p)
+    a0 = num[-1] / den[-1]
+    if not (math.isfinite(a0) and a0 != 0 and target != 0):
+        return p
+    if fit.rev:
+        if fit.lb[0] < fit.ub[0] and target / a0 > 0:
+            p[0] += math.log(target / a0)
+    elif fit.nd:  # every root ×κ: ln t, ln a + ln κ
+        off, nq, nl, _ = fit._layout(True)
+        lk = math.log(abs(target / a0)) / fit.nd
+        p[off:off + 2 * nq:2] += lk
+        p[off + 2 * nq:off + 2 * nq + nl] += lk
+    return np.clip(p, fit.lb, fit.ub)
+
+
+def _start_from_roots(fit: _Fit, num_roots: Sequence[complex], den_roots: Sequence[complex]
+                      ) -> np.ndarray | None:
+    """Parameters for the roots (σ units, shifted left by the margin), DC-matched."""
+    shift = 2.0 * fit.m
+    num = np.real(np.poly(np.asarray(num_roots, dtype=complex) - shift)) if fit.nd else np.ones(1)
+    den = np.real(np.poly(np.asarray(den_roots, dtype=complex) - shift)) if fit.dd else np.ones(1)
+    if fit.rev:
+        num = num * fit.sgn_k
+    elif fit.lead is not None:
+        num = num * fit.lead
+    else:
+        num = num * fit.sgn * fit.lead_min
+    p = fit.params_from(num * fit.num_scale, den * fit.den_scale)
+    return None if p is None else _dc_match(fit, p)
+
+
+def _mirrored(fit: _Fit, z: np.ndarray, k: int) -> list[complex]:
+    """``k`` roots from the mirror images −z of the RHP zeros (σ units), smallest first, pairs
+    kept together; a pair that does not fit gives a real root of its size; more at σ = −3, −6…
+    """
+    out: list[complex] = []
+    for r in sorted((complex(-x) for x in z if x.imag >= 0), key=abs):
+        if r.imag > 0 and len(out) + 2 <= k:
+            out += [r, r.conjugate()]
+        elif len(out) < k:
+            out.append(complex(-abs(r), 0.0))
+    extra = 3.0
+    while len(out) < k:
+        out.append(complex(-extra, 0.0))
+        extra *= 2.0
     return out
 
 
-def _root_margin(p: np.ndarray, degree: int, margin: float, w0: float) -> np.ndarray:
-    """E1 as smooth inequalities ≥ 0: Re r ≤ −margin for every root r of ``p``.
+def _starts(fit: _Fit, params: Mapping[str, Any], count: int, seed: int) -> list[np.ndarray]:
+    """``count`` deterministic starting points (module docstring "Solver").
 
-    Written on ρ̃ = w0/r (dimensionless) as −Re ρ̃ − (margin/w0)|ρ̃|² ≥ 0, which is equivalent
-    (Re r = Re ρ/|ρ|²) and smooth where the leading coefficient vanishes. Sorted.
+    Candidates: two structured ones, the denominator at the mirror images of the RHP zeros
+    (the exact phase match ``N_P(0)²/N_P(−s)`` when ``den_degree ≥ deg N_P``) with the
+    numerator's roots far out, or with a lightly damped numerator pair just above the band;
+    then ``max(_CANDIDATES, 4·count)`` random ones from ``seed`` (log-uniform magnitudes in
+    [0.1, 10]·ω_max; damping uniform, light, or a real pair). All DC-matched. The ``count``
+    of lowest cost are returned, best first (ties: the earlier candidate).
     """
-    return _root_margin_of(_reversed_roots(p, degree) * w0, margin, w0)
+    z = np.roots(params["n_p"]) / fit.w0
+    den = _mirrored(fit, z, fit.dd)
+    extra = den[z.size:]
+    far = 10.0 if fit.rev else 3.0
+    structured = []
+    num1 = (list(extra) + [complex(-far * 2.0 ** i, 0.0) for i in range(fit.nd)])[:fit.nd]
+    structured.append((num1, den))
+    if fit.nd >= 2:
+        zeta = max(fit.zeta, 0.05)
+        pair = [complex(-2.0 * zeta, 2.0 * math.sqrt(1 - zeta ** 2))]
+        pair.append(pair[0].conjugate())
+        structured.append((pair + num1[:fit.nd - 2], den))
+    else:
+        structured.append(([complex(-1.0, 0.0)] * fit.nd, _mirrored(fit, z * 2.0, fit.dd)))
+    cands = [p for p in (_start_from_roots(fit, n_, d_) for n_, d_ in structured)
+             if p is not None]
+    rng = np.random.default_rng(seed)
+
+    def draw(k: int) -> list[complex]:
+        out: list[complex] = []
+        while len(out) < k:
+            mag = 10.0 ** rng.uniform(-1.0, 1.0)
+            kind = rng.uniform()
+            if k - len(out) >= 2 and kind < 2.0 / 3.0:
+                lo = fit.zeta
+                zeta = (rng.uniform(lo, 1.0) if kind < 1.0 / 3.0
+                        else lo + (1.0 - lo) * rng.uniform() ** 3)
+                r = complex(-zeta * mag, mag * math.sqrt(max(1.0 - zeta ** 2, 0.0)))
+                out += [r, r.conjugate()]
+            else:
+                out.append(complex(-mag, 0.0))
+        return out
+
+    n_random = max(_CANDIDATES, 4 * count)
+    for _ in range(10 * n_random):
+        if len(cands) >= n_random + len(structured):
+            break
+        p = _start_from_roots(fit, draw(fit.nd), draw(fit.dd))
+        if p is not None:
+            cands.append(p)
+    with np.errstate(all="ignore"):
+        costs = [fit.value(p) for p in cands]
+    order = sorted(range(len(cands)), key=lambda i: (costs[i], i))
+    return [cands[i] for i in order[:count]]
 
 
-def _root_margin_of(rho: np.ndarray, margin: float, w0: float) -> np.ndarray:
-    """:func:`_root_margin` from the scaled reversed roots ρ̃ = w0/r."""
-    val = -rho.real - (margin / w0) * np.abs(rho) ** 2
-    return np.sort(np.where(np.isfinite(val), val, -1e6))
+def _fitted(params: Mapping[str, Any], fit: _Fit, x: np.ndarray
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """Coefficients of ``x``, fixed ones set exactly (the augmented Lagrangian holds them to
+    ~1e-12 relative)."""
+    num, den = fit.coefficients(x)
+    nd, dd = params["num_degree"], params["den_degree"]
+    for k, v in params["fixed"]:
+        power = int(k[1:])
+        if k[0] == "n":
+            num[nd - power] = v
+        else:
+            den[dd - power] = v
+    den[0] = 1.0
+    return num, den
 
 
-def _damping_margin(p: np.ndarray, degree: int, zeta: float, w0: float) -> np.ndarray:
-    """ζ = −Re r/|r| ≥ zeta for every root, as −Re ρ̃ − zeta·|ρ̃| ≥ 0 (same ζ in ρ). Sorted."""
-    return _damping_margin_of(_reversed_roots(p, degree) * w0, zeta)
+def _reduced(params: Mapping[str, Any]) -> Mapping[str, Any] | None:
+    """A fixed leading coefficient 0 lowers the numerator's degree: the reduced problem."""
+    nd = params["num_degree"]
+    fixed = dict(params["fixed"])
+    if fixed.get(f"n{nd}") != 0.0 or nd == 0:
+        return None
+    return {**params, "num_degree": nd - 1, "min_leading": None,
+            "fixed": tuple((k, v) for k, v in params["fixed"] if k != f"n{nd}")}
 
 
-def _damping_margin_of(rho: np.ndarray, zeta: float) -> np.ndarray:
-    """:func:`_damping_margin` from the scaled reversed roots ρ̃ = w0/r."""
-    val = -rho.real - zeta * np.abs(rho)
-    return np.sort(np.where(np.isfinite(val), val, -1e6))
+def _solve(params: Mapping[str, Any]) -> dict[str, Any]:
+    reduced = _reduced(params)
+    if reduced is not None:
+        raw = _solve(reduced)
+        raw["num"] = [0.0, *raw["num"]]
+        return raw
+    w = params["w"]
+    xa, xp = params["xa"](w), params["xp"](w)
+    fit = _Fit(params, xa=xa, xp=xp)
+    x0s = list(_starts(fit, params, params["starts"], params["seed"]))
+    if fit.constrained:
+        results = [_optimise(fit, x0, params["maxiter"]) for x0 in x0s]
+    else:
+        results = _halving(fit, x0s, params["maxiter"])
+    return _pick(params, fit, results, xa, xp, polish=not fit.constrained)
+
+
+def _halving(fit: _Fit, x0s: list[np.ndarray], maxiter: int) -> list[tuple[np.ndarray, bool]]:
+    """Multi-start by successive halving: every start runs ``_ROUND`` iterations, the better
+    half of the others (ties: the earlier start) twice as many more, and so on; the first
+    start (the best screened candidate, :func:`_starts`) always goes on. The last two run to
+    convergence (or ``maxiter`` in all); starts that converge stop early. Most of a cold
+    design's time went to starts crawling along the valley of a worse optimum; this spends it
+    on the promising ones."""
+    runs = [[x, math.inf, False, 0] for x in x0s]   # x, cost, converged, iterations used
+    alive = list(range(len(runs)))
+    budget = _ROUND
+    while True:
+        final = len(alive) <= 2
+        for i in alive:
+            x, _, ok, used = runs[i]
+            if ok or used >= maxiter:
+                continue
+            x, f, ok, it = _lm(fit, x, maxiter - used if final else min(budget, maxiter - used),
+                               exact=final)
+            runs[i] = [x, f, ok, used + it]
+        if final:
+            break
+        rest = sorted((i for i in alive if i != 0), key=lambda i: (runs[i][1], i))
+        alive = [0, *sorted(rest[:max(1, len(rest) // 2)])]
+        budget *= 2
+    return [(x, ok) for x, _, ok, _ in runs]
+
+
+def _pick(params: Mapping[str, Any], fit: _Fit, results: list[tuple[np.ndarray, bool]],
+          xa: np.ndarray, xp: np.ndarray, polish: bool = False) -> dict[str, Any]:
+    """The best start among those satisfying every constraint on its roots; costs within
+    ``_TIE_RTOL`` of the best count as equal and the earliest start wins. With ``polish``, an
+    unconverged winner (a start cut short by :func:`_halving`) runs on to convergence."""
+    def evaluate(x):
+        num, den = _fitted(params, fit, x)
+        chk = _checks(params, num, den)
+        val, _, _ = _cost_and_grad(params["n_p"], num, den, params["w"], xa, xp,
+                                   params["cost"], False)
+        ok_ = chk.satisfied and math.isfinite(val)
+        return (val if ok_ else math.inf), num, den
+
+    start_costs: list[float] = []
+    cand = []
+    for i, (x, ok) in enumerate(results):
+        val, num, den = evaluate(x)
+        start_costs.append(val)
+        if math.isfinite(val):
+            cand.append((val, i, num, den, ok))
+    if cand and polish:
+        best = min(c[0] for c in cand)
+        _, i, _, _, ok = min((c for c in cand if c[0] <= best * (1 + _TIE_RTOL) + 1e-300),
+                             key=lambda c: c[1])
+        if not ok:
+            x, _, ok, _ = _lm(fit, results[i][0], params["maxiter"], exact=True)
+            val, num, den = evaluate(x)
+            if val <= start_costs[i]:
+                results[i] = (x, ok)
+                start_costs[i] = val
+                cand = [c if c[1] != i else (val, i, num, den, ok) for c in cand]
+    if not cand:
+        raise DesignError(
+            f"MP approximation: none of {len(results)} starts satisfied the constraints "
+            f"(Hurwitz with margin {params['min_root_real']}, min_leading "
+            f"{params['min_leading']}, min_damping {params['min_damping']}, fixed "
+            f"{dict(params['fixed']) or None}, max_magnitude_error_db "
+            f"{params.get('max_mag_db')}) on its roots")
+    best = min(c[0] for c in cand)
+    val, _, num, den, ok = min((c for c in cand if c[0] <= best * (1 + _TIE_RTOL) + 1e-300),
+                               key=lambda c: c[1])
+    return {"num": [float(c) for c in num], "den": [float(c) for c in den],
+            "success": bool(ok), "n_success": sum(1 for _, ok_ in results if ok_),
+            "n_feasible": len(cand), "start_costs": start_costs}
 
 
 def _roots(p: np.ndarray) -> np.ndarray:
@@ -1098,6 +1935,14 @@ def _checks(params: Mapping[str, Any], num: np.ndarray, den: np.ndarray) -> MPCh
     with np.errstate(divide="ignore", invalid="ignore"):
         dc_value = float(num[-1] / den[-1])
     dc_error = (dc_value - dc_target) / abs(dc_target) if dc_target != 0 else math.nan
+    # magnitude drift on the band, dB (on the cost's grid)
+    wg = 1j * np.linspace(0.0, w0, int(params.get("n_omega", 200)))
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        drift = 20.0 * np.log10(np.abs(np.polyval(num, wg) / np.polyval(den, wg))
+                                / np.abs(np.polyval(params["n_p"], wg)))
+    max_drift = float(np.max(np.abs(drift))) if np.all(np.isfinite(drift)) else math.inf
+    mb = params.get("max_mag_db")
+    magnitude_ok = bool(mb is None or max_drift <= mb + _CHECK_TOL)
     return MPChecks(
         hurwitz_num=hur_n, hurwitz_den=hur_d, max_real_num=max_n, max_real_den=max_d,
         margin_ok=margin_ok, leading=lead, leading_band_ratio=band_ratio,
@@ -1105,11 +1950,14 @@ def _checks(params: Mapping[str, Any], num: np.ndarray, den: np.ndarray) -> MPCh
         min_damping_num=zn, min_damping_den=zd, damping_ok=damping_ok, dc_value=dc_value,
         dc_target=dc_target, dc_error=float(dc_error),
         satisfied=bool(hur_n and hur_d and margin_ok and leading_ok and damping_ok
-                       and np.all(np.isfinite(num)) and np.all(np.isfinite(den))))
+                       and magnitude_ok and np.all(np.isfinite(num))
+                       and np.all(np.isfinite(den))),
+        max_magnitude_error_db=max_drift, magnitude_error_db_at_edge=float(drift[-1]),
+        magnitude_ok=magnitude_ok)
 
 
-def _result(params: Mapping[str, Any], raw: Mapping[str, Any], key: str | None
-            ) -> MPApproximation:
+def _result(params: Mapping[str, Any], raw: Mapping[str, Any], key: str | None,
+            warm: bool = False) -> MPApproximation:
     num = np.asarray(raw["num"], dtype=float)
     den = np.asarray(raw["den"], dtype=float)
     if num.size != params["num_degree"] + 1 or den.size != params["den_degree"] + 1:
@@ -1127,9 +1975,10 @@ def _result(params: Mapping[str, Any], raw: Mapping[str, Any], key: str | None
         den_roots=tuple(complex(r) for r in _roots(den)),
         checks=chk, min_leading=params["min_leading"], min_damping=params["min_damping"],
         min_root_real=params["min_root_real"], fixed=params["fixed"],
-        n_starts=params["starts"], n_success=int(raw["n_success"]),
+        n_starts=len(raw["start_costs"]), n_success=int(raw["n_success"]),
         n_feasible=int(raw["n_feasible"]), success=bool(raw["success"]),
-        start_costs=tuple(float(c) for c in raw["start_costs"]), cache_key=key)
+        start_costs=tuple(float(c) for c in raw["start_costs"]), cache_key=key,
+        max_magnitude_error_db=params.get("max_mag_db"), warm_started=warm)
 
 
 # --------------------------------------------------------------------------------------------
@@ -1154,6 +2003,15 @@ def _opt_nonneg(value: Any, name: str, hi: float = math.inf) -> float | None:
     v = float(value)
     if not (math.isfinite(v) and 0.0 <= v <= hi):
         raise ValueError(f"{name} must be a finite number in [0, {hi:g}], got {value!r}")
+    return v
+
+
+def _positive(value: Any, name: str) -> float | None:
+    if value is None:
+        return None
+    v = float(value)
+    if not (math.isfinite(v) and v > 0.0):
+        raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
     return v
 
 
@@ -1194,6 +2052,7 @@ def _validated(**kw: Any) -> dict[str, Any]:
         "min_leading": min_leading, "min_damping": min_damping, "min_root_real": min_root_real,
         "fixed": tuple(fixed), "starts": _int(kw["starts"], "starts", 1),
         "seed": _int(kw["seed"], "seed", 0), "maxiter": _int(kw["maxiter"], "maxiter", 1),
+        "max_mag_db": _positive(kw.get("max_magnitude_error_db"), "max_magnitude_error_db"),
     }
 
 
@@ -1210,6 +2069,7 @@ def _cache_key(params: Mapping[str, Any]) -> str:
         "min_root_real": h(params["min_root_real"]),
         "fixed": [[k, h(v)] for k, v in params["fixed"]], "starts": params["starts"],
         "seed": params["seed"], "maxiter": params["maxiter"],
+        "max_magnitude_error_db": h(params.get("max_mag_db")),
         "_algorithm": _ALGORITHM_VERSION, "_scipy": scipy.__version__,
         "_numpy": np.__version__,
     }
