@@ -95,6 +95,7 @@ import control
 import numpy as np
 import scipy
 
+from delaycomp.design.polynomials import as_polynomial
 from delaycomp.errors import DesignError
 
 __all__ = [
@@ -106,7 +107,9 @@ __all__ = [
     "RHPFactor",
     "ThesisApproximation",
     "check_approximation",
+    "design_key",
     "mp_approximation",
+    "polynomial_roots",
     "rescale_approximation",
     "rhp_factor",
     "score",
@@ -250,7 +253,7 @@ def rhp_factor(num: Sequence[float], *, rtol: float = 1e-9) -> RHPFactor:
     DesignError
         The polynomial division ``num / N_P`` leaves a remainder (ill-conditioned roots).
     """
-    p = _poly(num, "num")
+    p = as_polynomial(num, "num")
     roots = np.roots(p)
     is_rhp = roots.real > rtol * np.maximum(1.0, np.abs(roots))
     zeros = roots[is_rhp]
@@ -427,11 +430,11 @@ def score(n_p: Sequence[float], num: Sequence[float], den: Sequence[float], *,
         Mean of the pointwise cost over ``linspace(0, omega_max, n_omega)``. E.g. eq. 5-9 scores
         1.2426 under the defaults.
     """
-    n_p_a = _poly(n_p, "n_p")
+    n_p_a = as_polynomial(n_p, "n_p")
     w, _ = _grid(n_p_a, omega_max, n_omega)
     xa = _parse_weight(x_amp, "x_amp")(w)
     xp = _parse_weight(x_phase, "x_phase")(w)
-    value, _, _ = _cost_and_grad(n_p_a, _poly(num, "num"), _poly(den, "den"), w, xa, xp,
+    value, _, _ = _cost_and_grad(n_p_a, as_polynomial(num, "num"), as_polynomial(den, "den"), w, xa, xp,
                                  _check_cost(cost), False)
     return value
 
@@ -752,7 +755,7 @@ def check_approximation(n_p: Sequence[float], num: Sequence[float], den: Sequenc
     -------
     MPChecks
     """
-    n_p_a, num_a, den_a = _poly(n_p, "n_p"), _poly(num, "num"), _poly(den, "den")
+    n_p_a, num_a, den_a = as_polynomial(n_p, "n_p"), as_polynomial(num, "num"), as_polynomial(den, "den")
     _, w0 = _grid(n_p_a, omega_max, n_omega)
     params = {
         "n_p": n_p_a, "num_degree": num_a.size - 1, "den_degree": den_a.size - 1,
@@ -911,6 +914,30 @@ def mp_approximation(
     return _result(params, raw, key)
 
 
+def design_key(n_p: Sequence[float], *, num_degree: int = 2, den_degree: int = 1,
+               cost: str = "wrapped_phase_difference", x_amp: WeightSpec = _DEFAULT_X_AMP,
+               x_phase: WeightSpec = _DEFAULT_X_PHASE, omega_max: float | None = None,
+               n_omega: int = 200, min_leading: float | None = None,
+               min_damping: float | None = None, min_root_real: float | None = None,
+               fixed: Mapping[str, float] | None = None, starts: int = 8, seed: int = 0,
+               maxiter: int = 500, max_magnitude_error_db: float | None = None) -> str | None:
+    """The design-cache key of :func:`mp_approximation`'s inputs (same arguments, validated):
+    a sha256 of every input written exactly; None when a weight is a callable (not cached).
+
+    Raises
+    ------
+    ValueError
+        Invalid inputs, as :func:`mp_approximation`.
+    """
+    params = _validated(n_p=n_p, num_degree=num_degree, den_degree=den_degree, cost=cost,
+                        x_amp=x_amp, x_phase=x_phase, omega_max=omega_max, n_omega=n_omega,
+                        min_leading=min_leading, min_damping=min_damping,
+                        min_root_real=min_root_real, fixed=fixed, starts=starts, seed=seed,
+                        maxiter=maxiter, max_magnitude_error_db=max_magnitude_error_db)
+    cacheable = params["xa"].cacheable and params["xp"].cacheable
+    return _cache_key(params) if cacheable else None
+
+
 def rescale_approximation(approx: MPApproximation, n_p: Sequence[float]) -> MPApproximation:
     """The frequency-scaled copy of ``approx`` for the scaled factor ``n_p``.
 
@@ -954,7 +981,7 @@ def rescale_approximation(approx: MPApproximation, n_p: Sequence[float]) -> MPAp
     (24.898176, True)
     """
     old = np.asarray(approx.n_p, dtype=float)
-    new = _poly(n_p, "n_p")
+    new = as_polynomial(n_p, "n_p")
     k = old.size - 1
     if new.size != old.size:
         raise ValueError(f"n_p has degree {new.size - 1}, approx.n_p degree {k}")
@@ -1412,7 +1439,7 @@ class _Fit:
             if math.copysign(1.0, num[-1]) != self.sgn_k:
                 return None
             p[0] = math.log(abs(num[-1]))
-            rho = _roots_of(num[::-1] / num[-1])          # 1/r, the degree drop as ρ = 0
+            rho = polynomial_roots(num[::-1] / num[-1])          # 1/r, the degree drop as ρ = 0
             rho = np.concatenate((rho, np.zeros(self.nd - rho.size)))
             self._pack(p, -rho, True, True)               # factor 1 + aσ: ρ = −a
         else:
@@ -1420,8 +1447,8 @@ class _Fit:
                 return None
             if self.gain_free:
                 p[0] = max(math.log(abs(num[0]) / self.lead_min), 0.0)
-            self._pack(p, -_roots_of(num / num[0]), True, False)
-        self._pack(p, -_roots_of(den), False, False)
+            self._pack(p, -polynomial_roots(num / num[0]), True, False)
+        self._pack(p, -polynomial_roots(den), False, False)
         p = np.clip(p, self.lb, self.ub)
         return p if self.feasible(p) else None
 
@@ -1524,7 +1551,9 @@ class _Aug:
         return viol
 
 
-def _roots_of(p: np.ndarray) -> np.ndarray:
+def polynomial_roots(p: np.ndarray) -> np.ndarray:
+    """Roots of ``p`` (descending powers, leading zeros dropped): the root finder the solver
+    converts coefficient starts to root parameters with (``numpy.roots``)."""
     p = np.trim_zeros(np.asarray(p, dtype=float), "f")
     return np.roots(p) if p.size > 1 else np.zeros(0, dtype=complex)
 
@@ -2016,7 +2045,7 @@ def _positive(value: Any, name: str) -> float | None:
 
 
 def _validated(**kw: Any) -> dict[str, Any]:
-    n_p = _poly(kw["n_p"], "n_p")
+    n_p = as_polynomial(kw["n_p"], "n_p")
     if n_p.size < 2:
         raise ValueError("n_p must have at least one root (degree >= 1)")
     z = np.roots(n_p)
@@ -2092,20 +2121,6 @@ def _atomic_write(path: Path, text: str) -> None:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
-
-
-def _poly(values: Sequence[float], name: str) -> np.ndarray:
-    try:
-        p = np.atleast_1d(np.asarray(values, dtype=float))
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a sequence of real numbers, got {values!r}") from exc
-    if p.ndim != 1 or p.size == 0 or not np.all(np.isfinite(p)):
-        raise ValueError(f"{name} must be a non-empty 1-D sequence of finite numbers, got "
-                         f"{values!r}")
-    nz = np.flatnonzero(p)
-    if nz.size == 0:
-        raise ValueError(f"{name} is the zero polynomial")
-    return p[nz[0]:]
 
 
 def _poly_str(p: Sequence[float]) -> str:

@@ -278,15 +278,16 @@ def test_cache_is_used_and_checks_are_recomputed(forced, cache_dir, monkeypatch)
     path.write_text(json.dumps(raw))
 
 
-def test_cache_key_depends_on_inputs():
-    base = mp_approx._validated(
-        n_p=N_P, num_degree=2, den_degree=1, cost="wrapped_phase_difference",
-        x_amp="exp(-10w)", x_phase=10.0, omega_max=None, n_omega=200, min_leading=None,
-        min_damping=None, min_root_real=None, fixed=None, starts=8, seed=0, maxiter=500)
-    key = mp_approx._cache_key(base)
+def test_cache_key_depends_on_inputs(cache_dir):
+    key = mp_approx.design_key(N_P, seed=0)
     for change in ({"seed": 1}, {"cost": "literal"}, {"min_damping": 0.5},
-                   {"fixed": (("n2", -0.183),)}, {"omega_max": 10.0}):
-        assert mp_approx._cache_key({**base, **change}) != key
+                   {"fixed": {"n2": -0.183}}, {"omega_max": 10.0}, {"n_omega": 201},
+                   {"max_magnitude_error_db": 6.0}):
+        assert mp_approx.design_key(N_P, **change) != key
+    assert mp_approx.design_key(N_P, x_amp=lambda w: np.ones_like(w)) is None  # not cached
+    # the key is the one the cache uses
+    assert mp_approximation(N_P, starts=2, cache_dir=cache_dir).cache_key == \
+        mp_approx.design_key(N_P, starts=2)
 
 
 def test_evaluate_bode_yaml_and_report(forced):
@@ -466,7 +467,7 @@ def test_closed_form_roots_give_the_same_optimum(monkeypatch):
              (np.real(np.poly([4 + 3j, 4 - 3j])),
               {"num_degree": 3, "den_degree": 2, "min_leading": 0.1, "min_damping": 0.5})]
     ref = [mp_approximation(n_p, cache_dir=False, **kw) for n_p, kw in cases]
-    original = mp_approx._roots_of
+    original = mp_approx.polynomial_roots
 
     def closed_form(p):
         p = np.trim_zeros(np.asarray(p, dtype=float), "f")
@@ -476,7 +477,7 @@ def test_closed_form_roots_give_the_same_optimum(monkeypatch):
         q = -0.5 * (b + math.copysign(1.0, b) * cmath.sqrt(b * b - 4 * a * c))
         return np.array([q / a, c / q], dtype=complex)
 
-    monkeypatch.setattr(mp_approx, "_roots_of", closed_form)
+    monkeypatch.setattr(mp_approx, "polynomial_roots", closed_form)
     for (n_p, kw), r0 in zip(cases, ref, strict=True):
         r = mp_approximation(n_p, cache_dir=False, **kw)
         assert r.cost == pytest.approx(r0.cost, rel=1e-9)
