@@ -1,30 +1,10 @@
 """Frequency response, Bode and Nyquist data of a SISO loop L(s)·e^{-sτ} (thesis ch. 5.2).
 
-The thesis judges every design by the Nyquist diagram and the gain/phase margins of the loop
-transfer function (Fig. 5.3, 5.4, 5.7, 5.8). This module evaluates that loop on a frequency grid:
+Frequencies in rad/s, magnitudes in dB, phases in degrees, delays in s; a discrete loop is
+evaluated on z = e^{jωΔt}. The Nyquist count is the winding number of 1 + L (clockwise-positive:
+Z = N + P).
 
-* :func:`frequency_response` -- complex L(jω) (or L(e^{jωΔt}) for a discrete loop), times the
-  delay factor e^{-jωτ};
-* :func:`default_grid` -- a logarithmic grid that covers every pole and zero by two decades;
-* :func:`bode_data` -- magnitude (dB) and *unwrapped* phase (deg);
-* :func:`nyquist_data` -- the Nyquist curve and the number of encirclements of -1;
-* :func:`batch_frequency_response` -- Horner evaluation of many polynomial loops at once
-  (numba kernel) for the Monte Carlo studies of Fig. 5.4 / 5.8.
-
-Conventions: frequencies in rad/s, magnitudes in dB (20·log10), phases in degrees, delays in
-seconds. A discrete-time loop (``sys.dt > 0``) is evaluated on the unit circle z = e^{jωΔt}, so
-its frequency axis ends at the Nyquist frequency π/Δt; its delay must be a whole number of
-samples, so that e^{-jωτ} = z^{-k} stays rational.
-
-Encirclement count
-------------------
-:func:`nyquist_data` counts the encirclements *geometrically*, as the winding number of 1 + L
-along the standard Nyquist contour; it does not use the closed-loop poles, so it also works with
-a delay. Poles on the stability boundary (integrators s = 0, z = 1, undamped poles ±jω₀, z = -1)
-are bypassed by the standard indentation *to the right* (outside the unit circle for a
-discrete loop), i.e. they count as stable open-loop poles. The count is clockwise-positive, so
-that the Nyquist criterion reads Z = N + P, exactly as python-control's
-``nyquist_response(...).count``.
+Method: docs/methods/loop_analysis.md
 """
 
 from __future__ import annotations
@@ -77,6 +57,19 @@ def frequency_response(sys, omega, *, delay: float = 0.0) -> np.ndarray:
     -------
     ndarray of complex
         L(jω)·e^{-jωτ}, same shape as ``omega``; ``inf``/``nan`` (no warning) at a pole.
+
+    Examples
+    --------
+    >>> import control
+    >>> import numpy as np
+    >>> from delaycomp.analysis.frequency import frequency_response
+    >>> L = control.tf([1.0], [1.0, 1.0])                   # 1/(s + 1)
+    >>> H = frequency_response(L, [0.0, 1.0])
+    >>> [complex(round(h.real, 6), round(h.imag, 6)) for h in H]
+    [(1+0j), (0.5-0.5j)]
+    >>> Hd = frequency_response(L, 1.0, delay=0.5)          # e^(−jωτ) turns the phase only
+    >>> f"|L| = {abs(Hd):.6f}, arg L = {np.degrees(np.angle(Hd)):.2f} deg"
+    '|L| = 0.707107, arg L = -73.65 deg'
     """
     loop = OpenLoop(sys, delay)
     w = np.asarray(omega, dtype=float)
@@ -145,7 +138,7 @@ class NyquistData:
         mirror image im → -im).
     encirclements : int
         N, net *clockwise* encirclements of -1 by the full Nyquist curve (winding number of
-        1 + L over the indented contour; see the module notes).
+        1 + L over the indented contour; see docs/methods/loop_analysis.md).
     open_loop_unstable : int
         P, open-loop poles strictly outside the stability region (Re s > 0 / |z| > 1); poles on
         the boundary count as stable (indentation to the right).

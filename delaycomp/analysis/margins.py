@@ -1,25 +1,9 @@
 """Gain, phase and delay margins of a SISO loop L(s)·e^{-sτ} (thesis ch. 5.2, Fig. 5.3-5.8).
 
-The thesis reports the margins of the H∞ loop (GM 38.5 dB, PM 76.1°) and of the NMP-DOB inner
-loop (GM ∞, PM 90°), then repeats the analysis over 100 Monte Carlo plants. This module gives
+:func:`loop_margins` lists every crossover of one loop; :func:`batch_margins` gives the margins
+of many loops from their responses on a common grid (Monte Carlo studies).
 
-* :func:`loop_margins` -- every phase and gain crossover of one loop, found on a dense grid and
-  refined by bisection on the exact response (all crossings at once), plus closed-loop stability;
-* :func:`batch_margins` -- the same margins for thousands of loops given as a response matrix
-  (numba kernel, grid interpolation), for the Monte Carlo studies.
-
-Definitions (units: dB, degrees, rad/s, seconds)
-------------------------------------------------
-* Phase crossover ω_pc: arg L(jω_pc) = -180° (mod 360°), i.e. L crosses the negative real axis.
-  Its gain margin is GM = -20·log10|L(jω_pc)| dB. The reported ``gm_db`` is the crossing with
-  the smallest |GM| (closest to instability), as python-control's ``stability_margins`` does;
-  python-control returns the ratio 1/|L|, we return dB.
-* Gain crossover ω_gc: |L(jω_gc)| = 1. Its phase margin is PM = (arg L mod 360°) - 180° in
-  [-180°, 180°) (python-control's convention); ``pm_deg`` is the one with smallest |PM|.
-* Delay margin: the extra delay that brings a gain crossover onto -180°,
-  DM = ((PM mod 360°) in rad)/ω_gc; ``dm_s`` is the minimum over all gain crossovers. For a
-  positive PM this is the usual PM/ω_gc. It is a property of the crossings only -- read it
-  together with ``stable``.
+Method: docs/methods/loop_analysis.md
 """
 
 from __future__ import annotations
@@ -100,6 +84,19 @@ def loop_margins(L, *, delay: float = 0.0, omega=None, max_crossings: int = 100)
     on the exact response, to ~1e-14 relative in ω. Samples lying on a level (within 1e-12) only
     touch it: a phase that sits at -180° (L = k/s²) has no crossover; nor is the 180° phase
     jump at an undamped pole on the boundary (±jω₀) a crossover.
+
+    Examples
+    --------
+    >>> import control
+    >>> from delaycomp.analysis.margins import loop_margins
+    >>> L = control.tf([2.0], [1.0, 3.0, 3.0, 1.0])         # 2/(s + 1)³
+    >>> m = loop_margins(L)                                 # GM = 20·log10(8/2) at √3 rad/s
+    >>> round(m.gm_db, 2), round(m.wpc, 4), round(m.pm_deg, 1), m.stable
+    (12.04, 1.7321, 67.6, True)
+    >>> round(m.dm_s, 3)                                    # delay margin, s
+    1.539
+    >>> loop_margins(L, delay=0.5).stable, loop_margins(L, delay=2.0).stable
+    (True, False)
     """
     loop = OpenLoop(L, delay)
     max_crossings = int(max_crossings)
@@ -408,16 +405,22 @@ def batch_margins(H, omega) -> Margins:
     as the phase moves by less than 180° between samples.
 
     Each crossing is first placed by linear interpolation in ln ω of ln|L| (gain) or ψ
-    (phase), then corrected with the parabola through a third neighbouring sample (Newton on
-    the parabola); the other quantity is read off the same parabola. The error is that of
-    3-point interpolation, O(h³·f''') with h = Δ ln ω, instead of h²/8·|f''| for linear
-    interpolation alone. On 2000 log-spaced points over 5-6 decades and random loops with
-    damping 0.2-0.9 near the crossover, linear interpolation alone was off by up to 1e-3 dB /
-    4e-3°; with the correction the worst of 200 loops was 2e-5 dB / 4e-5° against
-    :func:`loop_margins`. A crossing on a resonance with damping below ~0.05 needs a finer
-    grid. Selection rules (smallest |GM|, smallest |PM|, minimum DM) are those of
-    :func:`loop_margins`; ω = 0 / π/Δt boundary crossings are not looked for, and closed-loop
-    stability is not computed (it needs the poles or the loop's structure).
+    (phase), then corrected with the parabola through a third neighbouring sample; the other
+    quantity is read off the same parabola (its measured accuracy against :func:`loop_margins`:
+    docs/methods/loop_analysis.md). Selection rules (smallest |GM|, smallest |PM|, minimum DM)
+    are those of :func:`loop_margins`; ω = 0 / π/Δt boundary crossings are not looked for, and
+    closed-loop stability is not computed (it needs the poles or the loop's structure).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from delaycomp.analysis.frequency import batch_frequency_response
+    >>> from delaycomp.analysis.margins import batch_margins
+    >>> w = np.logspace(-2, 2, 2000)
+    >>> H = batch_frequency_response([[2.0], [4.0]], [1.0, 3.0, 3.0, 1.0], w)  # k/(s + 1)³
+    >>> m = batch_margins(H, w)
+    >>> np.round(m.gm_db, 2).tolist(), np.round(m.pm_deg, 1).tolist()
+    ([12.04, 6.02], [67.6, 27.1])
     """
     H = np.asarray(H)
     if H.ndim == 1:

@@ -1,24 +1,9 @@
 """Per-trace time-domain metrics of a closed-loop run: error integrals and step-response data.
 
-Every function takes the time vector ``t`` (s), the output ``y`` and the reference ``r``
-(same units as ``y``) of one simulated trace (thesis ch. 5.4, 6.3, 7.3: step reference,
-disturbances, noise) and returns a float. The error is e = r - y.
+Each takes ``t`` (s), ``y`` and ``r`` of one trace and returns a float (e = r − y); a diverged
+trace is measured on its finite prefix.
 
-Diverged traces
----------------
-A simulation that blows up stops early and leaves NaN (or inf) after some index. Every metric
-then uses only the *finite prefix* -- the samples before the first index where any of t, y, r
-is not finite -- and never raises on it. :func:`finite_prefix` exposes the cut and the
-``truncated`` flag; :func:`step_metrics` reports it as ``truncated`` = 1.0 and
-``t_valid_s``. With fewer than two finite samples the integrals are ``nan``.
-
-Step conventions
-----------------
-The step amplitude is A = r_f - y_0: r_f the final reference value (the last finite sample of
-r), y_0 the initial output. Overshoot, undershoot and the settling band are relative to |A|
-(for a step from rest, A = r_f, so the overshoot is "percent over the final reference value").
-A trace that never settles has ``settling_time`` = ``inf``; a diverged (truncated) trace
-never settles by definition. ``nan`` means "not defined" (A = 0, or no finite samples).
+Method: docs/methods/metrics.md
 """
 
 from __future__ import annotations
@@ -275,6 +260,20 @@ def step_metrics(t, y, r, *, band: float = 0.02, tail: float = 0.1) -> dict[str,
         ``settling_time_s``, ``steady_state_error``, ``rms_error`` (RMS of r - y),
         ``truncated`` (1.0 if the trace diverged and only its finite prefix was used, else
         0.0) and ``t_valid_s`` (duration of the finite prefix, s).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from delaycomp.analysis.metrics import step_metrics
+    >>> t = np.linspace(0.0, 10.0, 1001)
+    >>> y = 1.0 - np.exp(-t)                        # first-order step response, 1 s
+    >>> m = step_metrics(t, y, 1.0)
+    >>> round(m["settling_time_s"], 2), m["overshoot_pct"], round(m["iae"], 3)  # 2 %: ln 50 s
+    (3.91, 0.0, 1.0)
+    >>> y[500:] = np.nan                            # a run that diverged at t = 5 s
+    >>> m = step_metrics(t, y, 1.0)
+    >>> m["truncated"], round(m["t_valid_s"], 2), m["settling_time_s"]
+    (1.0, 4.99, inf)
     """
     p = finite_prefix(t, y, r)
     args = (p.t, p.y, p.r)

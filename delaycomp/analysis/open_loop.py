@@ -1,8 +1,9 @@
-"""The loop engine: one validated SISO loop L(s)·e^(−sτ) (or L(z)·z^(−k)) and what the frequency
-analyses share — its exact response, its boundary poles, an adaptively refined phase grid, the
-default frequency grid, and the winding-number count of the Nyquist criterion.
+"""The loop engine: one validated SISO loop L(s)·e^(−sτ) (or L(z)·z^(−k)), shared by the analyses.
 
-Used by :mod:`.frequency` (responses, Bode and Nyquist data) and :mod:`.margins`.
+Its exact response, boundary poles, adaptively refined phase grid, default frequency grid and
+the winding-number count of the Nyquist criterion; used by :mod:`.frequency` and :mod:`.margins`.
+
+Method: docs/methods/loop_analysis.md
 """
 
 from __future__ import annotations

@@ -1,58 +1,9 @@
 """Communication disturbance observer, CDOB (thesis ch. 2.2.3, Figs 2.4–2.6, eq. 2-18, 2-19).
 
-The CDOB treats the delay as a disturbance on the plant input. With the total delay τ = τ_i + τ_o
-lumped at the input (eq. 2-18), the *network disturbance* is (eq. 2-19)::
+Estimates the network disturbance ND = u − u·e^(−sτ) through the plant inverse and a Q-filter
+and feeds back the delay-free model's response to it; no delay value is used.
 
-    ND = u − u·e^(−sτ)
-
-It is estimated like an input disturbance, from the command u and the measured output through
-the inverse of the nominal plant, and low-passed by a Q-filter::
-
-    ND̂ = Q·(u − Pm⁻¹·y_meas) = Q·u − Q·Pm⁻¹·y_meas             (cdob/nd_hat)
-
-and fed back through the *delay-free* nominal model, as Natori and Ohnishi do: the controller
-sees the measurement plus the model's response to the estimated network disturbance, which
-(Q → 1, exact model) is the undelayed model output::
-
-    e = r − (y_meas + P_n·ND̂)          y_meas + P_n·ND̂ → P_n·u e^(−sτ) + P_n·(u − u e^(−sτ))
-                                                          = P_n·u
-
-    u ---+---------------------------------------> P e^(−sτ) ---+---> y_meas
-         |                                                       |
-         +--> Q ----(+)---- ND̂ --> P_n --> cdob/y_nd             |
-                     ^ −                        |                |
-                     +---- Q·Pm⁻¹ <-------------|----------------+
-                                                v (−)            |
-    r ------------------------------------->(+)(+)<--------------+ (−)
-                                              |
-                                              e --> K --> u
-
-No delay value is used. Written out, the controller sees ``(1 − Q·P_n/Pm)·y_meas + Q·P_n·u``:
-below the Q-filter's bandwidth the delayed measurement is replaced by the delay-free model, above
-it the delayed loop remains — the Q bandwidth trades compensation against robustness (Natori and
-Ohnishi's stability condition relates the Q poles to the delay).
-
-The plant inverse (``inverse``):
-
-* ``exact`` — ``Pm = P_n``: right on a minimum-phase plant. On a non-minimum-phase plant
-  ``Q·Pm⁻¹`` has the RHP zeros as poles, the observer is unstable (the thesis: "it is not
-  possible to use the classical CDOB design directly in NMP systems"); allowed with a warning,
-  to show it.
-* ``mp_approx`` — ``Pm`` is the NMP-DOB's modified nominal model (ch. 5.3): the RHP-zero factor
-  replaced by the MP approximation of eq. 5-9 (or coefficients given), via
-  :func:`~delaycomp.design.qfilter.modified_nominal_model` and
-  :func:`~delaycomp.design.qfilter.q_times_inverse`. The DC ratio ``P_n/Pm`` is then not 1
-  (1.193 for eq. 5-9 on eq. 5-1), so the delayed measurement is not fully removed even at DC.
-* ``auto`` (default) — ``exact`` on a minimum-phase model, ``mp_approx`` otherwise.
-
-Q is binomial ``1/(q_tau·s + 1)^q_order`` (order ≥ the relative degree of Pm, so that ``Q·Pm⁻¹``
-is proper); Q and ``Q·Pm⁻¹`` are discretised with Tustin, the feedback model ``P_n`` like the
-plant (its block's method). Recorded: ``cdob/nd_hat`` (plant input units) and ``cdob/y_nd``.
-
-Loops analysed: ``main`` is ``K·P_n`` with no delay, the ideal limit (Q = 1, exact model) in
-which the CDOB removes the delay from the loop; with a real Q the loop
-``K·(Q·P_n + (1 − Q·P_n/Pm)·P·e^(−sτ))`` is not of the form ``L·e^(−sτ)``, judge it by the
-simulation. ``uncompensated`` keeps ``L = P K e^(−sτ)``.
+Method: docs/methods/cdob.md
 """
 
 from __future__ import annotations

@@ -1,8 +1,9 @@
 """Transport delays τ(t): constant, piecewise-constant, piecewise-linear and sinusoidal schedules.
 
-A schedule gives τ in seconds at each loop time; the kernel reads its delay line at t − τ(t) with
-linear interpolation between the two neighbouring stored samples (whole-sample delays are exact)
-and never reads the future.
+A schedule gives τ in seconds at each loop time; the kernel reads its delay line at t − τ(t),
+interpolating linearly between stored samples, and never reads the future.
+
+Method: docs/methods/simulation_kernel.md
 """
 
 from __future__ import annotations

@@ -1,21 +1,10 @@
 """Disturbance observers at the plant (thesis Fig 2.1, 5.6): classical DOB and NMP-DOB.
 
-The DOB sits in the ``plant_input`` slot, next to the plant. It estimates the input disturbance
-from the measured output and the command it gives the plant, and subtracts the estimate::
+``inverse: exact`` is the classical DOB (unstable on an NMP plant, eq. 2-6); ``inverse:
+mp_approx`` the NMP-DOB of ch. 5.3, whose model has its RHP-zero factor replaced by an MP
+approximation (eq. 5-8, 5-9).
 
-    u_cmd = u_delayed − d̂                   (the plant's input is u_cmd + d)
-    d̂     = Q·Pm⁻¹ · y_meas − Q · u_cmd      (Fig 2.1)
-
-* ``inverse: exact`` — the classical DOB: ``Pm`` is the nominal plant itself. On a
-  non-minimum-phase plant ``Q·Pm⁻¹`` has the RHP zeros as poles and the inner loop is unstable
-  (eq. 2-6): allowed, with a warning, to show why the NMP-DOB exists.
-* ``inverse: mp_approx`` — the NMP-DOB (ch. 5.3): ``Pm`` is the nominal plant with its RHP-zero
-  factor N_P replaced by the minimum-phase, non-causal N_approx/D_approx (eq. 5-8), either the
-  thesis's coefficients (``approximation: "5-9"``), coefficients you give, or our optimum
-  (``approximation: optimise``).
-
-With a Tustin-discretised Q (the default) ``Q`` has feedthrough and the DOB's internal loop is
-algebraic; the compiler solves it exactly at build time.
+Method: docs/methods/nmp_dob.md
 """
 
 from __future__ import annotations

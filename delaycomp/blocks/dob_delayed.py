@@ -1,38 +1,9 @@
-"""The DOB on the controller side, modified for time-delayed systems (Figs 1.6, 7.1; Kato et al.
-[12] in the thesis).
+"""The DOB on the controller side for time-delayed systems (Figs 1.6, 7.1; Kato et al. [12]).
 
-The classical DOB (Fig 2.1, :mod:`delaycomp.blocks.dob`) sits next to the plant and compares y
-with the model's response to the command the plant receives *now*. On the controller side that
-command only reaches the plant τ later, so the modified DOB compares y with the *delayed* model
-response: it keeps a delayed copy of its own command::
+It compares y with the model's response to a delayed copy of its own command,
+``d̂ = Q·Pm⁻¹·y_meas − Q·e^(−sτ_m)·u_cmd``, with ``Pm`` and ``Q`` designed as for the ``dob``.
 
-    u_cmd = u − d̂                                  (before the input delay; the plant gets
-                                                    u_cmd(t − τ) + d)
-    d̂     = Q·Pm⁻¹ · y_meas − Q · e^(−sτ_m) · u_cmd   (Fig 1.6)
-
-With ``Pm = P`` and ``τ_m = τ``: ``Q·Pm⁻¹·y = Q·e^(−sτ)·u_cmd + Q·d``, so ``d̂ = Q·d`` and the
-plant's input is ``u(t − τ) + d(t) − (Q·d)(t − τ)``: a constant disturbance is removed at steady
-state (Q(0) = 1), whatever the delay (tests/test_combined.py); a disturbance faster than ≈ 1/τ is
-not — the estimate arrives τ late, which no placement on the controller side can avoid.
-
-``Pm`` and ``Q`` are designed exactly as for the DOB at the plant, by
-:meth:`delaycomp.blocks.dob.DisturbanceObserver.design` (imported, not copied): ``inverse:
-exact`` is the classical inverse (unstable on an NMP plant, eq. 2-6), ``inverse: mp_approx`` the
-NMP-DOB's MP approximation of the RHP-zero factor (ch. 5.3). With an approximate model the
-estimator's loop closes through the delay, ``d̂ = Q(Pm⁻¹P − 1)·e^(−sτ)·u_cmd + …``: it is stable
-when ``|Q·(Pm⁻¹P − 1)| < 1`` at every frequency (small gain), which a slow enough Q gives. ``q_tau:
-auto`` still picks τ_Q by the plant-side DOB's inner-loop criterion; the small-gain number is
-stored in the design (``small_gain``, 0.45 for eq. 5-9 on the Tower Trainer 60) and a value ≥ 1
-warns.
-
-The loop builder has no slot between the controller and the input delay, so ``−d̂`` enters the
-``plant_input`` slot through its own copy of the case's input delay τ_i(t): the delay line is
-linear, so ``delay(u) − delay(d̂) = delay(u − d̂)`` exactly, on a varying schedule too.
-``u`` is the controller output (the saturated u when a saturation acts: the DOB then corrects
-after the saturation). A Smith predictor in the same case keeps reading ``u``, the controller's
-own command (Fig 7.1: the SP predicts the controller's loop, the DOB removes d).
-
-Recorded: ``dob_delayed/d_hat``. Design details under the case's design ``dob_delayed``.
+Method: docs/methods/nmp_dob.md
 """
 
 from __future__ import annotations

@@ -1,9 +1,9 @@
 """Open-loop (feedforward) blocks: the inverse-system tests of thesis Fig 5.11.
 
-``mp_inverse`` is the approximate inverse Q·Pm⁻¹ of a non-minimum-phase plant built from an MP
-approximation of its RHP-zero factor (eq. 2-16, 5-13, 5-14); ``open_loop`` removes the feedback so
-the "controller" sees only r. Together: y = P·Q·Pm⁻¹·r, which is ≈ Q·r where the approximation is
-good.
+``mp_inverse`` is the approximate inverse Q·Pm⁻¹ of an NMP plant (eq. 2-16, 5-13, 5-14);
+``open_loop`` removes the feedback, so y = P·Q·Pm⁻¹·r ≈ Q·r.
+
+Method: docs/methods/nmp_dob.md
 """
 
 from __future__ import annotations

@@ -3,6 +3,8 @@
 Polynomials are coefficient lists in descending powers of s: ``[1, 2, 3]`` is s² + 2s + 3. A block
 is continuous; it is discretised at build time with its ``discretization`` method (plant default:
 exact ZOH; the H∞ controller: Tustin).
+
+Method: docs/methods/simulation_kernel.md; ``hinf_mixsyn``: docs/methods/hinf.md
 """
 
 from __future__ import annotations
@@ -48,6 +50,22 @@ def tf_to_ss(num, den) -> control.StateSpace:
     python-control's conversion goes through a minimal-realisation routine that leaves 1e-15
     round-off where the companion form has exact zeros (the integrator of eq. 5-1 among them);
     scipy's companion form keeps the coefficients as given.
+
+    Parameters
+    ----------
+    num, den : sequence of float
+        Numerator and denominator, descending powers of s (proper: ``len(num) <= len(den)``).
+
+    Returns
+    -------
+    control.StateSpace
+
+    Examples
+    --------
+    >>> from delaycomp.blocks.lti import tf_to_ss
+    >>> sys = tf_to_ss([1.0], [1.0, 3.0, 2.0])                  # 1/(s² + 3s + 2)
+    >>> sys.A.tolist(), sys.B.tolist(), sys.C.tolist(), sys.D.tolist()
+    ([[-3.0, -2.0], [1.0, 0.0]], [[1.0], [0.0]], [[0.0, 1.0]], [[0.0]])
     """
     A, B, C, D = scipy.signal.tf2ss(np.asarray(num, float), np.asarray(den, float))
     return control.ss(A, B, C, D)

@@ -1,8 +1,9 @@
 """Measurement noise σ, added to the true output y to give y_meas.
 
-The noise is drawn once per ``hold`` seconds and held in between, so a run's noise does not depend
-on the loop's dt (the thesis's σ ~ U(±1e-3) has no stated sample time; we default to 10 ms).
-Seeded: ``seed`` (or, when absent, the scenario's seed) fixes the sequence.
+Drawn once per ``hold`` seconds and held in between (default 10 ms), so a run's noise does not
+depend on the loop's dt; ``seed`` (or the scenario's seed) fixes the sequence.
+
+Method: docs/methods/simulation_kernel.md
 """
 
 from __future__ import annotations

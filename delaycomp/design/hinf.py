@@ -1,51 +1,9 @@
 """H∞ mixed-sensitivity synthesis of the loop controller (thesis ch. 5.2.2, eqs. 5-2 … 5-5).
 
-The problem is the S/T mixed-sensitivity problem of eq. 5-5, solved for a SISO plant with
-SLICOT's ``SB10AD`` (through slycot) on an augmented plant that is built by hand, because neither
-``control.mixsyn`` nor ``control.hinfsyn`` can pose it:
+SLICOT ``SB10AD`` on a hand-built generalised plant (the improper W_T realised through the
+plant), γ bisected and backed off, run in a child process with a timeout and cached on disk.
 
-* ``control.mixsyn`` refuses the improper complementary-sensitivity weight
-  ``W_T = s/5 · s/(s + 0.001)`` and fails the rank condition at ``s = 0`` on the plant's
-  integrator;
-* ``control.hinfsyn`` passes neither γ nor the search mode to ``SB10AD``.
-
-Generalised plant (exogenous input ``w = r``, control ``u``, measurement ``e = r − y``)::
-
-    z1 = W_S · e              performance, eq. 5-5 (W_S strictly proper here)
-    z2 = W_T · y              robustness,  eq. 5-5 (improper W_T, realised through the plant)
-    z3 = ε_u · u              constant control weight: makes D12 full column rank
-    e  = r − y                the controller's input, u = K e
-
-``W_T = k · s · s/(s + a)`` (``k = wt_gain``, ``a = −wt_pole``) is improper, but ``W_T·P`` is
-proper whenever the plant has relative degree ≥ 2: then ``C·B = 0`` so ``s·y = C·A·x`` is a
-static function of the plant state, and ``s/(s + a) = 1 − a/(s + a)`` needs one extra state ``q``
-(``q̇ = −a q + C A x``), giving ``z2 = k (C A x − a q)``.
-
-Two deliberate departures from the printed thesis, both documented in :class:`HinfDesign`:
-
-1. eq. 5-5 prints ``W_T = s/5 · s/(s − 0.001)``, a weight with a pole at ``+0.001`` rad/s.
-   An unstable weight makes the generalised plant unstabilisable (no controller can move a
-   pole of the weight), so the sign is taken as a typo: ``wt_pole = −0.001``.
-2. the plant's integrator violates the ``SB10AD`` rank condition (A3) at ``ω = 0``; the
-   *design model* replaces every pole at ``s = 0`` by ``s + shift`` (``shift = 1e-4`` rad/s).
-   Margins and the reported closed-loop poles use the *real* plant (true integrator).
-
-γ is bisected by this module (``SB10AD`` with ``job=4``, one sub-optimal controller per γ), a γ
-being accepted only if ``SB10AD`` succeeds *and* the controller stabilises both the design model
-and the real plant. The optimum is degenerate (the optimal controller is not unique, its margins
-move by several dB for a relative change of γ of 1e-4), so the controller is synthesised at the
-backed-off ``γ = γ_opt (1 + backoff)``; ``backoff = 0.0013`` reproduces the thesis's margins
-(38.5 dB / 76.1°).
-
-``SB10AD`` can hang on ill-posed problems, so the whole synthesis runs in a child process that is
-killed after ``timeout`` seconds; results are cached on disk (``.npz`` keyed by a sha256 of every
-input). The child is started with the ``spawn`` method (≈ 1–2 s of start-up, mostly importing
-python-control): a *script* that calls :func:`design_mixsyn` at import time must therefore guard
-it with ``if __name__ == "__main__":``, as for any ``multiprocessing`` use.
-
-Measured (Tower Trainer 60, defaults): γ_opt = 1.005539, γ = 1.006846, GM = 38.39 dB at
-12.02 rad/s (the only phase crossover), PM = 76.26° at 0.4446 rad/s; at backoff = 0 the GM is
-43.25 dB and a controller pole runs off to ≈ −7.7e3 rad/s (the degenerate optimum).
+Method: docs/methods/hinf.md
 """
 
 from __future__ import annotations
@@ -668,7 +626,7 @@ def _companion(num: np.ndarray, den: np.ndarray) -> tuple[np.ndarray, ...]:
 def _augmented_plant(num: np.ndarray, den_design: np.ndarray, ws_num: np.ndarray,
                      ws_den: np.ndarray, wt_gain: float, wt_pole: float, eps_u: float,
                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Generalised plant, inputs ``[r; u]``, outputs ``[z1; z2; z3; e]`` (module docstring)."""
+    """Generalised plant, inputs ``[r; u]``, outputs ``[z1; z2; z3; e]`` (docs/methods/hinf.md)."""
     Ap, Bp, Cp, _ = _companion(num, den_design)
     As, Bs, Cs, Ds = _companion(ws_num, ws_den)
     a = -wt_pole

@@ -1,36 +1,9 @@
 """Q-filters and the loops of the (NMP-)DOB (thesis ch. 2.2.1, 5.3: eqs. 2-1 … 2-6, 5-10, 5-11).
 
-The classical DOB (Fig. 2.1) feeds ``Q·Pm⁻¹ y`` back; ``Pm`` must be minimum phase (the
-characteristic polynomial of eq. 2-6 contains ``N_Pn``) and ``Q·Pm⁻¹`` proper, so ``Q`` needs a
-relative degree at least that of ``Pm``. For the NMP plant of eq. 5-1 the NMP-DOB of ch. 5.3
-uses the *modified nominal model*
+Binomial and user Q-filters, the NMP-DOB's modified nominal model, the inner and outer loop
+gains (structural cancellation only), and the choice of τ_Q by inner-loop gain margin.
 
-    Pm = P_n with its RHP-zero factor N_P replaced by N_approx/D_approx,
-       = (N_rest · N_approx)/(D_P · D_approx),
-
-with the non-causal MP approximation of :mod:`delaycomp.design.mp_approx` (eq. 5-9). With eq. 5-9,
-``Pm`` has relative degree 2 (numerator degree 2 + 2, denominator 5 + 1).
-
-Loops (``P`` the real plant, ``Q = N_Q/D_Q``)::
-
-    L_inner = P Q / (Pm (1 − Q))                    eq. 5-10
-            = N_P D_Pm N_Q / (D_P N_Pm (D_Q − N_Q))
-    L_outer = C P Pm / (Pm (1 − Q) + P Q)            eq. 5-11
-
-The polynomial forms are built by multiplying coefficient vectors, cancelling only *structural*
-common factors: factors that are exactly equal on both sides (the plant denominator ``D_P``
-inside ``D_Pm``, the plant's minimum-phase numerator factor when ``P = P_n``) and common powers
-of ``s`` (the plant integrator, present in ``D_P`` and ``D_Pm``; left in, it would put a
-closed-loop pole exactly at 0). No numerical ``minreal``. :meth:`RationalLoop.frequency_response`
-evaluates the formula from the factors at ``jω``, with no cancellation at all.
-
-Measured (Tower Trainer 60, eq. 5-1 plant, eq. 5-9, ``Q = 1/(τs + 1)²``, real plant, margins
-by :func:`delaycomp.analysis.margins.loop_margins`): τ = 0.02 and 0.05 s unstable; τ = 0.1 s
-GM 0.17 dB / PM 4.27°; τ = 0.2 s 8.06 dB / 68.45°; τ = 0.5 s 19.66 dB / 72.85°; the smallest τ
-with GM ≥ 6 dB (:func:`default_tau_q`) is 0.1683 s (6.01 dB, 65.6°). With ``P = Pm`` the inner
-loop is ``Q/(1 − Q)``: ``1/(τs)`` (GM ∞, PM 90°, the thesis's Fig. 5.7 numbers) for a
-first-order ``Q``, but ``1/(τs(τs + 2))`` (GM ∞, PM 76.3° for every τ) for the second-order
-``Q`` that the relative degree 2 of ``Pm`` requires.
+Method: docs/methods/nmp_dob.md
 """
 
 from __future__ import annotations
@@ -86,6 +59,14 @@ def binomial_q(tau: float, order: int = 2) -> control.TransferFunction:
     Returns
     -------
     control.TransferFunction
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from delaycomp.design.qfilter import binomial_q
+    >>> q = binomial_q(0.5, 2)                                  # 1/(0.5s + 1)²
+    >>> np.ravel(q.num[0][0]).tolist(), np.ravel(q.den[0][0]).tolist()
+    ([1.0], [0.25, 1.0, 1.0])
     """
     tau = _positive(tau, "tau")
     if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order < 1:
@@ -248,6 +229,20 @@ def modified_nominal_model(plant_num: Sequence[float], plant_den: Sequence[float
     DesignError
         The plant has no RHP zero, or ``Pm`` is not minimum phase (a non-Hurwitz ``N_approx``
         or a plant zero on the imaginary axis).
+
+    Examples
+    --------
+    The Tower Trainer 60 (eq. 5-1) with the thesis's approximation of eq. 5-9:
+
+    >>> from delaycomp.design.mp_approx import THESIS_APPROXIMATIONS
+    >>> from delaycomp.design.plants import TOWER_TRAINER_60_DEN, TOWER_TRAINER_60_NUM
+    >>> from delaycomp.design.qfilter import modified_nominal_model
+    >>> pm = modified_nominal_model(TOWER_TRAINER_60_NUM, TOWER_TRAINER_60_DEN,
+    ...                             THESIS_APPROXIMATIONS["5-9"])
+    >>> [round(z.real, 3) for z in pm.rhp_zeros]                # the zero of N_P, replaced
+    [12.449]
+    >>> pm.relative_degree                                      # so Q needs order ≥ 2
+    2
     """
     pn, pd = as_polynomial(plant_num, "plant_num"), as_polynomial(plant_den, "plant_den")
     fac = rhp_factor(pn)
@@ -291,7 +286,7 @@ class RationalLoop:
     kind : str
         ``"inner"`` (eq. 5-10) or ``"outer"`` (eq. 5-11).
     num, den : tuple of float
-        Loop numerator and denominator after structural cancellation (module docstring),
+        Loop numerator and denominator after structural cancellation (docs/methods/nmp_dob.md),
         descending powers of s.
     p, pm, q, c : tuple of (tuple of float, tuple of float) or None
         The component systems (num, den) it was formed from (``c`` only for the outer loop).
@@ -358,6 +353,20 @@ def dob_inner_loop(P: Any, Pm: Any, Q: Any) -> RationalLoop:
     -------
     RationalLoop
         ``N_P D_Pm N_Q / (D_P N_Pm (D_Q − N_Q))`` with structural common factors cancelled.
+
+    Examples
+    --------
+    With ``P = Pm`` the inner loop is ``Q/(1 − Q)``; for a second-order binomial Q that is
+    ``1/(τs(τs + 2))``, PM 76.3° for every τ:
+
+    >>> from delaycomp.design.qfilter import binomial_q, dob_inner_loop
+    >>> pm = ([1.0], [1.0, 0.0])                                # Pm = 1/s
+    >>> inner = dob_inner_loop(pm, pm, binomial_q(0.5, 2))
+    >>> inner.num, inner.den
+    ((1.0,), (0.25, 1.0, 0.0))
+    >>> m = inner.margins()
+    >>> m.gm_db, round(m.pm_deg, 1), inner.stable
+    (inf, 76.3, True)
     """
     nq, dq = _rational(Q, "Q")
     if _same(_rational(P, "P"), _rational(Pm, "Pm")):
@@ -458,6 +467,19 @@ def default_tau_q(P: Any, Pm: Any, order: int = 2, min_gm_db: float = 6.0,
     ------
     DesignError
         No candidate passes.
+
+    Examples
+    --------
+    The NMP-DOB of the Tower Trainer 60 (eq. 5-1, eq. 5-9, second-order Q):
+
+    >>> from delaycomp.design.mp_approx import THESIS_APPROXIMATIONS
+    >>> from delaycomp.design.plants import TOWER_TRAINER_60_DEN, TOWER_TRAINER_60_NUM
+    >>> from delaycomp.design.qfilter import default_tau_q, modified_nominal_model
+    >>> P = (TOWER_TRAINER_60_NUM, TOWER_TRAINER_60_DEN)
+    >>> pm = modified_nominal_model(*P, THESIS_APPROXIMATIONS["5-9"])
+    >>> choice = default_tau_q(P, pm, order=2, min_gm_db=6.0)
+    >>> round(choice.tau, 4), round(choice.margins.gm_db, 2), round(choice.margins.pm_deg, 1)
+    (0.1683, 6.01, 65.6)
     """
     taus = sorted(_positive(t, "candidate tau") for t in (candidates or _DEFAULT_TAUS))
     # the same plant/model pair is chosen for again by every case of a sweep or map (the

@@ -1,33 +1,9 @@
 """Controller order reduction by residualising fast poles (singular perturbation, DC-matched).
 
-Why: the H∞ controller of :mod:`delaycomp.design.hinf` has poles far above any realistic
-sampling rate (W_S's pole at ≈ −1000 rad/s and others), and ``SB10AD``'s realisation is badly
-conditioned (cond(A) ≈ 1e14). Tustin at 10 ms maps a pole at −1000 rad/s to z ≈ −0.67 (the
-control signal rings at the Nyquist rate), and python-control's balanced truncation fails on the
-realisation (NaN Hankel singular values). Residualisation instead:
+For the H∞ controller's poles far above any sampling rate; check the loop's margins with
+:func:`compare_margins` before trusting a reduction.
 
-1. balances the state scaling (SLICOT ``TB01ID``, diagonal similarity);
-2. computes an ordered real Schur form ``Zᵀ A Z = [[A11, A12], [0, A22]]`` with the *slow*
-   poles (``|p| ≤ w_max``) in ``A11`` — orthogonal, hence well conditioned;
-3. block-diagonalises by the Sylvester equation ``A11 X − X A22 = −A12`` (well conditioned when
-   the slow and fast spectra are separated; ``‖X‖`` is reported);
-4. replaces the fast states by their quasi-static value ``x2 = −A22⁻¹ B2 u``::
-
-       A_r = A11,  B_r = B1,  C_r = C1,  D_r = D − C2 A22⁻¹ B2
-
-   i.e. ``K_r(s) = K_slow(s) + K_fast(0)``: the DC gain is kept exactly ("matchdc") and so is
-   every slow pole; only the fast poles are removed, and the result says which.
-
-Caution, measured on the Tower Trainer 60 controller (γ backoff 0.0013): its fastest poles are
-−1000.2 (W_S's) and −683.4 rad/s, with large, nearly cancelling residues (−5.9e3, +9.2e3) that
-act as a lead term ≈ 0.0035·s. ``K`` also cancels the plant's lightly damped phugoid
-(−0.054 ± 0.58j rad/s, ``|P(j0.58)| ≈ 1200``) with zeros, so the residualisation error
-(≈ 2e-3 at 0.58 rad/s) breaks that cancellation: with ``w_max`` anywhere in 65…683 rad/s the
-loop is *unstable*, with ``w_max`` in 683…1000 it is stable but distorted (PM −140° at one of three
-gain crossovers), and ``w_max = 30`` (removing 4 poles) gives GM 26.2 dB / PM 50.1°. ZOH
-discretisation breaks the same cancellation (unstable at 5–50 ms); Tustin of the full controller
-keeps it (10 ms: GM 37.2 dB, PM 76.1°, fast poles at z ≈ −0.67 and −0.55, decaying ringing).
-Use :func:`compare_margins` before trusting any reduction.
+Method: docs/methods/hinf.md (order reduction)
 """
 
 from __future__ import annotations

@@ -1,40 +1,10 @@
 """Recursive least squares, plain and with a forgetting factor (thesis ch. 4.3, eq. 4-6 … 4-15).
 
-This is the pure-numpy *reference*: readable, one sample at a time, used by the tests as the
-independent computation the kernel's :class:`~delaycomp.loop.RLSElement` must equal, and
-usable on its own (offline identification, notebooks).
+The pure-numpy reference the kernel's :class:`~delaycomp.loop.RLSElement` is tested against,
+usable on its own: the estimator, FIR and ARX regressors, the delay read from FIR taps, and the
+FIR sizing.
 
-The model is linear in the parameters, ``y(m) = φ(m)ᵀ θ + e(m)``. One update (sample ``m``)::
-
-    ŷ = φᵀ θ(m−1)                                  prior prediction (what a predictor outputs)
-    e = y − ŷ                                      a-priori error
-    g = P(m−1) φ,   d = λ + φᵀ g                   eq. 4-15 (denominator)
-    L = g / d                                      eq. 4-15: gain with forgetting factor
-    θ(m) = θ(m−1) + L e                            eq. 4-12
-    P(m) = (P(m−1) − L gᵀ) / λ                     eq. 4-14 (eq. 4-11 when λ = 1)
-
-``λ = 1`` is plain RLS (eq. 4-10 … 4-12): θ(m) minimises eq. 4-1 plus the prior term
-``(θ − θ0)ᵀ P0⁻¹ (θ − θ0)``; ``λ < 1`` weights sample ``i`` by ``λ^(m−i)`` (eq. 4-13), a memory
-of about ``1/(1 − λ)`` samples.
-
-Safeguards (each documented on :class:`RLS`): the covariance is symmetrised after every update;
-an update whose denominator ``λ + φᵀPφ`` is not finite and positive is skipped (P has lost
-definiteness or overflowed); ``trace_cap`` bounds covariance wind-up; ``dead_zone`` and
-``freeze_above`` skip updates on small or implausibly large errors.
-
-Regressor structures (the choice decides whether identification works at all):
-
-* :func:`fir_regressor` — a tapped delay line of one input, ``φ = [x(m), x(m−1), …]``. With the
-  measured output of a delayed system as the target and the *undelayed* model output (or the
-  input) as the regressor, the taps are the delayed impulse response; for a pure delay they
-  are a unit pulse at the delay, which :func:`delay_from_taps` reads back.
-* :func:`arx_regressor` — input taps and the output's own past, ``φ = [u(m) … u(m−nb+1),
-  −y(m−1) … −y(m−na)]``: a finite number of parameters for a system with poles (an FIR of a
-  plant with an integrator would need infinitely many taps).
-
-Sizing: an FIR must span the largest delay, :func:`taps_for` = ``ceil(tau_max / T) + 2`` taps
-at the estimator period ``T``; the covariance has ``n²`` entries and every update touches all
-of them, so the number of parameters is capped at :data:`MAX_PARAMETERS`.
+Method: docs/methods/rls.md
 """
 
 from __future__ import annotations
@@ -128,6 +98,12 @@ def taps_for(tau_max: float, T: float) -> int:
         More than :data:`MAX_PARAMETERS` taps; the message gives the slower period that fits.
     ValueError
         ``tau_max`` or ``T`` not finite, ``tau_max < 0`` or ``T <= 0``.
+
+    Examples
+    --------
+    >>> from delaycomp.estimation.rls import taps_for
+    >>> taps_for(1.0, 0.05), taps_for(12.0, 0.05)       # Fig 6.9: tau_max = 12 s at 50 ms
+    (22, 242)
     """
     tau_max, T = float(tau_max), float(T)
     if not (math.isfinite(tau_max) and tau_max >= 0):
@@ -223,6 +199,14 @@ def delay_from_taps(theta: np.ndarray, T: float, lag0: int = 0) -> float:
     -------
     float
         The delay estimate, s; NaN when ``theta`` is not finite.
+
+    Examples
+    --------
+    A delay of 2.25 samples at T = 0.1 s, split over taps 2 and 3:
+
+    >>> from delaycomp.estimation.rls import delay_from_taps
+    >>> f"{delay_from_taps([0.0, 0.0, 0.75, 0.25, 0.0], 0.1):.3f} s"
+    '0.225 s'
     """
     th = np.asarray(theta, dtype=float).ravel()
     if th.size == 0:
@@ -289,6 +273,20 @@ class RLS:
     definiteness. An update is skipped when ``λ + φᵀPφ`` is not finite and positive — never the
     case for a positive definite P, so it only catches a P already broken by round-off or
     overflow — and when the prediction error is not finite.
+
+    Examples
+    --------
+    Identify the FIR ``y(m) = 2·x(m) − x(m−1)`` from noise-free data:
+
+    >>> import numpy as np
+    >>> from delaycomp.estimation.rls import RLS, fir_regressor
+    >>> x = np.random.default_rng(0).standard_normal(50)
+    >>> rls = RLS(2, forgetting=0.99, p0=1e4)
+    >>> for m in range(x.size):
+    ...     phi = fir_regressor(x[:m + 1], 2)
+    ...     y_hat, error = rls.update(phi, 2.0 * phi[0] - phi[1])
+    >>> np.round(rls.theta, 4).tolist(), rls.n_updates
+    ([2.0, -1.0], 50)
     """
 
     def __init__(self, n: int, *, forgetting: float = 1.0, p0: float = 1e4,

@@ -1,22 +1,9 @@
 """The delay × plant-uncertainty map of a time sweep (``sweep.figure: delay_map``).
 
-``"delay_map"``
-    One small map per compensator scheme, stacked: delay τ (s) across, relative plant
-    uncertainty u (%) up; each cell is one (τ, u) grid point and its colour says how the
-    samples there ended: all diverged, some diverged, or all bounded with how well they track —
-    the IAE of e = r − y beyond the dead time, (IAE − τ)/IAE₀, IAE₀ the smallest nominal IAE of a
-    τ = 0 case (the delay-free loop; the ideal Smith predictor gives 1). Each map's legend says
-    up to which delay every sample stayed bounded, per uncertainty level.
+One map per compensator scheme; each (τ, u) cell is coloured by how its samples ended and
+labelled with their median (IAE − τ)/IAE₀ (:func:`delaycomp.analysis.maps.map_cells`).
 
-The sweep is laid out as in ``configs/maps.yaml``: one case per scheme and delay, named
-``<scheme>_t<τ>`` (τ itself is read from the case's frozen ``delay.tau``), and a grid over
-``uncertainty`` (``sweep/params/uncertainty.relative``; without it every sample is u = 0). The
-scheme's title is the figure label of its first case (else the scheme name).
-
-Each cell is a filled rectangle (figure data ``patches``) on categorical axes, labelled with
-its median (IAE − τ)/IAE₀, or "bounded/samples" where some diverged. :func:`delaycomp.analysis.maps.map_cells`
-returns the numbers each cell is coloured from; ``figure_data`` carries them as ``"cells"`` (tests
-compare them with the file's statuses).
+Method: docs/methods/figures.md
 """
 
 from __future__ import annotations

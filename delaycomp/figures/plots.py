@@ -1,28 +1,9 @@
-"""Figures drawn from trace files alone.
+"""Figures drawn from trace files alone: the ``time``, ``nyquist`` and ``bode`` kinds.
 
-A figure is made in two steps, so what it shows can be checked without looking at pixels:
+:func:`figure_data` turns a trace file into plain data (the exact line arrays); :func:`plot_traces`
+draws that data and nothing else, with fixed metadata (the same file gives the same bytes).
 
-1. :func:`figure_data` turns a trace file and its figure section (root attribute ``figure_json``)
-   into plain data: axes, and every line as the exact ``x``/``y`` arrays it is drawn from;
-2. :func:`plot_traces` draws that data — and nothing else — and saves PNG/PDF with fixed metadata,
-   so rendering the same file twice gives the same bytes.
-
-Figure kinds (the section's ``kind``):
-
-``"time"``
-    One axis per entry of ``signals`` against t, one line per case. A diverged case is drawn up
-    to its divergence time, ends in a marker, and its legend entry says "diverged at … s".
-``"nyquist"``
-    Each case's stored open-loop response L(jω) (solid) and its mirror for ω < 0 (dashed), the
-    −1 point, the unit circle, and the stored gain/phase margins as text ("GM 38.5 dB, PM 76.1°").
-``"bode"``
-    Magnitude (dB) and phase (deg) of each case's L(jω) against ω, with the margins as text.
-
-Optional keys of the figure section: ``title``; ``colors`` (case → colour, default: the style's
-cycle by case position); ``labels`` (case → legend text); ``xlim``/``ylim`` (first axis);
-``legend_loc``; for Nyquist ``view_radius`` (default 3: the view is fitted to the part of the
-curves within this radius of the origin, plus the unit circle and −1, since a loop with an
-integrator runs off to infinity). More kinds register with :func:`register_kind`.
+Method: docs/methods/figures.md
 """
 
 from __future__ import annotations

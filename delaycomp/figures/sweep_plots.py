@@ -1,17 +1,8 @@
 """Figure kinds of sweep files (``delaycomp sweep``), drawn from the file alone.
 
-``"nyquist_overlay"`` (frequency sweeps, figs 5.4 and 5.8)
-    Every stored sample's L(jω) (thin, with its ω < 0 mirror), the nominal loop (bold), the −1
-    point and the unit circle; below, histograms of the samples' gain margins (dB) and phase
-    margins (deg). The title gives the share of closed loops that are unstable; infinite
-    margins (no crossing) are counted in the histogram's text, not drawn.
-``"sweep_time"`` (time sweeps)
-    One axis per stored signal: every sample (thin; a diverged one ends where it diverged) and
-    the nominal run (bold). The title gives the share of diverged samples.
+``nyquist_overlay`` (frequency sweeps, figs 5.4 and 5.8) and ``sweep_time`` (time sweeps).
 
-Both read the ``sweep`` group through :func:`delaycomp.sweeps.store.read_sweep` and the nominal
-cases through the trace file, never a simulation result. The histograms are drawn as outlines
-(step lines) because figure data holds lines only.
+Method: docs/methods/figures.md
 """
 
 from __future__ import annotations

@@ -1,37 +1,10 @@
 """Compile a :class:`~delaycomp.loop.Diagram` into flat arrays for the kernel.
 
-Everything that needs python-control, scipy or a decision is done here, once per case, so that
-:mod:`delaycomp.sim.kernel` only steps numbers:
+Once per case: signals indexed, LTI elements discretised, elements ordered by feedthrough
+(algebraic loops of LTI elements merged and solved exactly, any other refused) and flattened
+into per-family tables, so that :mod:`delaycomp.sim.kernel` only steps numbers.
 
-1. **Signals.** Exogenous signals get indices ``0 .. n_exo-1`` (written into the signal vector at
-   the start of each step), element outputs follow in element order. Every element input is a
-   weighted sum of signals (a *port*: a list of ``(signal index, gain)`` terms).
-2. **Discretisation.** A continuous LTI element is discretised at ``every * dt`` with its own
-   method and converted to state space; a discrete one must already run at ``every * dt``.
-3. **Ordering by feedthrough.** Element outputs are evaluated in a topological order of the
-   *same-step* dependencies: an LTI element depends on the producers of input ``j`` iff column
-   ``j`` of its (discrete) ``D`` is nonzero; a delay iff ``min tau < dt`` (it then reads the
-   sample written this step); a static element always. A strongly connected component of that
-   graph is an algebraic loop: made of LTI elements only (of one rate) it is merged into one LTI
-   element solved exactly (see :func:`_merge_lti`); through a delay or a static element it is
-   refused with :class:`~delaycomp.errors.TopologyError` naming the blocks of the cycle.
-4. **Flattening.** Per element family one integer table (columns named in
-   :mod:`~delaycomp.sim.kernel`) and one float store; states, ring buffers and delay schedules
-   are flat arrays indexed by offsets. A stateless LTI element (a gain or summing junction of
-   the loop builder) becomes a static weighted sum: same value, no state update.
-
-An :class:`~delaycomp.loop.RLSElement` enters the ordering as two nodes: the estimator
-(its delay lines, ``y_hat`` and ``tau_hat``; it depends on its regressor inputs iff
-``first_lag == 0``) and, when its ``error`` output is wired, the error ``target − y_hat``
-(depending on the target's producers and on the estimator). Its update reads the target after
-every output of the step, so the target adds no ordering constraint on the prediction. Any cycle
-through either node is an algebraic loop that is refused. Flattened, it is one row of
-:attr:`RLSTables.tab`, its delay lines (the regressors, then the ARX taps of the negated
-target) rows of :attr:`RLSTables.reg`, and offsets into the flat θ, covariance and work arrays.
-
-Delay schedules are converted to samples, ``s[k] = tau[k] / dt``; a value within 1e-9 (relative)
-of an integer is snapped to it so that a whole-sample delay is an exact shift rather than an
-interpolation with weights 1 − 1e-15 and 1e-15.
+Method: docs/methods/simulation_kernel.md
 """
 
 from __future__ import annotations

@@ -1,57 +1,10 @@
 """The simulation kernel: one numba-compiled interpreter over a compiled loop.
 
-:func:`step_loop` runs a whole case in one call. Per step ``k`` (time ``k·dt``):
+:func:`step_loop` runs a whole case in one call; per step: the outputs in feedthrough order
+(LTI, delay, static, RLS), the divergence test, the records, then the state updates (RLS:
+eq. 4-12, 4-14, 4-15).
 
-1. the exogenous signals of step ``k`` are copied into the signal vector ``sig``;
-2. **outputs**, elements in the compiled (feedthrough) order, one branch per kind:
-
-   * LTI (on its rate, ``k % every == 0``; otherwise its outputs hold): ``y = C x + D u``, with
-     ``u`` gathered from ``sig`` when ``D ≠ 0`` (its producers ran earlier in the order);
-   * DELAY: a delay with feedthrough (some ``tau < dt``) first writes its input sample ``k``
-     into its ring buffer; then ``out = in(k − s[k])``, ``s[k] = tau[k]/dt`` samples, linear
-     between the two neighbouring stored samples, 0 before the first sample (``k − s < 0``);
-     the read never reaches past sample ``k``;
-   * STATIC: ``out = f(in)`` (saturation; or the weighted sum itself, which is what a
-     stateless LTI element such as a summing gain compiles to);
-   * RLS (:func:`_rls_output`; on its rate, otherwise its outputs hold): delay lines read at
-     lag 0 push their input sample ``k``; the regressor ``φ`` is copied out of the delay lines;
-     ``y_hat = φᵀθ`` with the prior θ; ``tau_hat`` from regressor 0's taps
-     (:func:`_taps_delay`);
-   * RLS_ERROR (the same element's ``error`` output, placed after the target's producers):
-     ``error = target − y_hat``;
-
-   (the RLS branch sits before the static one, which stays the final ``else`` as it was: with
-   it after, the LTI and delay paths measured ≈ 8 % slower — code layout, not work);
-
-3. divergence: if any element output has ``not |v| <= bound`` (catches inf and NaN), stop with
-   status 1 at ``k`` — the recorded prefix is steps ``0 .. k-1``. Exogenous signals are not
-   tested: they are open loop (a reference of 2000 with a bound of 1000 is not a divergence,
-   nor is a recorded delay schedule) and the compiler has checked them finite;
-4. the recorded signals are stored in column ``k`` of ``out``;
-5. **updates**: delays without feedthrough push their input sample ``k``; LTI elements on their
-   rate gather the inputs not yet final (D's zero columns) and step ``x⁺ = A x + B u``; RLS
-   elements on their rate (:func:`_rls_after_step`) read the target, ``e = y − y_hat``, and
-   unless skipped (dead zone, freeze) run :func:`_rls_update` (eq. 4-15, 4-12, 4-14); then
-   their lagged delay lines (``first_lag >= 1``, the ARX taps of the target) push sample ``k``
-   and θ is recorded on its ``theta_every``.
-
-RLS covariance: one sweep over ``P`` per update (:func:`_rls_update`). The rank-1 downdate of
-eq. 4-14, ``P ← c (P − h hᵀ)`` (``h = Pφ/√d``; ``c = 1/λ`` or the trace-cap scale, folded
-in; exactly symmetric since ``h_i h_j = h_j h_i``), is left pending and applied by the next
-update in the same sweep that accumulates its ``g = Pφ``; :func:`run_compiled` applies the
-last one (:func:`rls_flush`). Same values as an immediate update; measured 1.5× faster than
-the two-sweep form (``Pφ``, then the downdate) at n = 200.
-
-The sequence of branches is the same every step, so branch prediction is perfect, and the loop
-does only what a hand-fused loop does: one small dot product per row of each element's own
-``[A B]`` / ``[C D]``, no allocation, no integer division (ring slots are counters). fastmath
-stays off: it lets LLVM assume finite values and fold the divergence test away.
-
-Adding an element family: give it a ``KIND_*`` code, an integer table with named columns and
-flat float stores for its parameters and state, one ``elif`` branch in the output phase and one
-loop in the update phase (on its own rate, like LTI ``every``); pass the arrays to
-:func:`step_loop` and allocate its state in :func:`run_compiled`. The other kinds stay as they
-are (the RLS estimator was added this way: codes 3 and 4, tables ``RLS_*`` and ``REG_*``).
+Method: docs/methods/simulation_kernel.md
 """
 
 from __future__ import annotations

@@ -1,19 +1,9 @@
 """Running sample chunks: in this process, in local worker processes, or on a Dask cluster.
 
-Every executor yields ``(indices, results)`` for chunks in completion order; the caller writes
-each one into the sweep file at its indices, so the order of completion never matters and the
-results are the same for any number of workers. At most a few chunks per worker are in flight,
-which bounds the memory held by finished-but-unwritten results.
+Chunks are yielded in completion order and written at their indices, so the results do not
+depend on the number of workers.
 
-* **local** (default): a :class:`concurrent.futures.ProcessPoolExecutor` with the ``spawn``
-  start method (safe with numba and threads; the worker function is a module-level function of
-  this package). The plan is sent once per worker through the pool's initializer. BLAS and OpenMP
-  thread pools are limited to one thread per worker (a sample is small; several threads per
-  worker would only oversubscribe the cores).
-* **in process** (``workers=1``): no pool, no start-up cost.
-* **Dask** (``scheduler=``): an address (``tcp://host:8786``) or a
-  :class:`distributed.Client`; the plan is scattered to every worker once. ``dask`` is imported
-  only here; without it the error says ``pip install 'delaycomp[dask]'``.
+Method: docs/methods/sweeps_method.md
 """
 
 from __future__ import annotations

@@ -1,26 +1,9 @@
 """Frequency-domain sweeps, batched: Nyquist curves, margins and stability of every sample.
 
-A loop the plant enters as a factor, ``L = P·F·e^(−sτ)`` with ``F`` fixed by the nominal design,
-is evaluated for all samples at once. Whoever adds a loop says whether it has such a factor
-(:attr:`delaycomp.loop.LoopSpec.factor`): the loop builder's ``main`` has ``F = K``, the H∞
-controller designed for the nominal plant (Fig 5.4); a DOB's ``dob_inner`` (eq. 5-10) has
-``F = Q/(Pm(1 − Q))`` with its nominal model ``Pm`` and its Q (Fig 5.8: the perturbed plant is
-the *real* plant P, ``Pm`` and ``Q`` stay nominal); a compensator that replaces ``main`` by a loop
-without one (a Smith predictor's K·P_m) leaves it to the per-sample path.
+A loop ``L = P·F·e^(−sτ)`` with ``F`` fixed by the nominal design is evaluated for all samples
+at once; any other loop sample by sample.
 
-The factorisation is checked against the built nominal loop (25 frequencies, 1e-6 relative)
-before it is used. Every ``P_i(jω)`` comes from one numba Horner kernel
-(:func:`~delaycomp.analysis.frequency.batch_frequency_response`), times ``F(jω)`` evaluated once;
-margins come from :func:`~delaycomp.analysis.margins.batch_margins` (crossings on the grid,
-refined by a local parabola). Closed-loop stability is read from the eigenvalues of the
-closed loop ``A − B·C/(1 + D)`` of the series realisation of ``F`` and the companion form of
-each ``P_i``, stacked into one batched ``numpy.linalg.eigvals`` call, with
-:func:`~delaycomp.analysis.margins.loop_margins`'s rule (every pole left of −1e-9·max(1, |p|)).
-With a delay the closed loop is not rational: stability then comes from ``loop_margins`` per
-sample (Nyquist winding number), which is slower.
-
-Any other loop, or a sweep that changes more than plant coefficients and constant delays, is
-evaluated sample by sample (:func:`~.samples.frequency_sample`), margins still batched.
+Method: docs/methods/sweeps_method.md
 """
 
 from __future__ import annotations

@@ -1,26 +1,9 @@
 """A scenario's ``sweep:`` section resolved into a :class:`SweepPlan`: what every sample runs.
 
-Resolving a sweep
+Each swept case is built once with its nominal plant and its designs frozen (a sample perturbs
+the plant only); sample ``i`` draws its values from ``SeedSequence(seed).spawn(n)[i]``.
 
-1. validates the section (:class:`~delaycomp.scenario.SweepConfig`), errors located at their key
-   path and line;
-2. builds each swept case once with its nominal plant and **freezes its designs**: the
-   controller becomes the ``ss`` block of the controller that build produced (the H∞ controller
-   is designed once, for the nominal plant, and every sample uses it), a compensator's nominal
-   ``model`` is pinned to the nominal plant and a predictor's model delay to the nominal delay,
-   a DOB's Q filter (``q_tau: auto``) and an optimised MP approximation to the nominal choice. A sample with a perturbed plant therefore perturbs
-   *the plant only* — the controller and the DOB's Pm and Q stay those of the nominal design, as
-   in the thesis's Monte Carlo runs (figs 5.4 and 5.8);
-3. resolves every swept parameter to a target (a plant coefficient, or a scalar at a key path of
-   the case mapping) and checks it has a nominal value there;
-4. draws every sample's values: sample ``i`` uses its own generator
-   ``default_rng(SeedSequence(seed).spawn(n)[i])``, so a sample's values do not depend on how
-   the sweep is split into tasks, on the number of workers, or on resuming.
-
-Plant coefficients are addressed as ``plant.num.<i>`` / ``plant.den.<i>`` (index 0: the highest
-power of s, as the plant block's ``coefficients`` give them) whatever the plant block is; a
-sample with any swept coefficient runs the plant as a ``tf`` block with the perturbed
-coefficients and the nominal plant's discretisation.
+Method: docs/methods/sweeps_method.md
 """
 
 from __future__ import annotations
@@ -108,8 +91,8 @@ class CasePlan:
     ----------
     name : str
     spec : dict
-        The complete case mapping (``CaseConfig.spec()``) with the designs frozen (module
-        docstring); read-only.
+        The complete case mapping (``CaseConfig.spec()``) with the designs frozen
+        (docs/methods/sweeps_method.md); read-only.
     plant_num, plant_den : tuple of float
         Nominal plant coefficients, descending powers of s.
     plant_method : str

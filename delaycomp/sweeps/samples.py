@@ -1,9 +1,8 @@
 """One sample of one case: the perturbed case, simulated (time) or analysed (frequency).
 
-This is what a worker process runs. Everything it needs is in the :class:`~.plan.SweepPlan`;
-the nominal frozen cases are validated once per process and cached, a sample only rebuilds the
-top-level keys its parameters change. A sample never raises: a divergence is a result
-(``diverged``, with the time), an exception is recorded as ``error`` with its message.
+What a worker process runs; a sample never raises (a divergence or an error is a result).
+
+Method: docs/methods/sweeps_method.md
 """
 
 from __future__ import annotations

@@ -1,16 +1,9 @@
 """Writing the sweep file (``results/<scenario>/sweep.h5``): in chunks, resumable, atomic.
 
-A sweep file is a trace file (root attribute ``format: delaycomp-traces``, so ``delaycomp plot``
-and ``delaycomp inspect`` read it) whose ``cases/`` hold the *nominal* run of each swept case,
-plus a ``sweep/`` group with (n_samples, …) arrays; the layout is in ``docs/sweeps.md``.
+A partial file is written chunk by chunk, reopened by ``--resume`` when its digest matches, and
+renamed into place at the end; the layout is in docs/sweeps.md.
 
-While a sweep runs it writes ``.sweep.h5.partial`` next to the target: the nominal cases and
-every dataset are created first (sized for the whole sweep), each finished chunk of samples is
-written at its indices, marked in ``sweep/done`` and flushed. ``--resume`` reopens the partial
-file — only if its ``sweep@digest`` matches the plan — and runs the samples not done. At the end
-the summary is stored, the file is flushed to disk and renamed over the target with
-:func:`os.replace`: a crash leaves the previous ``sweep.h5`` (or none) and a resumable partial
-file, never half a sweep file.
+Method: docs/methods/sweeps_method.md
 """
 
 from __future__ import annotations

@@ -1,26 +1,9 @@
 """Monte Carlo and grid studies of a scenario: ``delaycomp sweep SCENARIO``.
 
->>> from delaycomp.api import run_sweep
->>> res = run_sweep("configs/fig5_4.yaml")            # 100 plants ±10 %, Nyquist + margins
->>> res.summary["cases"]["nominal"]["unstable_share"]
-0.0
->>> res = run_sweep("configs/fig5_9.yaml", overrides=["sweep.n=1000"], workers=2)
+:func:`load_sweep` resolves a scenario's sweep, :func:`run_sweep` runs it into one resumable HDF5
+file, ``results/<scenario>/sweep.h5`` (user's guide: docs/sweeps.md).
 
-A scenario's ``sweep:`` section (docs/sweeps.md) says what varies — the plant's coefficients
-(±10 % uniform by default, as for the thesis's figs 5.4 and 5.8), any scalar at a key path of a
-case (``delay.tau``, ``disturbance.amplitude``, ``noise.seed``, …), drawn at random (``n``
-samples) or on a grid — and whether each sample is simulated (``kind: time``) or its loop is
-analysed in the frequency domain (``kind: frequency``, all samples at once).
-
-Designs are made once, for the nominal plant (:mod:`delaycomp.sweeps.plan`): the H∞ controller
-is *not* redesigned per sample. Sample ``i`` draws its values from
-``SeedSequence(seed).spawn(n)[i]``, so the results are identical for any number of workers, on a
-Dask cluster, and after ``--resume``. A sample that diverges or raises is recorded (status and
-reason) and the sweep goes on.
-
-Everything lands in one HDF5 file, ``results/<scenario>/sweep.h5`` (layout: docs/sweeps.md),
-written through a resumable partial file and renamed into place at the end; its figure
-(``nyquist_overlay`` or ``sweep_time``) is drawn from the file alone.
+Method: docs/methods/sweeps_method.md
 """
 
 from __future__ import annotations
