@@ -1,79 +1,10 @@
 """Minimum-phase (MP) approximation of a plant's RHP-zero polynomial (thesis ch. 2.2.2, 5.3).
 
-The NMP-DOB of the thesis inverts a non-minimum-phase plant by replacing the polynomial of its
-right-half-plane zeros, ``N_P`` (``s − 12.449088`` for the Tower Trainer, eq. 5-8), by a
-minimum-phase, non-causal rational approximation ``A = N_approx/D_approx`` fitted on the band
-``0 ≤ ω ≤ min Re(z_RHP)`` (eq. 2-16, 2-17; original cost eq. 5-6, modified cost eq. 5-7).
-
-Cost readings
--------------
-The printed cost ``E = x_amp|e(jω)|² + x_phase·arg(e(jω))²`` with ``e = N_P − N_approx/D_approx``
-(eq. 2-16) is ambiguous: taken literally, the phase term asks for ``e`` to be a *positive real*
-number, not small, which is no approximation criterion. Three readings are offered (``cost=``):
-
-``"literal"``
-    ``x_amp|e|² + x_phase·arg(e)²``, ``arg`` the principal value in (−π, π] (eq. 2-16 as printed).
-``"phase_difference"``
-    ``x_amp|e|² + x_phase·(arg N_P − arg A)²``, the phase difference continuous along the grid
-    (``numpy.unwrap``), anchored at its principal value at the first grid point.
-``"wrapped_phase_difference"`` (default)
-    same with the phase difference wrapped to (−π, π] at every frequency.
-
-Normalisation: ``E`` is the **mean** over ``n_omega`` (default 200) equally spaced points
-``numpy.linspace(0, omega_max, n_omega)``, both ends included. This reproduces the prototype's
-numbers: eq. 5-9 scores 1.2426 under the modified weights (reported as 1.24), the forced
-non-causal optimum 0.6208 (0.62) and eq. 5-14 19.4585 (19.46). It gives 8.774 for eq. 5-13 where
-the prototype reported 8.57: that score is dominated by the DC sample (``|e(0)|² = 486.6``, a
-fifth of the weighted sum at ω = 0 alone), so it moves with the grid density (8.57 needs
-≈ 228 points, a trapezoidal mean gives 7.57); no plain mean, sum or quadrature on this grid
-gives 8.57 together with the other three numbers. The ranking 5-13 < 5-14 holds for every grid
-tried. A *sum* is 200 × the mean.
-
-Weights (``x_amp``, ``x_phase``): a float (constant weight: the original cost, eq. 2-17/5-6), a
-named weight ``"exp(-10w)"`` (any ``"exp(-a*w)"``, ``w`` in rad/s) or a numeric string, or a
-callable ``f(omega) -> array`` (not cached). Defaults are the modified cost's (eq. 5-7/5-8):
-``x_amp(ω) = exp(−10ω)``, ``x_phase = 10``.
-
-Degenerate optima
------------------
-For a real zero ``z`` the causal ``A = −z²/(s + z)`` has *exactly* the phase of ``s − z`` on the
-whole axis (``e = s²/(s + z)``), so under both phase-difference readings, and with the steep
-amplitude weight ``exp(−10ω)``, the unconstrained optimum drives the ``s²`` and ``s``
-coefficients of ``N_approx`` to 0, exactly (``−154.995/(s + 12.4491)``, cost 1.08e-7;
-``−z²/(s + z)`` itself scores 1.2e-7). The literal reading is degenerate
-too (``s²`` coefficient → 0) but its optimum is *not* ``−z²/(s + z)`` (which it scores 73.1):
-``−420.97/(s + 18.732)``, cost 1.3563, an 81 % DC error. Eq. 5-9 scores worse
-than these optima under every reading (1.2426 phase readings, 62.6 literal), and has a 16 % DC
-error (``A(0) = −10.43`` against ``N_P(0) = −12.45``).
-
-A non-causal approximation (which the DOB needs, so that ``Q·Pm⁻¹`` inverts the RHP zero's gain
-at high frequency) must therefore be *forced*: ``fixed={"n2": ...}`` or ``min_leading``
-(``|n_{num_degree}| ≥ min_leading``), **with** ``min_damping``: with ``min_leading = 0.183``
-alone the optimiser parks an undamped numerator pair above the band (on the Hurwitz margin,
-Re = −1e-6, at ±29.1j rad/s, cost 1.5e-7), i.e. the causal optimum times ``(1 + s²/ω_n²)``.
-With ``n2 = −0.183``
-(or ``min_leading = 0.183``) and ``min_damping = 0.75`` (eq. 5-9's numerator has ζ = 0.752):
-``(−0.183 s² − 5.9546 s − 86.113)/(s + 5.4896)``, cost 0.6217 against 1.2426 for eq. 5-9.
-``min_leading`` is not scale-invariant: on higher-order problems the optimiser can satisfy it
-while moving the other roots far out, so that the ``s^num_degree`` term is negligible in the
-band; :attr:`MPChecks.non_causal` therefore looks at the term's weight at the band edge.
-
-Constraints (E1, E2 of eq. 2-17)
---------------------------------
-E1, Hurwitz ``N_approx`` and ``D_approx`` with ``Re(root) ≤ −min_root_real``, and
-``min_damping`` (ζ = −Re r/|r| of every root) hold by construction: the polynomials are
-parametrised by their roots (class ``_Fit``). E2 is the frequency grid. The constraints are
-**always re-checked on the roots of the returned coefficients** (:class:`MPChecks`); the
-optimiser's own feasibility report is not trusted.
-
-Solver
-------
-Projected Levenberg–Marquardt on the root parameters (closed-form Jacobian on the grid, exact
-Hessian to finish), from ``starts`` deterministic starting points screened by their cost, by
-successive halving; fixed coefficients other than the leading one and the magnitude bound by
-an augmented Lagrangian. The optimum, not the path, is what it returns: costs within 1e-9 are
-one optimum (the earlier start). Details and measurements: docs/methods/mp_approximation_solver.md.
-Results are cached on disk as JSON keyed by a sha256 of every input.
+``N_P`` (``s − 12.449088`` for the Tower Trainer, eq. 5-8) is replaced by a minimum-phase,
+non-causal ``A = N_approx/D_approx`` fitted on ``0 ≤ ω ≤ min Re(z_RHP)`` (eq. 2-16, 2-17, 5-6,
+5-7), under a named reading of the thesis's ambiguous cost; constraints hold by construction and
+are re-checked on the returned roots. Method: docs/methods/mp_approximation.md (solver and its
+measurements: docs/methods/mp_approximation_solver.md).
 """
 
 from __future__ import annotations
