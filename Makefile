@@ -40,7 +40,7 @@ run: setup  ## the main scenario: configs/fig6_9.yaml (thesis Fig 6.9)
 test: setup  ## the test suite
 	$(BIN)/python -m pytest
 
-bench: setup  ## kernel, RLS and sweep speed against references measured in the same run
+bench: setup  ## kernel, RLS, sweep and MP-design speed against references measured in the same run
 	@echo "== kernel on the fig 6.8 loop, diagram built by hand =="
 	$(BIN)/python bench/bench_kernel.py
 	@echo "== kernel on configs/fig6_8.yaml (case tau10), built through the scenario path =="
@@ -49,6 +49,8 @@ bench: setup  ## kernel, RLS and sweep speed against references measured in the 
 	$(BIN)/python bench/bench_rls.py
 	@echo "== batched Nyquist + margins of 10 000 perturbed plants (figs 5.4/5.8) =="
 	$(BIN)/python bench/bench_sweep.py
+	@echo "== MP approximation: one cold design (target <= 1 s) and a warm re-design (<= 10 ms) =="
+	$(BIN)/python bench/bench_mp_approx.py
 
 $(FIGURES): setup
 	$(DC) run configs/$@.yaml $(FASTFLAG)
