@@ -24,7 +24,7 @@
 #   and the DOB makes the plant act as Pm = P_n·A/N_P at low frequency (eq. 5-10, Q(0) = 1), so
 #   NMP-DOB + adaptive SP settles at y = A(0)/N_P(0) = 10.431/12.449 = 0.838 for every delay and
 #   every plant (the real plant drops out); the identified-model variant, whose predictor
-#   correction has zero DC gain, reaches 1 (tests/test_maps.py checks both).
+#   correction has zero DC gain, reaches 1 (tests/sweeps/test_maps.py checks both).
 name: maps
 description: stability / performance map over delay × plant uncertainty for 9 compensator structures
 time: {dt: 0.05, t_end: 200}

@@ -28,10 +28,21 @@ __all__ = [
 
 def __getattr__(name):
     # Lazy: `import delaycomp` (and the CLI's --help) stays fast; numba and python-control load
-    # only when a stage that needs them is used. Everything comes through the API module, which
-    # registers the built-in blocks.
-    if name in ("load_scenario", "plot_traces", "read_traces", "run_scenario", "run_sweep",
-                "simulate", "write_traces"):
+    # only when a stage that needs them is used (reading a trace file needs neither).
+    if name in ("read_traces", "write_traces"):
+        from . import traces
+
+        return getattr(traces, name)
+    if name == "plot_traces":
+        from .figures import plot_traces
+
+        return plot_traces
+    if name == "load_scenario":
+        from . import blocks, figures  # noqa: F401  (register the built-in blocks and figures)
+        from .scenario import load_scenario
+
+        return load_scenario
+    if name in ("run_scenario", "run_sweep", "simulate"):
         from . import api
 
         return getattr(api, name)

@@ -29,6 +29,12 @@ FastOpt = Annotated[bool, typer.Option("--fast", help="Apply the scenario's `fas
 ScenarioArg = Annotated[Path, typer.Argument(help="Scenario YAML file", dir_okay=False)]
 
 
+def _register_builtins() -> None:
+    """The built-in blocks and figure kinds, registered by importing them (they are also
+    declared as entry points, which an environment may lack)."""
+    from . import blocks, figures  # noqa: F401
+
+
 def _fail(err: Exception) -> None:
     typer.echo(f"error: {err}", err=True)
     raise typer.Exit(2)
@@ -125,6 +131,7 @@ def run(scenarios: ScenariosArg, set_: SetOpt = None, fast: FastOpt = False,
     """
     from .scenario import load_scenario
 
+    _register_builtins()
     overrides = tuple(set_ or ())
     names = []
     bad = False
@@ -201,6 +208,7 @@ def validate(files: Annotated[list[Path], typer.Argument(help="Scenario files")]
     """Check scenario files without running them."""
     from .scenario import load_scenario
 
+    _register_builtins()
     bad = 0
     for f in files:
         try:
@@ -258,9 +266,9 @@ def warm():
 @app.command()
 def blocks():
     """List the registered blocks with their parameters and units."""
-    from . import blocks as _builtin  # noqa: F401  (registers the built-in blocks)
-    from .registry import names
+    from .registry import BROKEN_PLUGINS, names
 
+    _register_builtins()
     for kind, table in names().items():
         typer.echo(f"[{kind}]")
         if not table:
@@ -273,6 +281,9 @@ def blocks():
                 default = "required" if field.is_required() else f"default {field.default!r}"
                 typer.echo(f"      {fname}" + (f" [{unit}]" if unit else "")
                            + f" ({default}): {field.description or ''}")
+    for group, name, value, error in BROKEN_PLUGINS:
+        typer.echo(f"warning: entry point {name!r} ({value}) of {group} failed to load: {error}",
+                   err=True)
 
 
 @app.command()
@@ -359,6 +370,7 @@ def design_mp_approx(
     from .design import mp_approx as mpa
     from .registry import lookup
 
+    _register_builtins()
     try:
         if num is not None:
             try:

@@ -20,6 +20,7 @@ from typing import TypeVar
 from .errors import RegistryError
 
 __all__ = [
+    "BROKEN_PLUGINS",
     "ENTRY_POINT_GROUP",
     "FIGURE_ENTRY_POINT_GROUP",
     "KINDS",
@@ -54,7 +55,10 @@ FIGURE_ENTRY_POINT_GROUP = "delaycomp.figures"
 _REGISTRY: dict[str, dict[str, type]] = {k: {} for k in KINDS}
 #: figure kind → (model of its options, draws a sweep file, one-line summary)
 _FIGURES: dict[str, tuple[type, bool, str]] = {}
-_plugins_loaded = False
+_loaded: set[str] = set()
+#: Entry points that failed to load: (group, name, value, error text). They do not stop the
+#: others; a lookup that fails names them.
+BROKEN_PLUGINS: list[tuple[str, str, str, str]] = []
 
 T = TypeVar("T", bound=type)
 
@@ -101,28 +105,28 @@ def suggest(word: str, choices) -> str:
     return f"; did you mean {close[0]!r}?" if close else ""
 
 
-def load_plugins() -> None:
-    """Load the blocks of the ``delaycomp.blocks`` entry-point group (once per process).
+def load_plugins(group: str = ENTRY_POINT_GROUP) -> None:
+    """Load the entry points of ``group`` (``delaycomp.blocks`` or ``delaycomp.figures``), once
+    per process.
 
-    Raises
-    ------
-    RegistryError
-        An entry point cannot be loaded (its name and error are given).
+    An entry point that fails to load is recorded in :data:`BROKEN_PLUGINS` (and named by a
+    lookup that fails) instead of stopping the others.
     """
-    global _plugins_loaded
-    if _plugins_loaded:
+    if group in _loaded:
         return
-    _plugins_loaded = True
-    for group in (ENTRY_POINT_GROUP, FIGURE_ENTRY_POINT_GROUP):
-        for ep in importlib.metadata.entry_points(group=group):
-            try:
-                obj = ep.load()
-            except Exception as err:  # a broken plug-in is named, not a traceback
-                raise RegistryError(f"entry point {ep.name!r} ({ep.value}) of group "
-                                    f"{group!r} cannot be loaded: "
-                                    f"{type(err).__name__}: {err}") from None
+    _loaded.add(group)
+    for ep in importlib.metadata.entry_points(group=group):
+        try:
+            obj = ep.load()
             if callable(obj) and not isinstance(obj, type):
                 obj()
+        except Exception as err:  # a broken plug-in is named, not a traceback
+            BROKEN_PLUGINS.append((group, ep.name, ep.value, f"{type(err).__name__}: {err}"))
+
+
+def _broken(group: str) -> str:
+    bad = [f"{n!r} ({v}): {e}" for g, n, v, e in BROKEN_PLUGINS if g == group]
+    return f"; entry points of {group!r} that failed to load: {'; '.join(bad)}" if bad else ""
 
 
 def lookup(kind: str, name: str) -> type:
@@ -133,19 +137,19 @@ def lookup(kind: str, name: str) -> type:
     RegistryError
         No such block (with "did you mean" and the known names).
     """
-    load_plugins()
+    load_plugins(ENTRY_POINT_GROUP)
     table = _REGISTRY[kind]
     try:
         return table[name]
     except KeyError:
         known = ", ".join(sorted(table)) or "(none registered: import delaycomp.blocks)"
         raise RegistryError(f"unknown {kind} block {name!r}{suggest(name, table)} "
-                            f"(known: {known})") from None
+                            f"(known: {known}){_broken(ENTRY_POINT_GROUP)}") from None
 
 
 def names(kind: str | None = None) -> dict[str, dict[str, type]] | dict[str, type]:
     """All registered blocks, by family (or one family's table)."""
-    load_plugins()
+    load_plugins(ENTRY_POINT_GROUP)
     if kind is None:
         return {k: dict(v) for k, v in _REGISTRY.items()}
     return dict(_REGISTRY[kind])
@@ -178,13 +182,13 @@ def register_figure_kind(kind: str, *, options: type, sweep: bool = False,
 
 def figure_kinds(*, sweep: bool | None = None) -> dict[str, type]:
     """Declared figure kinds → their options model (only sweep or only run kinds if asked)."""
-    load_plugins()
+    load_plugins(FIGURE_ENTRY_POINT_GROUP)
     return {k: opts for k, (opts, sw, _) in _FIGURES.items() if sweep is None or sw == sweep}
 
 
 def figure_kind_summary(kind: str) -> str:
     """The one-line summary figure kind ``kind`` was declared with ("" if none)."""
-    load_plugins()
+    load_plugins(FIGURE_ENTRY_POINT_GROUP)
     return _FIGURES[kind][2] if kind in _FIGURES else ""
 
 
@@ -206,4 +210,4 @@ def figure_kind(kind: str, *, sweep: bool | None = None) -> type:
         raise RegistryError(f"figure kind {kind!r} draws {other}")
     known = ", ".join(sorted(table)) or "(none registered: import delaycomp.figures)"
     raise RegistryError(f"unknown {what}: expected one of {known}, found {kind!r}"
-                        f"{suggest(kind, table)}")
+                        f"{suggest(kind, table)}{_broken(FIGURE_ENTRY_POINT_GROUP)}")

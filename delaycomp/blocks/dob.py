@@ -245,7 +245,7 @@ class DisturbanceObserver(Compensator):
         outer = qfilter.dob_outer_loop(loop.controller_model, P, pm, q)
         loop.loops["main"] = LoopSpec(outer.tf, loop.loop_delay,
                                       "L_outer = C·P·Pm/(Pm(1−Q) + P·Q)·e^(−sτ) (eq. 5-11), DOB "
-                                      f"inside the delay; {description}")
+                                      f"inside the delay; {description}", case_delay=True)
         # warn before simulating: an unstable or fragile inner loop (< 3 dB gain margin)
         try:
             m = _inner_margins(inner_tf)

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 from pydantic import Field
 
+from ..errors import RegistryError
 from ..registry import register_figure_kind
 from ..results import Margins
 from ..scenario.sections import FigureOptions, SignalName
@@ -51,7 +52,7 @@ def figure_kind(kind: str, *, options: type[FigureOptions] = FigureOptions,
     and a one-line ``summary`` for the docs."""
     def deco(fn: Callable[[TraceFile], dict[str, Any]]) -> Callable[[TraceFile], dict[str, Any]]:
         if kind in FIGURE_KINDS and FIGURE_KINDS[kind] is not fn:
-            raise ValueError(f"figure kind {kind!r} is already registered")
+            raise RegistryError(f"duplicate figure kind {kind!r}")
         register_figure_kind(kind, options=options, sweep=sweep, summary=summary)
         FIGURE_KINDS[kind] = fn
         return fn

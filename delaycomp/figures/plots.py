@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import TraceError
-from ..registry import load_plugins
+from ..registry import FIGURE_ENTRY_POINT_GROUP, load_plugins
 from ..traces import CaseTrace, TraceFile, read_traces
 from .common import (
     DEFAULT_VIEW_RADIUS,
@@ -85,7 +85,7 @@ def figure_data(path: str | os.PathLike | TraceFile) -> dict[str, Any]:
     """
     tf = path if isinstance(path, TraceFile) else read_traces(path)
     kind = str(tf.figure.get("kind", "time"))
-    load_plugins()  # a third-party kind (entry-point group delaycomp.figures) registers itself
+    load_plugins(FIGURE_ENTRY_POINT_GROUP)  # a third-party kind registers itself
     try:
         builder = FIGURE_KINDS[kind]
     except KeyError:

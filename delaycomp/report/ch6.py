@@ -420,6 +420,14 @@ def _baseline_rows(tf: TraceFile) -> list[Row]:
         kind = comp.get("type")
         dist = spec.get("disturbance")
         expect, claim, expect_stable = 1.0, NO_COMPARISON, True
+        if kind in ("smith", "adaptive_smith") and not (
+                _design(c, "plant") and _design(c, "smith").get("model_tf")):
+            # the theory rows need the plant's and the model's coefficients from the trace
+            rows.append(Row("sp_baselines.holds", f"{c.name}: holds or breaks", NO_COMPARISON,
+                            "not recorded", verdict=MISSING, case=c.name,
+                            why="the trace has no plant/model coefficients in its design "
+                                "(written by an older delaycomp): rerun the scenario"))
+            continue
         if kind is None:
             claim, expect_stable = "unstable at τ = 10 s (Fig 6.8)", False
         elif kind == "smith":
@@ -481,7 +489,7 @@ def _baseline_rows(tf: TraceFile) -> list[Row]:
         if verdict == DIFFERS and kind == "smith" and dist is not None:
             why = ("not at rest at the end of the run: the H∞ loop's slowest closed-loop poles "
                    "(≈ −1e-4 rad/s) take ~1e4 s; the mechanism is measured (smith/y_model − "
-                   "smith/y_hat = k·u·τ with u = −d), tests/test_smith.py checks the offset to "
+                   "smith/y_hat = k·u·τ with u = −d), tests/blocks/test_smith.py checks the offset to "
                    "2e-3 on a fast loop. The model's own output ramps at k·d per second (the SP "
                    "is internally unstable for an integrating plant under a load disturbance)")
         rows.append(Row("sp_baselines.holds", f"{c.name}: holds or breaks", claim,

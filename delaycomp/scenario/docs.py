@@ -232,8 +232,10 @@ def _blocks() -> list[str]:
 def _figure_section() -> list[str]:
     """``figure``: the keys every kind takes, then each declared kind with its own options."""
     lines = ["### `figure`", "", _first_line(FigureConfig.__doc__) + " The section is written "
-             "flat: the keys below, and beside them the options of its `kind`.", "",
-             *_fields_table(FigureConfig, skip=("options",)), ""]
+             "flat: the keys below, and beside them the options of its `kind` (and, in a "
+             "scenario with a `sweep` section, those of the sweep's figure kind). An option of "
+             "another kind is refused; set to null, it is ignored.", "",
+             *_fields_table(FigureConfig, skip=("options", "sweep_options")), ""]
     for sweep, what in ((False, "Figure kinds (`figure.kind`)"),
                         (True, "Sweep figure kinds (`sweep.figure`; they read the same "
                                "`figure` section)")):

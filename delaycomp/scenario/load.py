@@ -18,7 +18,7 @@ import numpy as np
 from pydantic import ValidationError
 
 from ..errors import RegistryError, ScenarioError
-from ..registry import figure_kind, suggest
+from ..registry import figure_kind, figure_kinds, suggest
 from .block_spec import build_block
 from .describe import describe_value, pydantic_error_to_scenario_error
 from .merge import Origin, Origins, apply_override_at, blame, case_names, locate, merge
@@ -33,7 +33,14 @@ from .model import (
     KeySpec,
     Scenario,
 )
-from .sections import FIGURE_COMMON_KEYS, FigureConfig, MetricsConfig, Section, TimeConfig
+from .sections import (
+    FIGURE_COMMON_KEYS,
+    SWEEP_FIGURE_DEFAULTS,
+    FigureConfig,
+    MetricsConfig,
+    Section,
+    TimeConfig,
+)
 from .strict_yaml import compose, dotted, to_data
 
 __all__ = ["load_scenario", "parse_scenario"]
@@ -119,9 +126,22 @@ def _section(model: type[Section], value: Any, name: str, origins: Origins,
                       case=case) from None
 
 
-def _figure(value: Any, origins: Origins) -> FigureConfig:
-    """The ``figure`` section: the common keys, and the kind's own options validated by the
-    model its figure kind declared (through the registry)."""
+def _sweep_figure_kind(raw: dict) -> str | None:
+    """The figure kind a ``sweep`` section will draw (None without one, or when the section is
+    malformed: its own validation reports that)."""
+    sweep = raw.get("sweep")
+    if not isinstance(sweep, dict):
+        return None
+    chosen, kind = sweep.get("figure"), sweep.get("kind", "time")
+    if chosen is not None:
+        return chosen if isinstance(chosen, str) else None
+    return SWEEP_FIGURE_DEFAULTS.get(kind) if isinstance(kind, str) else None
+
+
+def _figure(value: Any, origins: Origins, sweep_kind: str | None) -> FigureConfig:
+    """The ``figure`` section: the common keys, and the options of its kind (and, for a
+    scenario with a sweep, of the sweep's figure kind), each validated by the model its kind
+    declared (through the registry)."""
     if not isinstance(value, dict):
         raise _fail(f"expected a mapping, found {describe_value(value)}", ("figure",), origins)
     kind = value.get("kind", "time")
@@ -132,15 +152,34 @@ def _figure(value: Any, origins: Origins) -> FigureConfig:
         options_model = figure_kind(kind, sweep=False)
     except RegistryError as err:
         raise _fail(str(err), ("figure", "kind"), origins) from None
-    allowed = [*FIGURE_COMMON_KEYS, *options_model.model_fields]
-    for k in value:
-        if k not in allowed:
-            raise _fail(f"unknown key {k!r}{suggest(k, allowed)} for a {kind!r} figure "
-                        f"(expected one of: {', '.join(allowed)})", ("figure", k), origins)
+    try:
+        sweep_model = figure_kind(sweep_kind, sweep=True) if sweep_kind else None
+    except RegistryError:
+        sweep_model = None  # sweep.figure is checked with the sweep section
+    allowed = [*FIGURE_COMMON_KEYS, *options_model.model_fields,
+               *(k for k in (sweep_model.model_fields if sweep_model else ())
+                 if k not in options_model.model_fields)]
+    value = dict(value)
+    for k in list(value):
+        if k in allowed:
+            continue
+        if value[k] is None:  # an option of another kind set to null: nothing to draw with it
+            del value[k]
+            continue
+        takes = sorted(n for n, m in figure_kinds().items() if k in m.model_fields)
+        whose = (f"; it is an option of {', '.join(takes)} figures (remove it, or set it to "
+                 "null)" if takes else "")
+        raise _fail(f"unknown key {k!r} for a {kind!r} figure{whose}{suggest(k, allowed)} "
+                    f"(expected one of: {', '.join(allowed)})", ("figure", k), origins)
     common = {k: v for k, v in value.items() if k in FIGURE_COMMON_KEYS}
     options = _section(options_model, {k: v for k, v in value.items()
-                                       if k not in FIGURE_COMMON_KEYS}, "figure", origins)
-    return _section(FigureConfig, {**common, "options": options}, "figure", origins)
+                                       if k in options_model.model_fields}, "figure", origins)
+    extra = {}
+    if sweep_model is not None:
+        extra["sweep_options"] = _section(sweep_model, {k: v for k, v in value.items()
+                                                        if k in sweep_model.model_fields},
+                                          "figure", origins)
+    return _section(FigureConfig, {**common, "options": options, **extra}, "figure", origins)
 
 
 def _seed(value: Any, path: tuple[str, ...], origins: Origins, case: str | None = None) -> int:
@@ -269,7 +308,7 @@ def _build(raw: Any, origins: Origins, *, file: str, overrides: Sequence[str],
                     origins)
     seed = _seed(raw.get("seed", 0), ("seed",), origins)
     metrics = _section(MetricsConfig, raw.get("metrics", {}), "metrics", origins)
-    figure = _figure(raw.get("figure", {}), origins)
+    figure = _figure(raw.get("figure", {}), origins, _sweep_figure_kind(raw))
 
     # the cases
     # defaults first, so that a case's `delay: {tau: 10}` merges over the default constant delay

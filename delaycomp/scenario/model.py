@@ -254,6 +254,10 @@ class Scenario:
             "figure": self.figure.to_json(),
             "cases": {n: c.spec() for n, c in self.cases.items()},
         }
+        if self.raw.get("sweep") is not None:
+            # as written (the sweep validates it): it also decides which options the figure
+            # section may carry (the sweep's figure kind's)
+            doc["sweep"] = self.raw["sweep"]
         return yaml.dump(doc, Dumper=Dumper, sort_keys=False, allow_unicode=True,
                          default_flow_style=None, width=100)
 

@@ -27,6 +27,7 @@ __all__ = [
     "FIGURE_COMMON_KEYS",
     "MAX_STEPS",
     "STANDARD_SIGNALS",
+    "SWEEP_FIGURE_DEFAULTS",
     "AnalysisConfig",
     "DivergenceConfig",
     "FigureConfig",
@@ -200,7 +201,10 @@ class FigureOptions(Section):
     :class:`FigureConfig`'s."""
 
 
-#: The keys every figure kind takes (:class:`FigureConfig`'s fields but ``options``).
+#: The figure kind a sweep draws when ``sweep.figure`` does not choose one, by ``sweep.kind``.
+SWEEP_FIGURE_DEFAULTS = {"frequency": "nyquist_overlay", "time": "sweep_time"}
+
+#: The keys every figure kind takes (:class:`FigureConfig`'s fields but the options).
 FIGURE_COMMON_KEYS = ("kind", "title", "colors", "labels", "legend_loc")
 
 
@@ -225,17 +229,22 @@ class FigureConfig(Section):
     options: SerializeAsAny[FigureOptions] = Field(default_factory=FigureOptions,
                                    description="the kind's own options (written beside the "
                                                "common keys)")
+    sweep_options: SerializeAsAny[FigureOptions] | None = Field(
+        None, description="with a sweep section: the options of the sweep's figure kind "
+                          "(written beside the others)")
 
     def to_json(self) -> dict[str, Any]:
-        """The flat section as written (common keys, then the kind's options): what the trace
+        """The flat section as written (common keys, then the kinds' options): what the trace
         file's ``figure_json`` and the resolved scenario hold."""
-        out = self.model_dump(mode="json", exclude={"options"})
+        out = self.model_dump(mode="json", exclude={"options", "sweep_options"})
+        if self.sweep_options is not None:
+            out.update(self.sweep_options.model_dump(mode="json"))
         out.update(self.options.model_dump(mode="json"))
         return out
 
 
 # ---------------------------------------------------------------------------------------------
-# `sweep`: Monte Carlo and grid studies (read by delaycomp.sweep, not by the loop builder)
+# `sweep`: Monte Carlo and grid studies (read by delaycomp.sweeps, not by the loop builder)
 # ---------------------------------------------------------------------------------------------
 
 #: Keys that make a mapping under ``sweep.parameters`` one distribution (else it nests a path).

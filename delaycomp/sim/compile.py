@@ -171,7 +171,7 @@ class RLSTables:
 
 @dataclass(frozen=True, eq=False)
 class CompiledLoop:
-    """A diagram reduced to flat arrays; input of :func:`~delaycomp.sim.kernel.run_compiled`.
+    """A diagram reduced to flat arrays; input of :func:`~delaycomp.sim.run.run_compiled`.
 
     Immutable and picklable: one compiled loop can be run many times (each run allocates its
     own state).

@@ -1,4 +1,4 @@
-"""The machinery behind ``delaycomp sweep`` (the public API is :mod:`delaycomp.sweep`).
+"""The machinery behind ``delaycomp sweep`` (run one with :func:`delaycomp.run_sweep`).
 
 * :mod:`.plan` — the ``sweep:`` section resolved against a scenario: designs frozen for the
   nominal plant, swept parameters, every sample's values (:class:`~.plan.SweepPlan`);

@@ -216,7 +216,7 @@ def _clock(s: float) -> str:
 
 def text_progress(stream: TextIO | None = None, *, label: str = "sweep",
                   min_interval: float = 0.5) -> Callable[[Progress], None]:
-    """A plain-text progress bar for :func:`delaycomp.sweep.run_sweep` (stderr by default).
+    """A plain-text progress bar for :func:`delaycomp.sweeps.study.run_sweep` (stderr by default).
 
     On a terminal the bar redraws in place; otherwise one line is printed at most every 10 %
     (and at the end), so logs stay short.

@@ -728,7 +728,11 @@ def _digest(plan: SweepPlan) -> str:
     h = hashlib.sha256()
     # how the work is cut into tasks does not change any result: a resume may use another chunk
     definition = {k: v for k, v in plan.definition.items() if k != "chunk"}
-    for part in (plan.resolved_yaml, json.dumps(definition, sort_keys=True),
+    # the scenario without its sweep section: that is hashed as ``definition`` (chunk aside)
+    scenario = yaml.safe_load(plan.resolved_yaml) or {}
+    scenario.pop("sweep", None)
+    for part in (json.dumps(scenario, sort_keys=True, default=str),
+                 json.dumps(definition, sort_keys=True),
                  json.dumps([[c.name, c.spec] for c in plan.cases], sort_keys=True,
                             default=str),
                  json.dumps([p.__dict__ for p in plan.parameters], sort_keys=True),

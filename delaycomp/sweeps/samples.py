@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 from pydantic import ValidationError
 
+from .. import blocks  # noqa: F401  (a worker process registers the built-in blocks)
 from ..errors import ScenarioError
 from ..scenario import KEYS, CaseConfig, build_block, pydantic_error_to_scenario_error
 

@@ -20,6 +20,7 @@ import numpy as np
 
 from ..errors import DelaycompError, SweepError, SweepInterrupted
 from ..results import Margins
+from ..scenario.sections import SWEEP_FIGURE_DEFAULTS
 from ..traces import read_sweep
 from .execute import Progress, chunked, default_workers, run_chunks
 from .plan import SweepPlan, resolve_plan
@@ -181,7 +182,7 @@ def _complete_match(target: Path, plan: SweepPlan) -> bool:
 def _figure(sc, kind: str, chosen: str | None = None) -> dict:
     fig = sc.figure.to_json()
     # sweep.figure picks another registered kind (e.g. delay_map); default by the sweep's kind
-    fig["kind"] = chosen or ("nyquist_overlay" if kind == "frequency" else "sweep_time")
+    fig["kind"] = chosen or SWEEP_FIGURE_DEFAULTS[kind]
     return fig
 
 

@@ -47,9 +47,9 @@ class SweepCaseData:
         Time sweeps: decimated time of the stored signals, s.
     signals : dict of str to ndarray
         Time sweeps: (rows, m) stored signals (rows: all, or the first ``max_rows``).
-    margins : dict of str to ndarray
-        ``gm_db``, ``pm_deg``, ``wgc``, ``wpc``, ``dm_s``, ``stable`` (frequency sweeps, or time
-        sweeps with ``margins: true``).
+    margins : Margins or None
+        Every sample's margins (arrays: ``gm_db``, ``pm_deg``, ``wgc``, ``wpc``, ``dm_s``,
+        ``stable``; frequency sweeps, or time sweeps with ``margins: true``).
     omega : ndarray or None
         Frequency sweeps: the grid, rad/s.
     L : ndarray of complex or None

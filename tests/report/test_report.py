@@ -279,3 +279,19 @@ def test_stated_tolerance_and_lookup():
         thesis_value("fig9_9.gm")
     with pytest.raises(TypeError):
         THESIS_VALUES["x"] = None  # read-only
+
+
+def test_sp_baselines_rows_of_a_trace_without_model_coefficients_say_not_recorded(tmp_path):
+    # a trace whose design lacks the plant's/model's coefficients (an older delaycomp): the
+    # theory rows are not guessed, they are reported missing with the reason
+    t = np.linspace(0, 30, 3001)
+    c = _case("gain_sp", t, _base(t), 10.0, metrics={})
+    yaml_text = ("cases:\n  gain_sp:\n    compensators:\n      - {type: smith, "
+                 "model: {type: tf, num: [1.2], den: [1, 0]}}\n")
+    r = SimResult("sp_baselines", yaml_text, 0, {"gain_sp": c},
+                  figure={"kind": "time", "signals": ["y"]})
+    text = write_report([write_traces(r, tmp_path / "sp" / "traces.h5")],
+                        tmp_path / "r.md").read_text(encoding="utf-8")
+    row = _table_row(text, "gain_sp: holds or breaks")
+    assert row[2:5] == ["not recorded", "—", "**missing**"]
+    assert "rerun the scenario" in row[5]

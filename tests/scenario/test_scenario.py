@@ -577,3 +577,25 @@ def test_docs_cover_keys_blocks_merge_rules_and_the_loop():
                      "output delay tau_o", "y_meas", "replaced whole", "--set", "rad/s",
                      "does not state the units"):
         assert fragment in text
+
+
+def test_a_figure_takes_the_options_of_its_kind_and_of_its_sweeps_kind():
+    # each kind owns its options: view_radius is a Nyquist option, not a time one ...
+    err = _error(SMALL + "figure: {kind: time, view_radius: 2}\n")
+    assert (err.key, err.line) == ("figure.view_radius", 4)
+    assert "option of nyquist, nyquist_overlay figures" in err.message
+    # ... unless the scenario's frequency sweep draws a Nyquist overlay from the same section
+    text = SMALL + "figure: {kind: time, view_radius: 2}\nsweep: {kind: frequency, n: 2}\n"
+    sc = parse_scenario(text)
+    assert sc.figure.to_json()["view_radius"] == 2
+    assert sc.figure.to_json()["signals"] == ["y"]  # the time figure's own default
+    assert parse_scenario(sc.resolved_yaml()) == sc
+    # an option of another kind set to null is nothing to draw with: changing the kind by
+    # --set works when the old kind's option is cleared
+    sc = parse_scenario(SMALL + "figure: {kind: time, signals: [y]}\n",
+                        overrides=["figure.kind=bode", "figure.signals="])
+    assert sc.figure.kind == "bode"
+    assert "signals" not in sc.figure.to_json()
+    err = _error(SMALL + "figure: {kind: time, signals: [y]}\n", overrides=["figure.kind=bode"])
+    assert err.key == "figure.signals"
+    assert "remove it, or set it to null" in err.message

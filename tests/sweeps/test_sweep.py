@@ -261,6 +261,27 @@ def test_fig5_8_perturbs_the_real_plant_of_the_dob_inner_loop(tmp_path):
     assert frozen["q_num"] is not None
 
 
+def test_a_smith_predictors_main_loop_does_not_follow_the_perturbed_plant(tmp_path):
+    # the SP's `main` is K·P_m with the nominal model pinned: no factor of the plant, so each
+    # sample is analysed as built, and every sample has the nominal loop's margins (a sweep
+    # that took main as P_i·K would move with P_i)
+    cfg = _write(tmp_path, """
+time: {dt: 0.01, t_end: 20}
+plant: {type: tf, num: [1], den: [2, 1]}
+controller: {type: tf, num: [1, 0.5], den: [1, 0], discretization: tustin}
+delay: {type: constant, tau: 1}
+compensators: [smith]
+sweep: {kind: frequency, n: 5, uncertainty: {relative: 0.3}}
+""")
+    res = run_sweep(cfg, out_dir=tmp_path / "o", plot=False)
+    c = read_sweep(res.path).cases["main"]
+    assert c.attrs["method"] == "per-sample"
+    with h5py.File(res.path, "r") as f:  # the nominal run's analysis, stored beside them
+        pm0 = f["cases/main/margins"].attrs["pm_deg"]
+    np.testing.assert_allclose(c.margins.pm_deg, pm0, rtol=1e-9)
+    assert len(set(np.round(c.plant_den[:, 0], 9))) == 5  # the plants did differ
+
+
 def test_the_controller_is_designed_once_not_per_sample(tmp_path, monkeypatch):
     import delaycomp.design.hinf as hinf
 
