@@ -9,18 +9,35 @@ every number the thesis states, with its location.
 from __future__ import annotations
 
 from . import ch5, ch6, ch7, maps  # noqa: F401  (register the rows of each chapter)
-from .document import render_report, write_report
-from .rows import DIFFERS, MATCH, MISSING, NO_COMPARISON, ROW_BUILDERS, WHY, Row, register_rows
+from .document import render_report, rows_of, verdict_counts, write_report
+from .rows import (
+    BY_CONSTRUCTION,
+    DIFFERS,
+    INPUT,
+    MATCH,
+    MISSING,
+    NO_COMPARISON,
+    ROW_BUILDERS,
+    VERDICTS,
+    WHY,
+    Row,
+    register_rows,
+)
 
 __all__ = [
+    "BY_CONSTRUCTION",
     "DIFFERS",
+    "INPUT",
     "MATCH",
     "MISSING",
     "NO_COMPARISON",
     "ROW_BUILDERS",
+    "VERDICTS",
     "WHY",
     "Row",
     "register_rows",
     "render_report",
+    "rows_of",
+    "verdict_counts",
     "write_report",
 ]

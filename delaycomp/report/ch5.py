@@ -8,10 +8,14 @@ Every *ours* value is read from the trace file (the DOB stores its design under 
 
 from __future__ import annotations
 
+import dataclasses
+import math
+
 import numpy as np
 
 from ..traces import TraceFile
 from .rows import (
+    BY_CONSTRUCTION,
     DIFFERS,
     MATCH,
     MISSING,
@@ -90,7 +94,9 @@ def _fig5_5_rows(tf) -> list[Row]:
                 better = cost < cost59
                 rows.append(Row("fig5_5.cost", f"cost of our optimum ({c.name})",
                                 f"(5-9): {cost59:.4g}", f"{cost:.4g}", f"{cost - cost59:+.3g}",
-                                DIFFERS if better else MATCH, c.name))
+                                DIFFERS if better else MATCH, c.name,
+                                criterion="(5-9) is the optimum if no constrained optimum "
+                                          "of ours scores lower under the same reading"))
         if "approx_dc" in d and "n_p_dc" in d:
             err = d["approx_dc"] / d["n_p_dc"] - 1.0
             rows.append(Row("fig5_5.dc", f"A(0) against N_P(0) ({c.name})",
@@ -109,8 +115,16 @@ def _fig5_7_rows(tf) -> list[Row]:
         nominal = (loops.get("dob_inner_nominal") or {}).get("margins")
         real = (loops.get("dob_inner") or {}).get("margins")
         if c.attrs.get("analysed_loop") == "dob_inner_nominal" and nominal is not None:
-            rows.append(compare_number("fig5_7.gm", "inner-loop GM, P = Pm (thesis's case)",
-                                       gm, float(nominal.gm_db), case=c.name))
+            row = compare_number("fig5_7.gm", "inner-loop GM, P = Pm (thesis's case)",
+                                 gm, float(nominal.gm_db), case=c.name)
+            if row.verdict == MATCH:
+                # with P = Pm the inner loop is Q/(1 − Q) (eq. 5-10): for Q = 1/(τs + 1)^k its
+                # phase never reaches −180°, whatever τ and k — the ∞ says nothing of the design
+                row = dataclasses.replace(
+                    row, verdict=BY_CONSTRUCTION,
+                    criterion="with P = Pm, eq. 5-10 is Q/(1 − Q): no −180° crossing for any "
+                              "binomial Q = 1/(τs + 1)^k, so GM is ∞ whatever τ_Q")
+            rows.append(row)
             rows.append(compare_number("fig5_7.pm", "inner-loop PM, P = Pm (thesis's case)",
                                        pm, float(nominal.pm_deg), case=c.name))
         if c.attrs.get("analysed_loop") == "dob_inner" and real is not None:
@@ -137,19 +151,32 @@ def _fig5_10_rows(tf) -> list[Row]:
     for name, value in rms.items():
         rows.append(Row(f"{tf.scenario}.rms", f"RMS(y − y_nominal) ({name})", NO_COMPARISON,
                         num_text(value), case=name))
+    residual = {name: _residual(tf.cases[name], ref) for name in rms} if ref is not None else {}
     if "controller" in rms and "dob" in rms and rms["dob"]:
         ratio = rms["controller"] / rms["dob"]
         rows.append(Row("fig5_10.reduction", "disturbance reduction by the NMP-DOB "
-                        "(RMS controller / RMS dob)", f"“{claim.value}”",
-                        f"{ratio:.2f}×", NO_COMPARISON, MATCH if ratio >= 3.0 else DIFFERS,
-                        "dob"))
+                        "(RMS controller / RMS dob)", "“more robust against disturbances”",
+                        f"{ratio:.2f}×", NO_COMPARISON, MATCH if ratio > 1.0 else DIFFERS,
+                        "dob", criterion="RMS(y − y_nominal) lower with the DOB than without"))
         dob = tf.cases["dob"]
+        res = residual.get("dob")
+        if res is not None:
+            step = _step_size(ref)
+            rows.append(Row("fig5_10.close", "residual y − y_nominal over the second half "
+                            "(dob), against the unit step", f"“{claim.value}”",
+                            f"±{num_text(res)} on a step of {num_text(step)} "
+                            f"({num_text(res / step)}× the step)", NO_COMPARISON,
+                            DIFFERS if res > 0.1 * step else MATCH, "dob",
+                            criterion="the residual within 10 % of the step",
+                            why=_q_bandwidth_why(dob, residual.get("controller"))))
         inner = ((dob.loops or {}).get("dob_inner") or {}).get("margins")
         if inner is not None:
             rows.append(Row("fig5_10.inner", "inner-loop GM with the real plant (dob)",
-                            "— (ours: ≥ 6 dB by the choice of τ_Q)", f"{num_text(inner.gm_db)} dB",
-                            NO_COMPARISON, MATCH if inner.gm_db >= 6.0 - 1e-3 else DIFFERS,
-                            "dob"))
+                            "— (not stated)", f"{num_text(inner.gm_db)} dB",
+                            NO_COMPARISON, BY_CONSTRUCTION if inner.gm_db >= 6.0 - 1e-3
+                            else DIFFERS, "dob",
+                            criterion="q_tau: auto chooses the smallest τ_Q that keeps 6 dB of "
+                                      "inner-loop gain margin with the real plant"))
             rows.append(Row("fig5_10.design", "NMP-DOB design (dob)", NO_COMPARISON,
                             _design(dob).get("description", ""), case="dob"))
     if "controller" in rms:
@@ -161,6 +188,74 @@ def _fig5_10_rows(tf) -> list[Row]:
                             f"±{num_text(float(np.max(np.abs(tail - np.mean(tail)))))}",
                             case="controller"))
     return rows
+
+
+def _residual(c, ref) -> float | None:
+    """max |y − y_ref| over the second half of the run (the disturbance's steady state)."""
+    y, yr = c.signals.get("y"), ref.signals.get("y")
+    if y is None or yr is None:
+        return None
+    n = min(y.size, yr.size)
+    half = slice(n // 2, n)
+    return float(np.max(np.abs(y[half] - yr[half])))
+
+
+def _step_size(ref) -> float:
+    r = ref.signals.get("r")
+    return float(np.max(np.abs(r))) if r is not None and r.size else 1.0
+
+
+def _inner_gain(d: dict, tau: float, omega: float) -> tuple[float, float]:
+    """The DOB's residual factor |(1 − Q)/(1 − Q + Q·N_P/A)| at ``omega`` (what it leaves of
+    the H∞ loop's response to an input disturbance at that frequency: y/d with the DOB is
+    P(1 − Q)/((1 − Q) + Q·P/Pm + P·K), P/Pm = N_P/A) for Q = 1/(τs + 1)^k; and the inner
+    loop's gain margin (eq. 5-10) with the real plant."""
+    from ..design import qfilter
+
+    k = len(d["q_den"]) - 1
+    s = 1j * omega
+    q = 1.0 / (tau * s + 1.0) ** k
+    a = np.polyval(d["approx_num"], s) / np.polyval(d["approx_den"], s)
+    factor = abs((1 - q) / ((1 - q) + q * np.polyval(d["n_p"], s) / a))
+    plant = d.get("plant_tf")
+    gm = math.nan
+    if plant is not None:
+        inner = qfilter.dob_inner_loop((plant["num"], plant["den"]),
+                                       (d["pm_num"], d["pm_den"]), qfilter.binomial_q(tau, k))
+        gm = float(inner.margins().gm_db) if inner.margins().stable else -math.inf
+    return factor, gm
+
+
+def _q_bandwidth_why(dob, residual_h_inf: float | None) -> str:
+    """The residual's cause, measured from the trace's own design: the Q-filter's bandwidth."""
+    d = dict(_design(dob))
+    plant = (dob.attrs.get("design") or {}).get("plant")
+    if plant is not None:
+        d["plant_tf"] = plant
+    if not {"q_num", "q_den", "approx_num", "approx_den", "n_p"} <= set(d):
+        return ""
+    tau = float(d["q_den"][0] ** (1.0 / (len(d["q_den"]) - 1)))  # (τs + 1)^k: leading τ^k
+    factor, gm = _inner_gain(d, tau, 1.0)
+    text = (f"the Q-filter's bandwidth: at d's 1 rad/s the DOB leaves "
+            f"|(1 − Q)/(1 − Q + Q·N_P/A)| = {factor:.3f} of the H∞ loop's response (τ_Q = "
+            f"{tau:.4g} s, eq. 5-9's A)")
+    if residual_h_inf:
+        text += (f": predicted ±{num_text(factor * residual_h_inf)} from the H∞ loop's "
+                 f"±{num_text(residual_h_inf)}")
+        # the τ_Q that would bring the residual down to the step, and what it costs
+        lo, hi = 1e-4, tau
+        if _inner_gain(d, lo, 1.0)[0] * residual_h_inf < 1.0:
+            for _ in range(60):
+                mid = math.sqrt(lo * hi)
+                lo, hi = (mid, hi) if _inner_gain(d, mid, 1.0)[0] * residual_h_inf < 1.0 \
+                    else (lo, mid)
+            need = lo
+            _, gm_need = _inner_gain(d, need, 1.0)
+            cost = ("the inner loop is then unstable" if not math.isfinite(gm_need) or
+                    gm_need < 0 else f"the inner loop then keeps {gm_need:.2f} dB")
+            text += (f". A residual within the step (±1) needs τ_Q ≤ {need:.3g} s; {cost} "
+                     f"(at τ_Q = {tau:.4g} s: {gm:.2f} dB)")
+    return text
 
 
 @register_rows("fig5_11")
@@ -183,12 +278,15 @@ def _fig5_11_rows(tf) -> list[Row]:
         better = errs["modified"] < errs["original"]
         rows.append(Row("fig5_11.closer", "(5-14) closer to the reference than (5-13)",
                         f"“{claim.value}”", "yes" if better else "no", NO_COMPARISON,
-                        MATCH if better else DIFFERS))
+                        MATCH if better else DIFFERS,
+                        criterion="RMS(y − r) over the run lower with (5-14) than with (5-13)"))
         a, b = THESIS_APPROXIMATIONS["5-13"], THESIS_APPROXIMATIONS["5-14"]
         s13, s14 = score(a.n_p, a.num, a.den), score(b.n_p, b.num, b.den)
         rows.append(Row("fig5_11.better", "modified cost (5-7) of (5-13) vs (5-14)",
                         "(5-14) better (implied)", f"{s13:.4g} vs {s14:.4g}", NO_COMPARISON,
-                        MATCH if s14 < s13 else DIFFERS))
+                        MATCH if s14 < s13 else DIFFERS,
+                        criterion="mean modified cost (5-7), our default reading, lower for "
+                                  "(5-14)"))
     return rows
 
 

@@ -116,7 +116,8 @@ def _tau_hat_row(rule: str, c: CaseTrace) -> Row | None:
     return Row(rule, f"delay estimate τ̂ under the disturbance ({c.name})",
                "“without the need for actual delay measurement” (ours: τ̂ within 10 % of τ)",
                ours, NO_COMPARISON if ok else f"{float(np.median(v)) - float(true):+.3g} s "
-               "(median)", MATCH if ok else DIFFERS, c.name)
+               "(median)", MATCH if ok else DIFFERS, c.name,
+               criterion=f"τ̂ within 10 % of τ the whole time after {num_text(TAU_HAT_FROM)} s")
 
 
 # --------------------------------------------------------------------------------------------
@@ -142,7 +143,9 @@ def _fig7_5_rows(tf: TraceFile) -> list[Row]:
         rows.append(Row("fig7_5.behaviour", "adaptive SP alone under τ = 10 s and d = sin t",
                         f"“{beh.value}” (ours: it does not track the step)",
                         _status(asp) + ("; tracks" if tracks else "; does not track"),
-                        NO_COMPARISON, DIFFERS if tracks else MATCH, "adaptive_sp"))
+                        NO_COMPARISON, DIFFERS if tracks else MATCH, "adaptive_sp",
+                        criterion=f"not within {TRACK_BAND * 100:g} % of the step over the last "
+                                  f"{num_text(SWING_WINDOW)} s (or diverged)"))
         row = _tau_hat_row("fig7_5.tau_hat", asp)
         if row is not None:
             rows.append(row)
@@ -187,7 +190,9 @@ def _fig7_6_rows(tf: TraceFile) -> list[Row]:
             rows.append(Row("fig7_6.better", "combined (dob_adaptive_sp) against the adaptive SP "
                             "alone (adaptive_sp)", "“better” (ours: bounded where the other "
                             "diverges)", f"combined: {_status(comb)}; alone: {_status(asp)}",
-                            NO_COMPARISON, MATCH if better else DIFFERS, "dob_adaptive_sp"))
+                            NO_COMPARISON, MATCH if better else DIFFERS, "dob_adaptive_sp",
+                            criterion="the combined case stays bounded where the adaptive SP "
+                                      "alone diverges"))
         tracks = _tracks(comb)
         sw = swing(comb)
         ours = ("diverged" if not bounded else
@@ -196,7 +201,9 @@ def _fig7_6_rows(tf: TraceFile) -> list[Row]:
         rows.append(Row("fig7_6.tracking", "tracking of the unit step (dob_adaptive_sp)",
                         f"“{beh.value}” (ours: |y − 1| ≤ {TRACK_BAND * 100:g} % over the last "
                         f"{num_text(SWING_WINDOW)} s)", ours, NO_COMPARISON,
-                        MATCH if tracks else DIFFERS, "dob_adaptive_sp"))
+                        MATCH if tracks else DIFFERS, "dob_adaptive_sp",
+                        criterion=f"|y − 1| ≤ {TRACK_BAND * 100:g} % over the last "
+                                  f"{num_text(SWING_WINDOW)} s"))
     for c in cases.values():
         if c.name.startswith("dob_delayed"):
             placement = _PLACEMENT["dob_delayed"]

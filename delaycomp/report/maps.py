@@ -113,7 +113,9 @@ def _map_rows(tf) -> list[Row]:
         rows.append(Row("maps.none", f"H∞ loop alone at τ = {tau_ref:g} s, nominal plant",
                         f"“{claim.value}” (Fig 6.8)",
                         f"{none['n_ok']}/{none['n']} samples bounded",
-                        NO_COMPARISON, MATCH if ok else DIFFERS, "none"))
+                        NO_COMPARISON, MATCH if ok else DIFFERS, "none",
+                        criterion="“does not work” read as: no sample of the cell stays "
+                        "bounded"))
     disturbed = _disturbed(data)
     asp = [c for c in cells if c["scheme"] == "asp" and c["uncertainty"] == 0.0]
     if asp and disturbed:
@@ -124,7 +126,9 @@ def _map_rows(tf) -> list[Row]:
         rows.append(Row("maps.asp_disturbance", "adaptive SP alone under the disturbance, "
                         "every cell", f"“{claim.value}” (Fig 7.5, d = sin t; here a step)",
                         f"{n_ok}/{n} samples bounded", NO_COMPARISON,
-                        MATCH if insufficient else DIFFERS, "asp"))
+                        MATCH if insufficient else DIFFERS, "asp",
+                        criterion="“not sufficient” read as: some sample diverges or some "
+                        "cell's (IAE − τ)/IAE₀ exceeds 1.5"))
     elif asp:
         claim = THESIS_VALUES["fig6_9.behaviour"]
         ok = all(c["n_ok"] == c["n"] and c["perf"] <= 1.5 for c in asp)
@@ -135,7 +139,9 @@ def _map_rows(tf) -> list[Row]:
                         f"“{claim.value}” (Fig 6.9; ours: bounded, (IAE − τ)/IAE₀ ≤ 1.5)",
                         f"bounded at τ = {held} s; worst "
                         f"(IAE − τ)/IAE₀ {_g(worst)}", NO_COMPARISON,
-                        MATCH if ok else DIFFERS, "asp"))
+                        MATCH if ok else DIFFERS, "asp",
+                        criterion="every sample bounded and (IAE − τ)/IAE₀ ≤ 1.5 in every "
+                        "nominal cell"))
     if "asp" in schemes:
         # the thesis structure feeds back y_n = P_n·u (the nominal model): at rest y_n = r, so
         # y = (k/k_n)·r with k the plant's velocity gain (one integrator): model error shows
@@ -170,7 +176,9 @@ def _map_rows(tf) -> list[Row]:
                             "every cell", f"“{claim.value}” (Fig 7.6; ours: final y within 2 % of "
                             "the step)", f"{_g(float(np.min(ys)))} … {_g(float(np.max(ys)))} " + dc_text,
                             f"{float(np.median(ys)) - 1.0:+.3g} (median)",
-                            MATCH if tracks else DIFFERS, "dob_asp"))
+                            MATCH if tracks else DIFFERS, "dob_asp",
+                            criterion=f"|final y − 1| ≤ {TRACK_BAND:g} in every bounded "
+                            "sample"))
         else:
             rows.append(Row("maps.dob_asp", "NMP-DOB + adaptive SP: final y", claim.value,
                             "no bounded sample", NO_COMPARISON, MISSING, "dob_asp"))

@@ -15,14 +15,17 @@ from ..traces import CaseTrace, TraceFile
 from .thesis_values import ThesisValue
 
 __all__ = [
+    "BY_CONSTRUCTION",
     "CLOSE_RATIO_TOL",
     "DIFFERS",
+    "INPUT",
     "MATCH",
     "MISSING",
     "NO_COMPARISON",
     "ROW_BUILDERS",
     "SETTLING_KEYS",
     "UNEXPLAINED",
+    "VERDICTS",
     "WHY",
     "Row",
     "RowBuilder",
@@ -50,7 +53,15 @@ SETTLING_KEYS = ("settling_time", "settling_time_s", "t_settle", "ts", "settling
 MATCH = "match"
 DIFFERS = "differs"
 MISSING = "missing"
+#: A quantity the scenario sets (a delay, a run count): equal to the thesis's by configuration,
+#: which says nothing about a result.
+INPUT = "input"
+#: A result that follows from how the case is built (GM ∞ of Q/(1 − Q) for any binomial Q; 6 dB
+#: inner-loop margin when τ_Q is chosen for 6 dB): true, but no evidence of anything else.
+BY_CONSTRUCTION = "by construction"
 NO_COMPARISON = "—"
+#: Verdict order of the report's counts.
+VERDICTS = (MATCH, DIFFERS, INPUT, BY_CONSTRUCTION, MISSING, NO_COMPARISON)
 
 UNEXPLAINED = "not yet explained — add the measured reason to `delaycomp.report.rows.WHY`"
 
@@ -72,12 +83,16 @@ class Row:
     difference : str
         Ours − thesis (``—`` when there is nothing to subtract).
     verdict : str
-        ``match`` (within the stated tolerance), ``differs``, ``missing`` (not in the trace file)
-        or ``—`` (nothing to compare).
+        One of :data:`VERDICTS`: ``match`` (by the stated criterion), ``differs``, ``input``
+        (a configured value), ``by construction``, ``missing`` (not in the trace file) or
+        ``—`` (nothing to compare).
     case : str or None
         The case the row is about.
     why : str
         Reason for a difference (filled from :data:`WHY` for ``differs``/``missing`` rows).
+    criterion : str
+        What a ``match`` was judged by (a tolerance, a reading of a claim), or what a
+        ``by construction`` result follows from; required for both.
     """
 
     rule: str
@@ -88,6 +103,14 @@ class Row:
     verdict: str = NO_COMPARISON
     case: str | None = None
     why: str = ""
+    criterion: str = ""
+
+    def __post_init__(self):
+        if self.verdict not in VERDICTS:
+            raise ValueError(f"row {self.rule}: unknown verdict {self.verdict!r}")
+        if self.verdict in (MATCH, BY_CONSTRUCTION) and not self.criterion:
+            raise ValueError(f"row {self.rule} ({self.quantity}): a {self.verdict!r} verdict "
+                             "must state its criterion")
 
 
 #: Why-text for a differing row: a string, or ``f(trace_file, row) -> str`` when the reason is
@@ -144,13 +167,19 @@ def compare_number(rule: str, quantity: str, tv: ThesisValue, ours: float | None
     # match is); set-up values (tol 0) are shown as they are.
     digits = _decimals(tv.stated) + 2
     ours_s = (_fixed(ours, digits) if tv.tol else num_text(ours)) + unit
+    # a set-up value (tol 0) equal to the thesis's is an input, not a match
+    agree = INPUT if not tv.tol else MATCH
+    criterion = ("set by the scenario to the thesis's value" if not tv.tol else
+                 f"|ours − thesis| ≤ {num_text(tv.tol)}{unit}, half a unit of the printed "
+                 "last digit")
     if math.isinf(ours) or math.isinf(tv.value):
         same = ours == tv.value
         diff = "0" if same else "∞"
-        return Row(rule, quantity, thesis, ours_s, diff, MATCH if same else DIFFERS, case)
+        return Row(rule, quantity, thesis, ours_s, diff, agree if same else DIFFERS, case,
+                   criterion="both infinite" if same else "")
     diff = ours - tv.value
     tol = tv.tol if tv.tol else 1e-9 * max(1.0, abs(tv.value))
-    verdict = MATCH if abs(diff) <= tol else DIFFERS
+    verdict = agree if abs(diff) <= tol else DIFFERS
     if diff == 0.0:
         diff_s = "0"
     else:
@@ -158,7 +187,8 @@ def compare_number(rule: str, quantity: str, tv: ThesisValue, ours: float | None
         if tv.value:
             rel = diff / tv.value * 100.0
             diff_s += f" ({rel:+.0f} %)" if abs(rel) >= 100 else f" ({rel:+.2g} %)"
-    return Row(rule, quantity, thesis, ours_s, diff_s, verdict, case)
+    return Row(rule, quantity, thesis, ours_s, diff_s, verdict, case,
+               criterion=criterion if verdict != DIFFERS else "")
 
 
 def ratio_claim(close: bool, stable: bool) -> str:
@@ -174,8 +204,12 @@ def status_row(rule: str, c: CaseTrace, claim: str, expect_stable: bool) -> Row:
         span = f" within {num_text(c.t[-1])} s" if c.t.size else ""
         ours = f"{c.status} (no divergence{span})"
     ours_stable = c.status != "diverged"
+    horizon = f"{num_text(c.t[-1])} s" if c.t.size else "the run"
+    criterion = (f"no divergence within the simulated {horizon} (stability beyond it is the "
+                 "loop analysis's)" if expect_stable else
+                 "the run diverged (|signal| beyond the divergence bound)")
     return Row(rule, f"status ({c.name})", claim, ours, NO_COMPARISON,
-               MATCH if ours_stable == expect_stable else DIFFERS, c.name)
+               MATCH if ours_stable == expect_stable else DIFFERS, c.name, criterion=criterion)
 
 
 def split_by_delay(tf: TraceFile) -> tuple[list[CaseTrace], list[CaseTrace]]:

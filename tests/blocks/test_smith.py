@@ -251,12 +251,16 @@ def test_fig6_9_no_sp_diverges_adaptive_sp_settles(tmp_path):
     assert asp.metrics["rms_vs_ideal_sp"] < 1e-3
     assert any(str(f).endswith(".png") for f in figures)
     # the reproduction rows: every comparison with the thesis's claims holds
-    from delaycomp.report import DIFFERS, MATCH, ROW_BUILDERS
+    from delaycomp.report import DIFFERS, INPUT, MATCH, ROW_BUILDERS
 
     rows = [r for b in ROW_BUILDERS["fig6_9"] for r in b(tr)]
     assert {r.rule for r in rows} >= {"fig6_9.status", "fig6_9.settles", "fig6_9.tau_hat"}
     assert not [r for r in rows if r.verdict == DIFFERS]
-    assert sum(r.verdict == MATCH for r in rows) >= 5
+    verdicts = {(r.rule, r.case): r.verdict for r in rows}
+    # the delay is configured (an input); the statuses, settling and τ̂ are results that match
+    assert verdicts[("fig6_9.tau", "adaptive_sp")] == INPUT
+    assert sum(v == MATCH for v in verdicts.values()) >= 4
+    assert verdicts[("fig6_9.tau_hat", "adaptive_sp")] == MATCH
 
 
 @pytest.mark.parametrize("name", ["fig6_10", "fig6_11"])

@@ -91,7 +91,8 @@ def test_fig5_3_rows_hold_thesis_and_our_margins(tmp_path):
     assert pm[1] == "76.1 deg (±0.05)"
     assert pm[2] == "76.090 deg"
     assert pm[4] == "match"
-    assert pm[5] == ""  # no why for a match
+    assert pm[5].startswith("\\|ours − thesis\\| ≤ 0.05 deg")  # the criterion of the match
+    assert pm[6] == ""  # no why for a match
 
 
 def test_a_differing_value_gets_the_why_text(tmp_path):
@@ -101,8 +102,9 @@ def test_a_differing_value_gets_the_why_text(tmp_path):
     assert gm[2] == "37.900 dB"
     assert gm[3].startswith("-0.600 dB")
     assert gm[4] == "**differs**"
-    assert "W_T has a pole at +0.001" in gm[5]
-    assert "γ_opt = 1.0055" in gm[5]
+    assert gm[5] == ""  # a difference states no criterion, it gives its reason
+    assert "W_T has a pole at +0.001" in gm[6]
+    assert "γ_opt = 1.0055" in gm[6]
     assert _table_row(text, "phase margin")[4] == "match"
 
 
@@ -110,7 +112,7 @@ def test_a_difference_without_a_rule_says_so(tmp_path, monkeypatch):
     monkeypatch.delitem(report_rows.WHY, "fig5_3.gm")
     trace = _fig5_3(tmp_path, gm=30.0, pm=76.1)
     text = write_report([trace], tmp_path / "r.md").read_text(encoding="utf-8")
-    assert _table_row(text, "gain margin")[5] == report_rows.UNEXPLAINED.replace("|", "\\|")
+    assert _table_row(text, "gain margin")[6] == report_rows.UNEXPLAINED.replace("|", "\\|")
 
 
 def test_why_rule_may_be_computed_from_the_trace(tmp_path, monkeypatch):
@@ -118,7 +120,7 @@ def test_why_rule_may_be_computed_from_the_trace(tmp_path, monkeypatch):
                         lambda tf, row: f"measured on {tf.scenario}/{row.case}: {row.ours}")
     trace = _fig5_3(tmp_path, gm=38.5, pm=70.0)
     text = write_report([trace], tmp_path / "r.md").read_text(encoding="utf-8")
-    assert _table_row(text, "phase margin")[5] == "measured on fig5_3/nominal: 70.000 deg"
+    assert _table_row(text, "phase margin")[6] == "measured on fig5_3/nominal: 70.000 deg"
 
 
 def test_delay_figures_status_peak_settling_and_ratio(tmp_path):
@@ -130,7 +132,7 @@ def test_delay_figures_status_peak_settling_and_ratio(tmp_path):
     assert list(sections) == ["fig6_6", "fig6_7", "fig6_8"]
 
     s66 = sections["fig6_6"]
-    assert _table_row(s66, "input delay τ (tau0.1)")[1:5] == ["0.1 s", "0.1 s", "0", "match"]
+    assert _table_row(s66, "input delay τ (tau0.1)")[1:5] == ["0.1 s", "0.1 s", "0", "input"]
     assert _table_row(s66, "status (no_delay)")[4] == "match"
     row = _table_row(s66, "status (tau0.1)")
     assert row[1] == "stable (“robust”)"
@@ -168,7 +170,7 @@ def test_a_delayed_loop_far_from_undelayed_differs_in_fig6_6(tmp_path):
     assert row[2] == "1.200"
     assert row[3] == "+20.0%"
     assert row[4] == "**differs**"
-    assert row[5]  # unexplained rows say so rather than stay blank
+    assert row[6]  # unexplained rows say so rather than stay blank
 
 
 def test_unknown_scenario_lists_case_statuses_only(tmp_path):
@@ -186,7 +188,7 @@ def test_row_builders_are_extensible(tmp_path, monkeypatch):
     @register_rows("my_study")
     def rows(tf):
         return [Row("my_study.cases", "number of cases", "2", str(len(tf.cases)),
-                    verdict="match")]
+                    verdict="match", criterion="equal counts")]
 
     f = _delay_fig(tmp_path, "my_study", 1.0, ratio=1.3)
     text = write_report([f], tmp_path / "r.md").read_text(encoding="utf-8")
@@ -220,6 +222,59 @@ def test_figures_are_embedded_as_relative_png_links(tmp_path):
     assert "![fig5_3](figures/fig5_3.png)" in text
     copy = out.parent / "figures" / "fig5_3.png"
     assert copy.read_bytes() == (tmp_path / "results" / "fig5_3" / "fig5_3.png").read_bytes()
+
+
+# --------------------------------------------------------------------------------------------
+# Verdicts
+# --------------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("verdict", [report_rows.MATCH, report_rows.BY_CONSTRUCTION])
+def test_a_match_or_a_result_by_construction_must_state_its_criterion(verdict):
+    with pytest.raises(ValueError, match="must state its criterion"):
+        Row("x.y", "q", "1", "1", verdict=verdict)
+    assert Row("x.y", "q", "1", "1", verdict=verdict, criterion="c").criterion == "c"
+
+
+def test_an_unknown_verdict_is_refused():
+    with pytest.raises(ValueError, match="unknown verdict"):
+        Row("x.y", "q", "1", "1", verdict="ok")
+
+
+def test_a_configured_value_equal_to_the_thesis_is_an_input_not_a_match():
+    tv = THESIS_VALUES["fig6_6.tau"]
+    assert tv.tol == 0  # a set-up value
+    row = report_rows.compare_number("r", "τ", tv, 0.1)
+    assert row.verdict == report_rows.INPUT
+    assert "set by the scenario" in row.criterion
+    assert report_rows.compare_number("r", "τ", tv, 0.2).verdict == report_rows.DIFFERS
+    gm = report_rows.compare_number("r", "gm", THESIS_VALUES["fig5_3.gm"], 38.54)
+    assert (gm.verdict, gm.criterion.split(",")[0]) == (report_rows.MATCH,
+                                                        "|ours − thesis| ≤ 0.05 dB")
+    assert report_rows.compare_number("r", "gm", THESIS_VALUES["fig5_3.gm"],
+                                      38.56).verdict == report_rows.DIFFERS
+
+
+def test_the_verdict_counts_at_the_top_are_the_counts_of_the_tables(tmp_path):
+    files = [_fig5_3(tmp_path, 37.9, 76.1),
+             _delay_fig(tmp_path, "fig6_6", 0.1, ratio=1.004),
+             _delay_fig(tmp_path, "fig6_8", 10.0, ratio=1.5, diverged=True)]
+    text = write_report(files, tmp_path / "r.md").read_text(encoding="utf-8")
+    lines = text.splitlines()
+    head = next(i for i, ln in enumerate(lines) if ln.startswith("| verdict | "))
+    names = [c.strip() for c in lines[head].strip("|").split(" | ")][1:]
+    counts = [int(c) for c in lines[head + 2].strip("|").split(" | ")[1:]]
+    assert names[:-1] == list(report_rows.VERDICTS) and names[-1] == "rows"
+    # count the verdict cells of every scenario table independently (7 columns, the 5th)
+    seen = dict.fromkeys(report_rows.VERDICTS, 0)
+    for ln in lines[head + 3:]:
+        cells = [c.strip() for c in ln.strip("|").split(" | ")]
+        if len(cells) == 7 and cells[0] != "quantity" and not set(cells[0]) <= {"-"}:
+            seen[cells[4].strip("*")] += 1
+    assert counts[:-1] == list(seen.values())
+    assert counts[-1] == sum(seen.values()) > 0
+    assert seen[report_rows.DIFFERS] >= 1 and seen[report_rows.INPUT] >= 2
+    # and each section opens with its own counts
+    assert re.search(r"^## fig5_3[^\n]*\n\nVerdicts: \d+ match, 1 differs", text, re.M)
 
 
 # --------------------------------------------------------------------------------------------
@@ -294,4 +349,4 @@ def test_sp_baselines_rows_of_a_trace_without_model_coefficients_say_not_recorde
                         tmp_path / "r.md").read_text(encoding="utf-8")
     row = _table_row(text, "gain_sp: holds or breaks")
     assert row[2:5] == ["not recorded", "—", "**missing**"]
-    assert "rerun the scenario" in row[5]
+    assert "rerun the scenario" in row[6]
