@@ -263,7 +263,8 @@ def test_the_verdict_counts_at_the_top_are_the_counts_of_the_tables(tmp_path):
     head = next(i for i, ln in enumerate(lines) if ln.startswith("| verdict | "))
     names = [c.strip() for c in lines[head].strip("|").split(" | ")][1:]
     counts = [int(c) for c in lines[head + 2].strip("|").split(" | ")[1:]]
-    assert names[:-1] == list(report_rows.VERDICTS) and names[-1] == "rows"
+    assert names[:-1] == list(report_rows.VERDICTS)
+    assert names[-1] == "rows"
     # count the verdict cells of every scenario table independently (7 columns, the 5th)
     seen = dict.fromkeys(report_rows.VERDICTS, 0)
     for ln in lines[head + 3:]:
@@ -272,7 +273,8 @@ def test_the_verdict_counts_at_the_top_are_the_counts_of_the_tables(tmp_path):
             seen[cells[4].strip("*")] += 1
     assert counts[:-1] == list(seen.values())
     assert counts[-1] == sum(seen.values()) > 0
-    assert seen[report_rows.DIFFERS] >= 1 and seen[report_rows.INPUT] >= 2
+    assert seen[report_rows.DIFFERS] >= 1
+    assert seen[report_rows.INPUT] >= 2
     # and each section opens with its own counts
     assert re.search(r"^## fig5_3[^\n]*\n\nVerdicts: \d+ match, 1 differs", text, re.M)
 
