@@ -30,6 +30,17 @@ def test_fig5_3_margins_match_thesis(tmp_path):
     assert m.pm_deg == pytest.approx(76.1, abs=0.5)
     assert m.stable
     assert any(str(f).endswith(".png") for f in figures)
+    from delaycomp.report import DIFFERS, INPUT, MATCH, ROW_BUILDERS
+
+    rows = {r.rule: r for b in ROW_BUILDERS["fig5_3"] for r in b(tr)}
+    assert rows["eq5_1.plant"].verdict == INPUT
+    assert rows["eq5_5.ws"].verdict == INPUT
+    # W_T's pole is mirrored out of the RHP: a configured difference, with its reason
+    assert rows["eq5_5.wt"].verdict == DIFFERS
+    assert "-0.001" in rows["eq5_5.wt"].why
+    rhp = rows["eq5_1.rhp_zero"]
+    assert rhp.verdict == MATCH
+    assert "consistency check" in rhp.criterion
 
 
 @pytest.mark.parametrize(("name", "case", "limit"), [("fig6_6", "tau0_1", 1.01),

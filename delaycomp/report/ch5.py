@@ -14,9 +14,20 @@ import math
 import numpy as np
 
 from ..traces import TraceFile
+from .disturbance import (
+    dob_design,
+    inner_margin_cost,
+    q_bandwidth_reason,
+    rejection_bandwidth,
+    residual_against,
+    resolved_cases,
+    step_size_of,
+    tau_q_for_bandwidth,
+)
 from .rows import (
     BY_CONSTRUCTION,
     DIFFERS,
+    INPUT,
     MATCH,
     MISSING,
     NO_COMPARISON,
@@ -151,7 +162,8 @@ def _fig5_10_rows(tf) -> list[Row]:
     for name, value in rms.items():
         rows.append(Row(f"{tf.scenario}.rms", f"RMS(y − y_nominal) ({name})", NO_COMPARISON,
                         num_text(value), case=name))
-    residual = {name: _residual(tf.cases[name], ref) for name in rms} if ref is not None else {}
+    residual = ({name: residual_against(tf.cases[name], ref) for name in rms}
+                if ref is not None else {})
     if "controller" in rms and "dob" in rms and rms["dob"]:
         ratio = rms["controller"] / rms["dob"]
         rows.append(Row("fig5_10.reduction", "disturbance reduction by the NMP-DOB "
@@ -161,14 +173,17 @@ def _fig5_10_rows(tf) -> list[Row]:
         dob = tf.cases["dob"]
         res = residual.get("dob")
         if res is not None:
-            step = _step_size(ref)
+            step = step_size_of(ref)
             rows.append(Row("fig5_10.close", "residual y − y_nominal over the second half "
                             "(dob), against the unit step", f"“{claim.value}”",
                             f"±{num_text(res)} on a step of {num_text(step)} "
                             f"({num_text(res / step)}× the step)", NO_COMPARISON,
                             DIFFERS if res > 0.1 * step else MATCH, "dob",
                             criterion="the residual within 10 % of the step",
-                            why=_q_bandwidth_why(dob, residual.get("controller"))))
+                            why=q_bandwidth_reason(dob_design(dob), 1.0,
+                                                   residual.get("controller"),
+                                                   without="H∞ loop", measured=res,
+                                                   step=step)))
         inner = ((dob.loops or {}).get("dob_inner") or {}).get("margins")
         if inner is not None:
             rows.append(Row("fig5_10.inner", "inner-loop GM with the real plant (dob)",
@@ -179,6 +194,11 @@ def _fig5_10_rows(tf) -> list[Row]:
                                       "inner-loop gain margin with the real plant"))
             rows.append(Row("fig5_10.design", "NMP-DOB design (dob)", NO_COMPARISON,
                             _design(dob).get("description", ""), case="dob"))
+        rows += _dob_claim_rows(tf, dob, res, residual.get("controller"), ratio,
+                                step_size_of(ref))
+    disturbed = tf.cases.get("controller")
+    if disturbed is not None:
+        rows += _test_signal_rows(tf, disturbed)
     if "controller" in rms:
         osc = tf.cases["controller"].signals.get("y")
         if osc is not None:
@@ -190,72 +210,145 @@ def _fig5_10_rows(tf) -> list[Row]:
     return rows
 
 
-def _residual(c, ref) -> float | None:
-    """max |y − y_ref| over the second half of the run (the disturbance's steady state)."""
-    y, yr = c.signals.get("y"), ref.signals.get("y")
-    if y is None or yr is None:
-        return None
-    n = min(y.size, yr.size)
-    half = slice(n // 2, n)
-    return float(np.max(np.abs(y[half] - yr[half])))
+def _dob_claim_rows(tf: TraceFile, dob, res: float | None, res_without: float | None,
+                    ratio: float, step: float) -> list[Row]:
+    """Fig 5.5's "bandwidth of 12 rad/s", the outer loop of eq. 5-11 and §5.5's "eliminated",
+    for the DOB case of fig 5.10."""
+    rows: list[Row] = []
+    d = dob_design(dob)
+    why = q_bandwidth_reason(d, 1.0, res_without, without="H∞ loop", measured=res, step=step)
+    if {"q_den", "approx_num", "approx_den", "n_p"} <= set(d):
+        bw = THESIS_VALUES["fig5_5.bandwidth"]
+        wb = rejection_bandwidth(d)
+        k = len(d["q_den"]) - 1
+        tau = float(d["q_den"][0] ** (1.0 / k))
+        wq = math.sqrt(2.0 ** (1.0 / k) - 1.0) / tau  # |Q(jω)| = 1/√2 for 1/(τs + 1)^k
+        need = tau_q_for_bandwidth(d, bw.value)
+        rows.append(Row("fig5_5.bandwidth", "bandwidth of the NMP-DOB: an input disturbance "
+                        "attenuated by ≥ 3 dB (dob)", f"{bw.stated} {bw.unit} (Fig 5.5)",
+                        f"up to {wb:.3g} rad/s (|(1 − Q)/(1 − Q + Q·N_P/A)| < 0.707); Q itself "
+                        f"−3 dB at {wq:.3g} rad/s", f"{wb - bw.value:+.3g} rad/s", DIFFERS, "dob",
+                        why=(f"12 rad/s is the top of the range (5-9) is fitted on (E2: ω ≤ Re z "
+                             f"= 12.449 rad/s), not a property of the DOB, whose band Q sets: "
+                             f"τ_Q = {tau:.4g} s is the smallest that keeps 6 dB of inner-loop "
+                             f"gain margin with the real plant. Attenuating up to 12 rad/s needs "
+                             f"τ_Q ≈ {need:.3g} s; {inner_margin_cost(d, need)}")))
+    main = (dob.loops or {}).get("main") or {}
+    m = main.get("margins")
+    if m is not None and "5-11" in str(main.get("description", "")):
+        outer = ("unstable" if not m.stable else
+                 f"GM {num_text(m.gm_db)} dB at {num_text(m.wpc)} rad/s, PM {num_text(m.pm_deg)}"
+                 f" deg at {num_text(m.wgc)} rad/s, delay margin {num_text(m.dm_s)} s; stable")
+        rows.append(Row("eq5_11.outer", "outer-loop margins, L_outer = C·P·Pm/(Pm(1 − Q) + P·Q) "
+                        "(eq. 5-11), nominal plant (dob)", "— (formula given, no margins "
+                        "stated)", outer, case="dob"))
+    if res is not None:
+        claim = THESIS_VALUES["sec5_5.behaviour"]
+        rows.append(Row("sec5_5.eliminated", "disturbance effect with the NMP-DOB (dob): "
+                        "residual y − y_nominal over the second half", f"“{claim.value}” (§5.5)",
+                        f"±{num_text(res)} on a step of {num_text(step)}; RMS {ratio:.2f}× "
+                        "lower than without the DOB: reduced, not eliminated", NO_COMPARISON,
+                        DIFFERS if res > 0.1 * step else MATCH, "dob",
+                        criterion="“eliminated” read as: the residual within 10 % of the step",
+                        why=why))
+    return rows
 
 
-def _step_size(ref) -> float:
-    r = ref.signals.get("r")
-    return float(np.max(np.abs(r))) if r is not None and r.size else 1.0
+def _test_signal_rows(tf: TraceFile, c) -> list[Row]:
+    """§5.4's test signals against the disturbed case's resolved configuration (inputs: they
+    are what the scenario sets) and what its trace recorded."""
+    spec = resolved_cases(tf).get(c.name) or {}
+    if not spec:
+        return []
+    ref, dist, noise = spec.get("reference") or {}, spec.get("disturbance") or {}, \
+        spec.get("noise") or {}
+    bound = THESIS_VALUES["sec5_4.noise_bound"].value
+    rows: list[Row] = []
+
+    def row(what: str, thesis: str, ours: str, same: bool) -> Row:
+        return Row("sec5_4.signals", f"test signal: {what} ({c.name})", f"{thesis} (§5.4)", ours,
+                   NO_COMPARISON, INPUT if same else DIFFERS, c.name,
+                   why="" if same else "the scenario sets another signal than §5.4's")
+
+    step_ok = ref.get("type") == "step" and ref.get("amplitude") == 1.0 and not ref.get("t0")
+    rows.append(row("reference r", "step(t)", f"{ref.get('type')}, amplitude "
+                    f"{num_text(ref.get('amplitude'))} at t = {num_text(ref.get('t0', 0.0))} s",
+                    step_ok))
+    sine_ok = (dist.get("type") == "sine" and dist.get("amplitude") == 1.0
+               and dist.get("omega") == 1.0 and not dist.get("phase") and not dist.get("offset"))
+    rows.append(row("input disturbance d", "sin(t)", f"{dist.get('type')}, amplitude "
+                    f"{num_text(dist.get('amplitude'))}, ω = {num_text(dist.get('omega'))} rad/s"
+                    if dist else "none", sine_ok))
+    sigma = c.signals.get("noise")
+    seen = f"; recorded max |σ| = {float(np.max(np.abs(sigma))):.4g}" \
+        if sigma is not None and sigma.size else ""
+    noise_ok = noise.get("type") == "uniform" and noise.get("amplitude") == bound
+    rows.append(row("output noise σ", "uniform in ±1e-3", f"{noise.get('type')} in "
+                    f"±{num_text(noise.get('amplitude'))}{seen}" if noise else "none", noise_ok))
+    return rows
 
 
-def _inner_gain(d: dict, tau: float, omega: float) -> tuple[float, float]:
-    """The DOB's residual factor |(1 − Q)/(1 − Q + Q·N_P/A)| at ``omega`` (what it leaves of
-    the H∞ loop's response to an input disturbance at that frequency: y/d with the DOB is
-    P(1 − Q)/((1 − Q) + Q·P/Pm + P·K), P/Pm = N_P/A) for Q = 1/(τs + 1)^k; and the inner
-    loop's gain margin (eq. 5-10) with the real plant."""
-    from ..design import qfilter
-
-    k = len(d["q_den"]) - 1
-    s = 1j * omega
-    q = 1.0 / (tau * s + 1.0) ** k
-    a = np.polyval(d["approx_num"], s) / np.polyval(d["approx_den"], s)
-    factor = abs((1 - q) / ((1 - q) + q * np.polyval(d["n_p"], s) / a))
-    plant = d.get("plant_tf")
-    gm = math.nan
+@register_rows("fig5_3")
+def _fig5_3_design_rows(tf) -> list[Row]:
+    """The plant of eq. 5-1 with its RHP zero, and the H∞ weights of eq. 5-5."""
+    rows: list[Row] = []
+    c = next(iter(tf.cases.values()), None)
+    if c is None:
+        return rows
+    plant = ((c.attrs or {}).get("design") or {}).get("plant")
     if plant is not None:
-        inner = qfilter.dob_inner_loop((plant["num"], plant["den"]),
-                                       (d["pm_num"], d["pm_den"]), qfilter.binomial_q(tau, k))
-        gm = float(inner.margins().gm_db) if inner.margins().stable else -math.inf
-    return factor, gm
-
-
-def _q_bandwidth_why(dob, residual_h_inf: float | None) -> str:
-    """The residual's cause, measured from the trace's own design: the Q-filter's bandwidth."""
-    d = dict(_design(dob))
-    plant = (dob.attrs.get("design") or {}).get("plant")
-    if plant is not None:
-        d["plant_tf"] = plant
-    if not {"q_num", "q_den", "approx_num", "approx_den", "n_p"} <= set(d):
-        return ""
-    tau = float(d["q_den"][0] ** (1.0 / (len(d["q_den"]) - 1)))  # (τs + 1)^k: leading τ^k
-    factor, gm = _inner_gain(d, tau, 1.0)
-    text = (f"the Q-filter's bandwidth: at d's 1 rad/s the DOB leaves "
-            f"|(1 − Q)/(1 − Q + Q·N_P/A)| = {factor:.3f} of the H∞ loop's response (τ_Q = "
-            f"{tau:.4g} s, eq. 5-9's A)")
-    if residual_h_inf:
-        text += (f": predicted ±{num_text(factor * residual_h_inf)} from the H∞ loop's "
-                 f"±{num_text(residual_h_inf)}")
-        # the τ_Q that would bring the residual down to the step, and what it costs
-        lo, hi = 1e-4, tau
-        if _inner_gain(d, lo, 1.0)[0] * residual_h_inf < 1.0:
-            for _ in range(60):
-                mid = math.sqrt(lo * hi)
-                lo, hi = (mid, hi) if _inner_gain(d, mid, 1.0)[0] * residual_h_inf < 1.0 \
-                    else (lo, mid)
-            need = lo
-            _, gm_need = _inner_gain(d, need, 1.0)
-            cost = ("the inner loop is then unstable" if not math.isfinite(gm_need) or
-                    gm_need < 0 else f"the inner loop then keeps {gm_need:.2f} dB")
-            text += (f". A residual within the step (±1) needs τ_Q ≤ {need:.3g} s; {cost} "
-                     f"(at τ_Q = {tau:.4g} s: {gm:.2f} dB)")
-    return text
+        same = (np.allclose(plant["num"], THESIS_VALUES["eq5_1.num"].value, rtol=0, atol=0)
+                and np.allclose(plant["den"], THESIS_VALUES["eq5_1.den"].value, rtol=0, atol=0))
+        rows.append(Row("eq5_1.plant", "plant coefficients (eq. 5-1)", "(−34.16, −144.4, 7047, "
+                        "557.2) / (1, 13.18, 95.93, 14.61, 31.94, 0)",
+                        f"({', '.join(num_text(x) for x in plant['num'])}) / "
+                        f"({', '.join(num_text(x) for x in plant['den'])})", NO_COMPARISON,
+                        INPUT if same else DIFFERS, c.name,
+                        why="" if same else "the scenario's plant is not eq. 5-1's"))
+        roots = np.roots(plant["num"])
+        rhp = roots[(roots.real > 0) & (np.abs(roots.imag) < 1e-9)]
+        if rhp.size == 1:
+            row = compare_number("eq5_1.rhp_zero", "RHP zero: the root of the recorded "
+                                 "numerator (eq. 5-1)", THESIS_VALUES["eq5_1.rhp_zero"],
+                                 float(rhp[0].real), case=c.name)
+            if row.verdict == MATCH:
+                # the plant is configured; what this checks is that the thesis's printed zero
+                # is the root of its own printed (rounded) coefficients
+                row = dataclasses.replace(row, criterion=row.criterion + "; a consistency "
+                                          "check of eq. 5-1's printed zero against its "
+                                          "printed coefficients, which the scenario sets")
+            rows.append(row)
+    ctrl = (resolved_cases(tf).get(c.name) or {}).get("controller") or {}
+    if ctrl.get("type") == "hinf_mixsyn":
+        ws_num, ws_den = tuple(ctrl.get("ws_num", ())), tuple(ctrl.get("ws_den", ()))
+        ws_same = (ws_num == THESIS_VALUES["eq5_5.ws_num"].value
+                   and ws_den == THESIS_VALUES["eq5_5.ws_den"].value)
+        rows.append(Row("eq5_5.ws", "W_S (eq. 5-5)", "(s² + 1.84s + 0.846)/(0.001s³ + 1.002s² "
+                        "+ 1.84s + 1.84e-06)", f"({', '.join(num_text(x) for x in ws_num)}) / "
+                        f"({', '.join(num_text(x) for x in ws_den)})", NO_COMPARISON,
+                        INPUT if ws_same else DIFFERS, c.name,
+                        why="" if ws_same else "the scenario sets another W_S"))
+        gain, pole = ctrl.get("wt_gain"), ctrl.get("wt_pole")
+        if gain is not None and pole is not None:
+            wt = f"{num_text(gain)}·s²/(s {'−' if pole > 0 else '+'} {num_text(abs(pole))})"
+            thesis_pole = -THESIS_VALUES["eq5_5.wt_den"].value[1] / \
+                THESIS_VALUES["eq5_5.wt_den"].value[0]  # 5s − 0.005: pole at +0.001
+            same = gain == 0.2 and pole == thesis_pole
+            rows.append(Row("eq5_5.wt", "W_T (eq. 5-5)", "s/5·s/(s − 0.001): a pole at +0.001",
+                            wt, NO_COMPARISON, INPUT if same else DIFFERS, c.name,
+                            why="" if same else
+                            (f"no controller stabilises the generalised plant with W_T's pole "
+                             f"in the RHP (it is not stabilisable from u); ours mirrors it to "
+                             f"{num_text(pole)}, which keeps |W_T(jω)| (|jω − 0.001| = |jω + "
+                             f"0.001|) and changes only its phase below ≈ 0.01 rad/s")))
+        extra = [f"{k} = {num_text(ctrl[k])}" for k in ("eps_u", "shift", "backoff")
+                 if ctrl.get(k) is not None]
+        if extra:
+            rows.append(Row("fig5_3.design", "H∞ design choices the thesis does not state",
+                            NO_COMPARISON, "; ".join(extra) + " (control weight, integrator "
+                            "shift s → s + shift in the design model, γ = γ_opt·(1 + backoff))",
+                            case=c.name))
+    return rows
 
 
 @register_rows("fig5_11")

@@ -316,6 +316,10 @@ _ENTRIES = (
            "inverse systems from (5-13) and (5-14)", "(5-14) closer to the reference",
            "when the modified cost function given in (5-7) is used, the response of the inverse "
            "system is closer to the reference signal."),
+    _claim("sec5_5.behaviour", "Section 5.5", "the NMP-DOB's effect on the disturbance",
+           "the negative effect of the disturbance on the system response was eliminated",
+           "According to the results, the restriction of DOB for NMP systems was removed and the "
+           "negative effect of the disturbance on the system response was eliminated."),
     # --- Figures 7.5, 7.6: NMP-DOB and adaptive SP combined -----------------------------------
     _number("fig7_5.tau", "Section 7.3, Figures 7.5, 7.6", "input delay", "10", "s", _FIG75_TEXT,
             exact=True),
@@ -335,6 +339,14 @@ _ENTRIES = (
            note="read as: the combined case is bounded where the adaptive SP alone is not, and "
                 "tracks the step (ours: tracking = y within 2 % of the unit step at the end); "
                 "no number is stated"),
+    _claim("abstract.behaviour", "Abstract",
+           "the NMP plant with delay and disturbance under the proposed methods",
+           "the response is stable and resembles the nominal system behavior",
+           "On the other hand, for non minimum phase and time delay systems, the response of the "
+           "system is stable and it resembles the nominal system behavior with proposed time "
+           "delay and disturbance estimation methods.",
+           note="read as: the combined structure under d = sin t and τ = 10 s stays close to "
+                "the undisturbed, undelayed response (ours: within 10 % of the step)"),
     _claim("fig7_6.colors", "Section 7.3, Figure 7.6", "curve colours",
            "blue: with the new control structure, red: without it", _FIG76_CAPTION),
 )

@@ -163,3 +163,24 @@ def test_fig5_10_dob_reduces_the_disturbance_3x_with_6db_inner_margin(tmp_path):
     row = next(line for line in text.splitlines() if "disturbance reduction by the NMP-DOB" in line)
     assert f"{rms_c / rms_d:.2f}×" in row
     assert "| match |" in row
+    from delaycomp.report import BY_CONSTRUCTION, DIFFERS, INPUT, ROW_BUILDERS
+
+    rows = {(r.rule, r.quantity): r for b in ROW_BUILDERS["fig5_10"] for r in b(tr)}
+    by_rule = {rule: r for (rule, _), r in rows.items()}
+    # the residual is read against the unit step: ±35-ish is not "close", nor "eliminated"
+    y_dob, y_nom = tr.cases["dob"].signals["y"], tr.cases["nominal"].signals["y"]
+    half = slice(y_dob.size // 2, None)
+    residual = float(np.max(np.abs(y_dob[half] - y_nom[half])))
+    assert residual > 10.0
+    for rule in ("fig5_10.close", "sec5_5.eliminated"):
+        assert by_rule[rule].verdict == DIFFERS
+        assert "0.276" in by_rule[rule].why  # the Q-bandwidth factor at 1 rad/s
+    assert by_rule["fig5_10.inner"].verdict == BY_CONSTRUCTION
+    assert by_rule["fig5_5.bandwidth"].verdict == DIFFERS
+    # the outer loop's margins are those of the analysed main loop (eq. 5-11)
+    main = tr.cases["dob"].loops["main"]["margins"]
+    assert f"GM {main.gm_db:.4g} dB" in by_rule["eq5_11.outer"].ours
+    # §5.4's signals are configured: inputs, never matches
+    signals = [r for (rule, _), r in rows.items() if rule == "sec5_4.signals"]
+    assert len(signals) == 3
+    assert {r.verdict for r in signals} == {INPUT}

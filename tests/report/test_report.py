@@ -321,7 +321,7 @@ def test_every_thesis_value_is_located_and_worded():
         assert tv.location
         assert tv.wording
         assert tv.quantity
-        assert re.search(r"(Figure|Eq\.|Section) \d", tv.location), key
+        assert re.search(r"(Figure|Eq\.|Section) \d|^Abstract$", tv.location), key
         if isinstance(tv.value, float) and np.isfinite(tv.value):
             assert float(tv.stated) == tv.value
             assert tv.tol is not None
