@@ -3,17 +3,17 @@
 # the adaptive Smith predictor of ch. 6. Caption: "Blue and red curves show system responses in
 # the presence and absence of new adaptive SP design, respectively."
 #
-# Measured: both diverge. `no_sp` diverges as in Fig 6.8 (the delay alone does that); the
-# adaptive SP alone diverges too, within the first τ (its estimator fits y ≈ FIR(y_n) to data
-# the disturbance moves, and the prediction it feeds back is thrown off). This is in line with
-# the thesis's ch. 7.4: "in the presence of disturbance and time delay, adaptive SP design alone
-# is not sufficient".
+# Like for like with Fig 7.6: `adaptive_sp` uses the estimator settings of the combined case
+# there (λ = 0.999, P0 = 1e2, τ_max = 12 s); `adaptive_sp_ch6` those of Fig 6.9 (λ = 0.995);
+# `classical_sp` is the exact Smith predictor, what any delay compensator can reach at best.
+# Every case runs 200 s (20 delays) with a divergence bound of 1e8 on every loop signal, so a
+# case stops only when it really grows without bound (the report gives the growth rate).
 #
-# Divergence bound 1e4 (for every loop signal): the disturbance alone swings y by |P(j1)| = 113
-# open loop and the H∞ controller's u is larger still, so the bound of Fig 6.9 (100) would stop
-# bounded cases; 1e4 is the bound of Fig 7.6, where it separates the bounded combined cases from
-# the others. (With a bound of 1e6 the adaptive SP is not stopped: y peaks at 7e4 and swings
-# ±100 at the end — no usable response either.)
+# Measured (200 s): `no_sp` grows without bound (as in Fig 6.8); `adaptive_sp` has a transient
+# to |y| ≈ 1.4e5 (peak at 31.8 s), then finds τ̂ = 10.00 s (from 26.9 s) and stays bounded with
+# y swinging ±89.2 around the step — the exact SP's swing (±89.2): the delay is compensated, the
+# disturbance is not, which is the thesis's ch. 7.4 "adaptive SP design alone is not sufficient".
+# At the ch. 6 settings the transient reaches 3.6e5 and τ̂ falls back to 0.05 s after ≈ 150 s.
 name: fig7_5
 description: H∞ loop, τ = 10 s and d = sin t, without and with the adaptive Smith predictor (thesis Fig 7.5)
 time: {dt: 0.05, t_end: 200}
@@ -22,20 +22,27 @@ controller: {type: hinf_mixsyn}
 reference: {type: step}
 delay: {type: constant, tau: 10.0}
 disturbance: {type: sine, amplitude: 1.0, omega: 1.0}
-divergence: {bound: 1.0e4}
+divergence: {bound: 1.0e8}
 figure:
   kind: time
   signals: [y, smith/tau_hat]
   title: "Fig 7.5 — τ = 10 s, d = sin t: without and with the adaptive SP"
-  colors: {no_sp: red, adaptive_sp: blue}
+  colors: {no_sp: red, adaptive_sp: blue, adaptive_sp_ch6: "#9edae5", classical_sp: green}
   labels:
     no_sp: "no SP"
-    adaptive_sp: "adaptive SP (RLS, λ = 0.995, τ unknown)"
-fast:
-  time: {t_end: 100}
+    adaptive_sp: "adaptive SP (RLS, λ = 0.999, τ unknown)"
+    adaptive_sp_ch6: "adaptive SP, ch. 6 settings (λ = 0.995)"
+    classical_sp: "classical SP (exact delay and model)"
 cases:
+  # drawn in this order: the thesis's red and blue last, on top
+  classical_sp:
+    compensators: [{type: smith}]
+  adaptive_sp_ch6:
+    compensators:
+      - {type: adaptive_smith, tau_max: 12.0, sample_time: 0.05, forgetting: 0.995, p0: 100.0}
+    record: {signals: [smith/y_hat, smith/tau_hat]}
   no_sp: {}
   adaptive_sp:
     compensators:
-      - {type: adaptive_smith, tau_max: 12.0, sample_time: 0.05, forgetting: 0.995, p0: 100.0}
+      - {type: adaptive_smith, tau_max: 12.0, sample_time: 0.05, forgetting: 0.999, p0: 100.0}
     record: {signals: [smith/y_hat, smith/tau_hat]}
