@@ -13,7 +13,7 @@
 # to |y| ≈ 1.4e5 (peak at 31.8 s), then finds τ̂ = 10.00 s (from 26.9 s) and stays bounded with
 # y swinging ±89.2 around the step — the exact SP's swing (±89.2): the delay is compensated, the
 # disturbance is not, which is the thesis's ch. 7.4 "adaptive SP design alone is not sufficient".
-# At the ch. 6 settings the transient reaches 3.6e5 and τ̂ falls back to 0.05 s after ≈ 150 s.
+# At the ch. 6 settings the transient reaches 3.6e5 and τ̂ is lost (0.05 s) at ≈ 131 s.
 name: fig7_5
 description: H∞ loop, τ = 10 s and d = sin t, without and with the adaptive Smith predictor (thesis Fig 7.5)
 time: {dt: 0.05, t_end: 200}

@@ -22,6 +22,7 @@
 #   dob_adaptive_sp        peak |y| ≈ 950, then ±27 around 0.838 (= A(0)/N_P(0) of eq. 5-9); τ̂
 #                          sits at a bound (0.05 or 12 s) while d acts — without d it finds 10 s;
 #   dob_adaptive_sp_ch6    ±56 around −12;
+#   dob_adaptive_sp_undisturbed  the control case without d: τ̂ = 10 s, y → 0.838;
 #   dob_delayed_*          the controller-side DOB is worse at 1 rad/s (its estimate reaches the
 #                          plant τ late: |1 − Q(j)e^(−j10)| = 1.77): ±155 (classical SP), ±186
 #                          after a 1.4e5 transient (adaptive SP).
@@ -48,6 +49,7 @@ figure:
     dob_adaptive_sp: blue
     dob_adaptive_sp_ch6: "#9edae5"
     classical_sp: "#8c564b"
+    dob_adaptive_sp_undisturbed: "0.3"
     dob_classical_sp: green
     dob: "0.6"
     dob_delayed_classical_sp: "#ff7f0e"
@@ -57,6 +59,7 @@ figure:
     dob_adaptive_sp: "DOB (plant) + adaptive SP, λ = .999"
     dob_adaptive_sp_ch6: "DOB (plant) + adapt. SP, λ = .995 (ch. 6)"
     classical_sp: "classical SP alone"
+    dob_adaptive_sp_undisturbed: "DOB + adaptive SP, no d"
     dob_classical_sp: "DOB (plant) + classical SP"
     dob: "DOB (plant) alone"
     dob_delayed_classical_sp: "DOB (controller side) + classical SP"
@@ -83,6 +86,12 @@ cases:
     compensators:
       - {type: dob, approximation: "5-9"}
       - {type: adaptive_smith, tau_max: 12.0, forgetting: 0.995, p0: 100.0}
+    record: {signals: [smith/tau_hat, dob/d_hat]}
+  dob_adaptive_sp_undisturbed:   # the control case: the same structure without d
+    disturbance: null
+    compensators:
+      - {type: dob, approximation: "5-9"}
+      - {type: adaptive_smith, tau_max: 12.0, forgetting: 0.999, p0: 100.0}
     record: {signals: [smith/tau_hat, dob/d_hat]}
   adaptive_sp:
     compensators:

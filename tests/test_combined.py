@@ -17,6 +17,7 @@ from pathlib import Path
 import control
 import numpy as np
 import pytest
+import yaml
 
 from delaycomp.api import run_scenario, simulate
 from delaycomp.design import qfilter
@@ -101,14 +102,17 @@ def test_fig7_5_an_sp_exact_or_adaptive_leaves_the_closed_form_swing(fig7_5, at_
 
 
 def test_fig7_5_report_rows(fig7_5):
-    from delaycomp.report import DIFFERS, INPUT, MATCH, ROW_BUILDERS
+    from delaycomp.report import BY_CONSTRUCTION, DIFFERS, INPUT, MATCH, ROW_BUILDERS
 
     tr, _ = fig7_5
     rows = {(r.rule, r.case): r for b in ROW_BUILDERS["fig7_5"] for r in b(tr)}
     assert rows[("fig7_5.tau", "adaptive_sp")].verdict == INPUT
+    # "not sufficient" holds whatever the estimator does: the exact SP does not track either
     beh = rows[("fig7_5.behaviour", "adaptive_sp")]
-    assert beh.verdict == MATCH
+    assert beh.verdict == BY_CONSTRUCTION
     assert "λ = 0.999" in beh.quantity
+    # what is earned: under d the adaptive SP still becomes the exact SP's loop
+    assert rows[("fig7_5.delay_compensated", "adaptive_sp")].verdict == MATCH
     assert rows[("fig7_5.tau_hat", "adaptive_sp")].verdict == MATCH
     assert rows[("fig7_5.tau_hat", "adaptive_sp_ch6")].verdict == DIFFERS
 
@@ -123,6 +127,7 @@ def test_fig7_6_cases_behave_as_measured(fig7_6, at_1rad):
                 for n, x in c.items() if x.attrs["design"].get("smith", {}).get("kind")
                 == "adaptive"}
     assert settings.pop("dob_adaptive_sp_ch6") == (0.995, 100.0)
+    assert settings["dob_adaptive_sp_undisturbed"] == settings["dob_adaptive_sp"]
     assert set(settings.values()) == {(0.999, 100.0)}
     # the DOB does nothing for the delay: bounded only by the horizon, and growing
     assert c["dob"].status == "ok"
@@ -156,10 +161,18 @@ def test_fig7_6_report_rows(fig7_6):
     track = rows[("fig7_6.tracking", "dob_adaptive_sp")]
     assert track.verdict == DIFFERS
     assert "NOT tracking" in track.ours
-    assert "0.276" in track.why             # the Q-bandwidth cause, quantified
+    from delaycomp.report.disturbance import dob_design, residual_factor
+
+    factor = float(residual_factor(dob_design(tr.cases["dob_adaptive_sp"]), 1.0))
+    assert f"{factor:.3f}" in track.why      # the Q-bandwidth cause, from the case's design
+    # the centre is stated to be A(0)/N_P(0) only because it is, within the tracking band
+    a = THESIS_APPROXIMATIONS["5-9"]
+    assert f"{(a.num[-1] / a.den[-1]) / np.polyval(a.n_p, 0.0):.4g}" in track.why
     assert rows[("abstract.resembles", "dob_adaptive_sp")].verdict == DIFFERS
     assert rows[("fig7_6.tau_hat", "dob_adaptive_sp")].verdict == DIFFERS
     assert rows[("fig7_6.tau_hat", "adaptive_sp")].verdict == MATCH
+    # the control case without d finds the delay: the why of the disturbed one says so
+    assert rows[("fig7_6.tau_hat", "dob_adaptive_sp_undisturbed")].verdict == MATCH
     assert "bounded, not tracking" in rows[("fig7_6.swing", "dob_classical_sp")].ours
     assert "growing" in rows[("fig7_6.status", "dob")].ours
 
@@ -178,6 +191,15 @@ def test_fig7_6_refuses_to_compare_unlike_cases(fig7_6):
     row = next(r for b in ROW_BUILDERS["fig7_6"] for r in b(unlike) if r.rule == "fig7_6.better")
     assert row.verdict == MISSING
     assert "estimator settings differ" in row.ours
+    # and a case run over another horizon is not compared either
+    spec = yaml.safe_load(tr.resolved_yaml)
+    spec["cases"]["adaptive_sp"]["time"]["t_end"] = 150.0
+    shorter = yaml.safe_dump(spec, allow_unicode=True)
+    row = next(r for b in ROW_BUILDERS["fig7_6"]
+               for r in b(dataclasses.replace(tr, resolved_yaml=shorter))
+               if r.rule == "fig7_6.better")
+    assert row.verdict == MISSING
+    assert "time differ" in row.ours
 
 
 _THEORY = """

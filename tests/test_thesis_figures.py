@@ -30,7 +30,7 @@ def test_fig5_3_margins_match_thesis(tmp_path):
     assert m.pm_deg == pytest.approx(76.1, abs=0.5)
     assert m.stable
     assert any(str(f).endswith(".png") for f in figures)
-    from delaycomp.report import DIFFERS, INPUT, MATCH, ROW_BUILDERS
+    from delaycomp.report import BY_CONSTRUCTION, DIFFERS, INPUT, MATCH, ROW_BUILDERS
 
     rows = {r.rule: r for b in ROW_BUILDERS["fig5_3"] for r in b(tr)}
     assert rows["eq5_1.plant"].verdict == INPUT
@@ -39,8 +39,43 @@ def test_fig5_3_margins_match_thesis(tmp_path):
     assert rows["eq5_5.wt"].verdict == DIFFERS
     assert "-0.001" in rows["eq5_5.wt"].why
     rhp = rows["eq5_1.rhp_zero"]
-    assert rhp.verdict == MATCH
+    assert rhp.verdict == BY_CONSTRUCTION  # arithmetic on the configured coefficients
     assert "consistency check" in rhp.criterion
+    assert MATCH not in {r.verdict for r in rows.values() if r.rule.startswith("eq5_")}
+
+
+def test_fig5_7_rows_label_the_infinite_gain_margin_by_construction(tmp_path):
+    import dataclasses
+
+    from delaycomp.report import BY_CONSTRUCTION, DIFFERS, MATCH, ROW_BUILDERS
+
+    tr, _ = _run("fig5_7", tmp_path, fast=True, plot=False)
+    rows = {r.rule: r for b in ROW_BUILDERS["fig5_7"] for r in b(tr)}
+    assert rows["fig5_7.gm"].verdict == BY_CONSTRUCTION  # Q of order 2: Q/(1 − Q) never −180°
+    assert "order 2" in rows["fig5_7.gm"].criterion
+    assert rows["fig5_7.pm"].verdict == DIFFERS          # 76.3° against the thesis's 90°
+    # with a third-order Q recorded, Q/(1 − Q) would cross −180° (GM 19.1 dB at τω = √3): an
+    # infinite GM would then be a result, not a consequence of the construction
+    case = next(c for c in tr.cases.values() if c.attrs.get("analysed_loop") ==
+                "dob_inner_nominal")
+    design = {**case.attrs["design"], "dob": {**case.attrs["design"]["dob"],
+                                              "q_den": [1.0, 3.0, 3.0, 1.0]}}
+    cubic = dataclasses.replace(case, attrs={**case.attrs, "design": design})
+    tf3 = dataclasses.replace(tr, cases={**tr.cases, case.name: cubic})
+    rows3 = {r.rule: r for b in ROW_BUILDERS["fig5_7"] for r in b(tf3)}
+    assert rows3["fig5_7.gm"].verdict == MATCH
+
+
+def test_fig5_9_rows_give_the_test_signals_of_section_5_4_as_inputs(tmp_path):
+    from delaycomp.report import INPUT, ROW_BUILDERS
+
+    tr, _ = _run("fig5_9", tmp_path, fast=True, plot=False)
+    rows = [r for b in ROW_BUILDERS["fig5_9"] for r in b(tr) if r.rule == "sec5_4.signals"]
+    assert len(rows) == 3
+    assert {r.verdict for r in rows} == {INPUT}
+    noise = tr.cases["controller"].signals["noise"]
+    assert np.max(np.abs(noise)) <= 1e-3
+    assert f"{float(np.max(np.abs(noise))):.4g}" in rows[2].ours
 
 
 @pytest.mark.parametrize(("name", "case", "limit"), [("fig6_6", "tau0_1", 1.01),

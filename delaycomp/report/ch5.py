@@ -16,13 +16,14 @@ import numpy as np
 from ..traces import TraceFile
 from .disturbance import (
     dob_design,
-    inner_margin_cost,
+    inner_margin_text,
     q_bandwidth_reason,
     rejection_bandwidth,
     residual_against,
     resolved_cases,
     step_size_of,
     tau_q_for_bandwidth,
+    tau_q_of,
 )
 from .rows import (
     BY_CONSTRUCTION,
@@ -69,10 +70,6 @@ WHY.update({
 })
 
 
-def _design(case) -> dict:
-    return (case.attrs or {}).get("design", {}).get("dob", {})
-
-
 @register_rows("fig5_5")
 def _fig5_5_rows(tf) -> list[Row]:
     from ..design.mp_approx import THESIS_APPROXIMATIONS, score
@@ -82,7 +79,7 @@ def _fig5_5_rows(tf) -> list[Row]:
     cost59 = score(eq59.n_p, eq59.num, eq59.den)
     seen = set()
     for c in tf.cases.values():
-        d = _design(c)
+        d = dob_design(c)
         if "approx_num" not in d:
             continue
         key = (tuple(d["approx_num"]), tuple(d["approx_den"]))
@@ -128,18 +125,21 @@ def _fig5_7_rows(tf) -> list[Row]:
         if c.attrs.get("analysed_loop") == "dob_inner_nominal" and nominal is not None:
             row = compare_number("fig5_7.gm", "inner-loop GM, P = Pm (thesis's case)",
                                  gm, float(nominal.gm_db), case=c.name)
-            if row.verdict == MATCH:
-                # with P = Pm the inner loop is Q/(1 − Q) (eq. 5-10): for Q = 1/(τs + 1)^k its
-                # phase never reaches −180°, whatever τ and k — the ∞ says nothing of the design
+            k = len(dob_design(c).get("q_den", ())) - 1
+            if row.verdict == MATCH and 1 <= k <= 2:
+                # with P = Pm the inner loop is Q/(1 − Q) = 1/((τs + 1)^k − 1) (eq. 5-10): for
+                # k ≤ 2 its phase stays above −180° (1/(τs), 1/(τs(τs + 2))) whatever τ, so the
+                # ∞ says nothing of the design (k = 3 crosses at τω = √3, GM 19.1 dB)
                 row = dataclasses.replace(
                     row, verdict=BY_CONSTRUCTION,
-                    criterion="with P = Pm, eq. 5-10 is Q/(1 − Q): no −180° crossing for any "
-                              "binomial Q = 1/(τs + 1)^k, so GM is ∞ whatever τ_Q")
+                    criterion=f"with P = Pm, eq. 5-10 is Q/(1 − Q) = 1/((τs + 1)^{k} − 1): no "
+                              f"−180° crossing for a binomial Q of order {k} (≤ 2), so GM is ∞ "
+                              "whatever τ_Q")
             rows.append(row)
             rows.append(compare_number("fig5_7.pm", "inner-loop PM, P = Pm (thesis's case)",
                                        pm, float(nominal.pm_deg), case=c.name))
         if c.attrs.get("analysed_loop") == "dob_inner" and real is not None:
-            d = _design(c)
+            d = dob_design(c)
             rows.append(Row("fig5_7.real", "inner-loop GM / PM with the real NMP plant",
                             "— (not examined)", f"{num_text(real.gm_db)} dB / "
                             f"{num_text(real.pm_deg)} deg, "
@@ -157,7 +157,6 @@ def _fig5_10_rows(tf) -> list[Row]:
     ref = next((c for c in tf.cases.values() if "rms_vs_" + c.name in
                 next(iter(tf.cases.values())).metrics or c.name == "nominal"), None)
     key = f"rms_vs_{ref.name}" if ref is not None else None
-    claim = THESIS_VALUES[f"{tf.scenario}.behaviour"]
     rms = {c.name: c.metrics.get(key) for c in tf.cases.values() if key in c.metrics}
     for name, value in rms.items():
         rows.append(Row(f"{tf.scenario}.rms", f"RMS(y − y_nominal) ({name})", NO_COMPARISON,
@@ -172,32 +171,17 @@ def _fig5_10_rows(tf) -> list[Row]:
                         "dob", criterion="RMS(y − y_nominal) lower with the DOB than without"))
         dob = tf.cases["dob"]
         res = residual.get("dob")
+        step = step_size_of(ref)
         if res is not None:
-            step = step_size_of(ref)
-            rows.append(Row("fig5_10.close", "residual y − y_nominal over the second half "
-                            "(dob), against the unit step", f"“{claim.value}”",
-                            f"±{num_text(res)} on a step of {num_text(step)} "
-                            f"({num_text(res / step)}× the step)", NO_COMPARISON,
-                            DIFFERS if res > 0.1 * step else MATCH, "dob",
-                            criterion="the residual within 10 % of the step",
-                            why=q_bandwidth_reason(dob_design(dob), 1.0,
-                                                   residual.get("controller"),
-                                                   without="H∞ loop", measured=res,
-                                                   step=step)))
+            rows.append(_close_row(dob, res, residual.get("controller"), ratio, step))
         inner = ((dob.loops or {}).get("dob_inner") or {}).get("margins")
         if inner is not None:
-            rows.append(Row("fig5_10.inner", "inner-loop GM with the real plant (dob)",
-                            "— (not stated)", f"{num_text(inner.gm_db)} dB",
-                            NO_COMPARISON, BY_CONSTRUCTION if inner.gm_db >= 6.0 - 1e-3
-                            else DIFFERS, "dob",
-                            criterion="q_tau: auto chooses the smallest τ_Q that keeps 6 dB of "
-                                      "inner-loop gain margin with the real plant"))
+            rows.append(_inner_row(tf, dob, inner))
             rows.append(Row("fig5_10.design", "NMP-DOB design (dob)", NO_COMPARISON,
-                            _design(dob).get("description", ""), case="dob"))
-        rows += _dob_claim_rows(tf, dob, res, residual.get("controller"), ratio,
-                                step_size_of(ref))
+                            dob_design(dob).get("description", ""), case="dob"))
+        rows += _dob_claim_rows(dob)
     disturbed = tf.cases.get("controller")
-    if disturbed is not None:
+    if disturbed is not None and tf.scenario == "fig5_9":  # §5.4's signals, once (fig 5.10 too)
         rows += _test_signal_rows(tf, disturbed)
     if "controller" in rms:
         osc = tf.cases["controller"].signals.get("y")
@@ -210,29 +194,65 @@ def _fig5_10_rows(tf) -> list[Row]:
     return rows
 
 
-def _dob_claim_rows(tf: TraceFile, dob, res: float | None, res_without: float | None,
-                    ratio: float, step: float) -> list[Row]:
-    """Fig 5.5's "bandwidth of 12 rad/s", the outer loop of eq. 5-11 and §5.5's "eliminated",
-    for the DOB case of fig 5.10."""
+#: Our reading of "close to the nominal response" (Fig 5.10) and "eliminated" (§5.5): the
+#: residual y − y_nominal within this fraction of the step over the second half of the run.
+CLOSE_BAND = 0.1
+
+
+def _close_row(dob, res: float, res_without: float | None, ratio: float, step: float) -> Row:
+    close, eliminated = THESIS_VALUES["fig5_10.behaviour"], THESIS_VALUES["sec5_5.behaviour"]
+    ok = res <= CLOSE_BAND * step
+    verdict_text = ("within the band" if ok else f"reduced {ratio:.2f}× in RMS, not eliminated")
+    return Row("fig5_10.close", "residual y − y_nominal over the second half (dob), against "
+               "the unit step", f"“{close.value}” (Fig 5.10); “{eliminated.value}” (§5.5)",
+               f"±{num_text(res)} on a step of {num_text(step)} ({num_text(res / step)}× the "
+               f"step): {verdict_text}", NO_COMPARISON, MATCH if ok else DIFFERS, "dob",
+               criterion=f"both claims read as: the residual within {CLOSE_BAND:.0%} of the step",
+               why="" if ok else q_bandwidth_reason(
+                   dob_design(dob), 1.0, res_without, without="H∞ loop alone", measured=res,
+                   target=CLOSE_BAND * step,
+                   target_text=f"{CLOSE_BAND:.0%} of the step (±{num_text(CLOSE_BAND * step)})"))
+
+
+def _inner_row(tf: TraceFile, dob, inner) -> Row:
+    spec = next((c for c in (resolved_cases(tf).get("dob") or {}).get("compensators", [])
+                 if c.get("type") == "dob"), {})
+    ours = f"{num_text(inner.gm_db)} dB" + ("" if inner.stable else ", UNSTABLE")
+    if spec.get("q_tau") == "auto":
+        floor = float(spec.get("min_gm_db", 6.0))
+        return Row("fig5_10.inner", "inner-loop GM with the real plant (dob)", "— (not stated)",
+                   ours, NO_COMPARISON, BY_CONSTRUCTION if inner.stable and
+                   inner.gm_db >= floor - 1e-3 else DIFFERS, "dob",
+                   criterion=f"q_tau: auto chooses the smallest τ_Q that keeps "
+                             f"{num_text(floor)} dB of inner-loop gain margin with the real "
+                             "plant")
+    return Row("fig5_10.inner", "inner-loop GM with the real plant (dob)", "— (not stated)",
+               ours, case="dob")
+
+
+def _dob_claim_rows(dob) -> list[Row]:
+    """Fig 5.5's "bandwidth of 12 rad/s" and the outer loop of eq. 5-11, for the DOB case of
+    fig 5.10."""
     rows: list[Row] = []
     d = dob_design(dob)
-    why = q_bandwidth_reason(d, 1.0, res_without, without="H∞ loop", measured=res, step=step)
     if {"q_den", "approx_num", "approx_den", "n_p"} <= set(d):
         bw = THESIS_VALUES["fig5_5.bandwidth"]
         wb = rejection_bandwidth(d)
-        k = len(d["q_den"]) - 1
-        tau = float(d["q_den"][0] ** (1.0 / k))
+        tau, k = tau_q_of(d)
         wq = math.sqrt(2.0 ** (1.0 / k) - 1.0) / tau  # |Q(jω)| = 1/√2 for 1/(τs + 1)^k
+        ok = abs(wb - bw.value) <= bw.tol
         need = tau_q_for_bandwidth(d, bw.value)
         rows.append(Row("fig5_5.bandwidth", "bandwidth of the NMP-DOB: an input disturbance "
-                        "attenuated by ≥ 3 dB (dob)", f"{bw.stated} {bw.unit} (Fig 5.5)",
-                        f"up to {wb:.3g} rad/s (|(1 − Q)/(1 − Q + Q·N_P/A)| < 0.707); Q itself "
-                        f"−3 dB at {wq:.3g} rad/s", f"{wb - bw.value:+.3g} rad/s", DIFFERS, "dob",
-                        why=(f"12 rad/s is the top of the range (5-9) is fitted on (E2: ω ≤ Re z "
-                             f"= 12.449 rad/s), not a property of the DOB, whose band Q sets: "
-                             f"τ_Q = {tau:.4g} s is the smallest that keeps 6 dB of inner-loop "
-                             f"gain margin with the real plant. Attenuating up to 12 rad/s needs "
-                             f"τ_Q ≈ {need:.3g} s; {inner_margin_cost(d, need)}")))
+                        "attenuated by ≥ 3 dB (dob)", f"{bw.stated} {bw.unit} (±{num_text(bw.tol)},"
+                        " Fig 5.5)", f"up to {wb:.3g} rad/s (|(1 − Q)/(1 − Q + Q·N_P/A)| < "
+                        f"0.707); Q itself −3 dB at {wq:.3g} rad/s", f"{wb - bw.value:+.3g} rad/s",
+                        MATCH if ok else DIFFERS, "dob",
+                        criterion=f"|ours − thesis| ≤ {num_text(bw.tol)} rad/s" if ok else "",
+                        why="" if ok else
+                        (f"12 rad/s is the top of the range (5-9) is fitted on (E2: ω ≤ Re z "
+                         f"= 12.449 rad/s), not a property of the DOB, whose band Q sets (τ_Q "
+                         f"= {tau:.4g} s). Attenuating up to 12 rad/s needs τ_Q ≈ {need:.3g} s, "
+                         f"where {inner_margin_text(d, need)}")))
     main = (dob.loops or {}).get("main") or {}
     m = main.get("margins")
     if m is not None and "5-11" in str(main.get("description", "")):
@@ -242,15 +262,6 @@ def _dob_claim_rows(tf: TraceFile, dob, res: float | None, res_without: float | 
         rows.append(Row("eq5_11.outer", "outer-loop margins, L_outer = C·P·Pm/(Pm(1 − Q) + P·Q) "
                         "(eq. 5-11), nominal plant (dob)", "— (formula given, no margins "
                         "stated)", outer, case="dob"))
-    if res is not None:
-        claim = THESIS_VALUES["sec5_5.behaviour"]
-        rows.append(Row("sec5_5.eliminated", "disturbance effect with the NMP-DOB (dob): "
-                        "residual y − y_nominal over the second half", f"“{claim.value}” (§5.5)",
-                        f"±{num_text(res)} on a step of {num_text(step)}; RMS {ratio:.2f}× "
-                        "lower than without the DOB: reduced, not eliminated", NO_COMPARISON,
-                        DIFFERS if res > 0.1 * step else MATCH, "dob",
-                        criterion="“eliminated” read as: the residual within 10 % of the step",
-                        why=why))
     return rows
 
 
@@ -312,11 +323,11 @@ def _fig5_3_design_rows(tf) -> list[Row]:
                                  "numerator (eq. 5-1)", THESIS_VALUES["eq5_1.rhp_zero"],
                                  float(rhp[0].real), case=c.name)
             if row.verdict == MATCH:
-                # the plant is configured; what this checks is that the thesis's printed zero
-                # is the root of its own printed (rounded) coefficients
-                row = dataclasses.replace(row, criterion=row.criterion + "; a consistency "
-                                          "check of eq. 5-1's printed zero against its "
-                                          "printed coefficients, which the scenario sets")
+                # the plant is configured: the agreement checks the thesis's printed zero
+                # against its own printed (rounded) coefficients, nothing of ours
+                row = dataclasses.replace(row, verdict=BY_CONSTRUCTION, criterion=(
+                    "the root of the configured eq. 5-1 coefficients, within ±5e-07 rad/s of "
+                    "the printed zero: a consistency check of the thesis's numbers"))
             rows.append(row)
     ctrl = (resolved_cases(tf).get(c.name) or {}).get("controller") or {}
     if ctrl.get("type") == "hinf_mixsyn":

@@ -15,12 +15,11 @@ thesis's qualitative claims about SP and CDOB (ch. 2.2.3, 3.2), quoted here.
 from __future__ import annotations
 
 import math
-from typing import Any
 
 import numpy as np
-import yaml
 
 from ..traces import CaseTrace, TraceFile
+from .disturbance import resolved_cases
 from .rows import (
     CLOSE_RATIO_TOL,
     DIFFERS,
@@ -90,13 +89,6 @@ def _design(c: CaseTrace, key: str) -> dict:
     return d.get(key) or {}
 
 
-def _resolved_cases(tf: TraceFile) -> dict[str, Any]:
-    try:
-        return (yaml.safe_load(tf.resolved_yaml) or {}).get("cases", {})
-    except yaml.YAMLError:
-        return {}
-
-
 def _dc_ratio(a: dict | None, b: dict | None) -> float | None:
     """lim_{s→0} A(s)/B(s) of two recorded transfer functions ``{num, den}`` (integrators
     cancel); None when one is not recorded."""
@@ -130,7 +122,7 @@ def _tau_hat_rows(rule: str, c: CaseTrace, *, claim: str) -> list[Row]:
             f"median |τ̂ − τ|/τ = {np.median(rel):.3f}; final τ̂ = {num_text(th[-1])} s (τ = "
             f"{num_text(tau[-1])} s)")
     return [Row(rule, f"delay estimate τ̂ against τ(t) ({c.name})", claim, ours,
-                NO_COMPARISON, MATCH if frac == 1.0 else NO_COMPARISON, c.name,
+                NO_COMPARISON, MATCH if frac == 1.0 else DIFFERS, c.name,
                 criterion=f"τ̂ within {TAU_HAT_TOL * 100:g} % of τ(t) the whole time after "
                           f"{num_text(TRACK_FROM)} s")]
 
@@ -444,17 +436,17 @@ def _classify(c: CaseTrace, expect: float) -> tuple[str, bool]:
         return "not recorded", False
     y = c.signals["y"]
     tail = y[c.t >= c.t[-1] - 0.1 * c.t[-1]]
-    swing = float(np.ptp(tail)) if tail.size else float("nan")
+    ptp = float(np.ptp(tail)) if tail.size else float("nan")
     at = abs(final - expect) <= SETTLE_BAND * max(1.0, abs(expect))
-    holds = at and swing <= 0.02
-    head = ("holds" if holds else "not at rest" if swing > 0.02 else "settles elsewhere")
-    return (f"{head}: final y = {num_text(final)} (expected {num_text(expect)}), swing over the last 10 % "
-            f"of the run {num_text(swing)}; no divergence within {num_text(c.t[-1])} s"), holds
+    holds = at and ptp <= 0.02
+    head = ("holds" if holds else "not at rest" if ptp > 0.02 else "settles elsewhere")
+    return (f"{head}: final y = {num_text(final)} (expected {num_text(expect)}), peak-to-peak over the last 10 % "
+            f"of the run {num_text(ptp)}; no divergence within {num_text(c.t[-1])} s"), holds
 
 
 @register_rows("sp_baselines")
 def _baseline_rows(tf: TraceFile) -> list[Row]:
-    resolved = _resolved_cases(tf)
+    resolved = resolved_cases(tf)
     rows: list[Row] = []
     for c in tf.cases.values():
         spec = resolved.get(c.name, {})
@@ -536,7 +528,7 @@ def _baseline_rows(tf: TraceFile) -> list[Row]:
                    "2e-3 on a fast loop. The model's own output ramps at k·d per second (the SP "
                    "is internally unstable for an integrating plant under a load disturbance)")
         criterion = ("the run diverged" if expect_stable is False else
-                     f"y at rest (swing ≤ 0.02 over the last 10 % of the run) within "
+                     f"y at rest (peak-to-peak ≤ 0.02 over the last 10 % of the run) within "
                      f"±{SETTLE_BAND * 100:g} % of {num_text(expect)}")
         rows.append(Row("sp_baselines.holds", f"{c.name}: holds or breaks", claim,
                         text,

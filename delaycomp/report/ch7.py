@@ -4,7 +4,8 @@ The thesis states claims, not numbers: the adaptive SP alone "is not sufficient"
 "exhibits better tracking performance", the result "resembles the nominal system behavior"
 (abstract). The rows compare like with like — cases with the same estimator settings over the
 same horizon, each row naming them — and read each claim by a stated criterion. A bounded swing
-of ±27 around a unit step is *bounded, not tracking*. Importing this module registers the rows.
+around a unit step is *bounded, not tracking*. Measured findings: docs/methods/combined.md.
+Importing this module registers the rows.
 """
 
 from __future__ import annotations
@@ -15,8 +16,9 @@ import math
 import numpy as np
 
 from ..traces import CaseTrace, TraceFile
-from .disturbance import dob_design, q_bandwidth_reason
+from .disturbance import dob_design, q_bandwidth_reason, resolved_cases
 from .rows import (
+    BY_CONSTRUCTION,
     DIFFERS,
     MATCH,
     MISSING,
@@ -47,16 +49,47 @@ GROWING = 1.5
 GROWTH_WINDOW = 25.0
 GROWTH_WINDOWS = 3
 
-_TAU_WHY = ("measured, not explained: without the disturbance the same combined case finds "
-            "τ̂ = 10.00 s (and y → 0.838), and under d = sin t the adaptive SP alone at the same "
-            "settings finds it too (τ̂ = 10 s from t ≈ 27 s); with the DOB at the plant under "
-            "d = sin t τ̂ wanders between the ends of its range (0.05 s and τ_max; with τ_max = 20 s "
-            "it sits at 20 s). The estimator fits y ≈ FIR(y_n); what the DOB leaves of d in y "
-            "(±27 at 1 rad/s) is the part no delayed copy of y_n explains")
-_CH6_TAU_WHY = ("with λ = 0.995 (the ch. 6 settings) the estimate forms (τ̂ within 1 s of τ from "
-                "≈ 15 s) and is lost at ≈ 131 s (τ̂ = 0.05 s). Its memory, 1/(1 − λ) = 200 "
-                "samples (10 s), against 1000 (50 s) at λ = 0.999, keeps only the "
-                "disturbance-driven data once the step's transient has passed")
+def _tau_why(tf: TraceFile, row: Row) -> str:
+    """Why τ̂ is off under d = sin t: what the trace's control cases show (measured, not
+    explained)."""
+    c = tf.cases.get(row.case or "")
+    parts = []
+    calm = tf.cases.get("dob_adaptive_sp_undisturbed")
+    th = calm.signals.get("smith/tau_hat") if calm is not None else None
+    if th is not None and th.size:
+        parts.append(f"without the disturbance the combined case finds τ̂ = {num_text(th[-1])} s "
+                     "(dob_adaptive_sp_undisturbed)")
+    alone = tf.cases.get("adaptive_sp")
+    th = alone.signals.get("smith/tau_hat") if alone is not None else None
+    if th is not None and th.size:
+        parts.append(f"under d = sin t the adaptive SP alone at the same settings ends at τ̂ = "
+                     f"{num_text(th[-1])} s")
+    what = _settings(c) if c is not None else "this case"
+    head = f"measured, not explained: with {what} under d = sin t τ̂ does not settle at τ"
+    return head + ("; " + "; ".join(parts) if parts else "")
+
+
+def _alone_tau_why(tf: TraceFile, row: Row) -> str:
+    """Why the adaptive SP alone loses τ̂ under d: when it held and when it was lost."""
+    c = tf.cases.get(row.case or "")
+    th = c.signals.get("smith/tau_hat") if c is not None else None
+    tau = max_delay_of(c) if c is not None else None
+    if th is None or tau is None or not th.size:
+        return ""
+    near = np.abs(th - tau) <= 0.1 * tau
+    if not near.any():
+        return f"τ̂ never comes within 10 % of τ ({_settings(c)})"
+    # the longest stretch within the band
+    edges = np.diff(np.r_[0, near.astype(np.int8), 0])
+    starts, ends = np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]
+    i = int(np.argmax(ends - starts))
+    a, b = float(c.t[starts[i]]), float(c.t[ends[i] - 1])
+    held = (f"within 10 % of τ from {num_text(a)} s to {num_text(b)} s (its longest stretch), "
+            f"final τ̂ {num_text(th[-1])} s")
+    sp = ((c.attrs or {}).get("design") or {}).get("smith") or {}
+    lam = sp.get("forgetting")
+    memory = (f"; its memory 1/(1 − λ) is {1.0 / (1.0 - lam):.0f} samples" if lam else "")
+    return f"measured, not explained: with {_settings(c)} τ̂ is {held}{memory}"
 
 
 def swing(c: CaseTrace, window: float = SWING_WINDOW) -> tuple[float, float] | None:
@@ -133,12 +166,20 @@ def _estimator(c: CaseTrace) -> tuple | None:
     return tuple(sp.get(k) for k in ("forgetting", "p0", "tau_max", "sample_time", "variant"))
 
 
-def _like_for_like(a: CaseTrace, b: CaseTrace) -> str:
-    """'' when two cases are comparable (same horizon and step; same estimator settings where
-    both adapt), else what differs."""
-    if a.t.size and b.t.size and not math.isclose(a.t[-1], b.t[-1]) and \
-            a.status != "diverged" and b.status != "diverged":
-        return f"horizons differ ({num_text(a.t[-1])} s against {num_text(b.t[-1])} s)"
+#: Resolved-scenario sections two compared cases must share.
+_SHARED = ("time", "reference", "disturbance", "output_disturbance", "noise", "delay",
+           "divergence")
+
+
+def _like_for_like(tf: TraceFile, a: CaseTrace, b: CaseTrace) -> str:
+    """'' when two cases are comparable — the same horizon, signals, delay and divergence bound
+    (from the resolved scenario) and, where both adapt, the same estimator settings — else what
+    differs."""
+    specs = resolved_cases(tf)
+    sa, sb = specs.get(a.name) or {}, specs.get(b.name) or {}
+    differ = [k for k in _SHARED if sa.get(k) != sb.get(k)]
+    if differ:
+        return f"{', '.join(differ)} differ"
     ea, eb = _estimator(a), _estimator(b)
     if ea is not None and eb is not None and ea != eb:
         return "estimator settings differ"
@@ -193,13 +234,14 @@ def _tau_hat_row(rule: str, c: CaseTrace) -> Row | None:
         return Row(rule, f"delay estimate τ̂ under the disturbance ({c.name})", NO_COMPARISON,
                    ours, case=c.name)
     v = th[m]
-    ok = bool(np.all(np.abs(v - tau) <= 0.1 * tau))
-    ours = (f"after {num_text(TAU_HAT_FROM)} s: min {num_text(np.min(v))}, median "
-            f"{num_text(np.median(v))}, max {num_text(np.max(v))}, final {num_text(v[-1])} s "
-            f"(τ = {num_text(tau)} s)")
+    inside = np.abs(v - tau) <= 0.1 * tau
+    ok = bool(np.all(inside))
+    ours = (f"after {num_text(TAU_HAT_FROM)} s: within 10 % of τ {np.mean(inside):.0%} of the "
+            f"time; min {num_text(np.min(v))}, max {num_text(np.max(v))}, final "
+            f"{num_text(v[-1])} s (τ = {num_text(tau)} s)")
     return Row(rule, f"delay estimate τ̂ under the disturbance ({c.name}: {_settings(c)})",
                "“without the need for actual delay measurement” (ch. 6)", ours,
-               NO_COMPARISON if ok else f"{float(np.median(v)) - tau:+.3g} s (median)",
+               NO_COMPARISON if ok else f"final {float(v[-1]) - tau:+.3g} s",
                MATCH if ok else DIFFERS, c.name,
                criterion=f"τ̂ within 10 % of τ the whole time after {num_text(TAU_HAT_FROM)} s")
 
@@ -243,24 +285,7 @@ def _fig7_5_rows(tf: TraceFile) -> list[Row]:
                         _status(c), case=c.name))
     asp, exact = cases.get("adaptive_sp"), cases.get("classical_sp")
     if asp is not None:
-        tracks = _tracks(asp)
-        rows.append(Row("fig7_5.behaviour", f"adaptive SP alone under τ = 10 s and d = sin t "
-                        f"({_settings(asp)})", f"“{beh.value}”", _swing_text(asp)
-                        + ("; tracks" if tracks else "; does not track the step"),
-                        NO_COMPARISON, DIFFERS if tracks else MATCH, "adaptive_sp",
-                        criterion=f"“not sufficient” read as: y not within {TRACK_BAND:.0%} of "
-                                  f"the step over the last {num_text(SWING_WINDOW)} s (or "
-                                  "growing)"))
-        if exact is not None:
-            sa, se = swing(asp), swing(exact)
-            bounded = not (_growing(asp) or asp.status == "diverged")
-            if sa and se and bounded:
-                rows.append(Row("fig7_5.cause", "what the adaptive SP leaves: its swing against "
-                                "the exact classical SP's (classical_sp)", NO_COMPARISON,
-                                f"±{num_text(sa[0])} against ±{num_text(se[0])} "
-                                f"(ratio {sa[0] / se[0]:.3f})", case="adaptive_sp",
-                                why="an SP, exact or adaptive, compensates the delay, not d: "
-                                    "what remains is the delay-free loop's response to d"))
+        rows += _alone_rows(asp, exact, beh.value)
     for c in cases.values():
         row = _tau_hat_row("fig7_5.tau_hat", c)
         if row is not None:
@@ -268,6 +293,46 @@ def _fig7_5_rows(tf: TraceFile) -> list[Row]:
     for c in cases.values():
         rows.append(_swing_row("fig7_5.swing", c))
     return rows + _peak_rows("fig7_5.peak", cases)
+
+
+#: The adaptive SP counts as having compensated the delay when its swing under d is within
+#: this of the exact SP's (relative): the two loops are then the same loop.
+SAME_AS_EXACT = 0.01
+
+
+def _alone_rows(asp: CaseTrace, exact: CaseTrace | None, claim: str) -> list[Row]:
+    """“Adaptive SP alone is not sufficient” — and, when the exact SP is there, whether that is
+    the adaptive part's failure or what no SP can do."""
+    tracks = _tracks(asp)
+    ours = _swing_text(asp) + ("; tracks" if tracks else "; does not track the step")
+    quantity = f"adaptive SP alone under τ = 10 s and d = sin t ({_settings(asp)})"
+    criterion = (f"“not sufficient” read as: y not within {TRACK_BAND:.0%} of the step over the "
+                 f"last {num_text(SWING_WINDOW)} s (or growing)")
+    if tracks:
+        return [Row("fig7_5.behaviour", quantity, f"“{claim}”", ours, NO_COMPARISON, DIFFERS,
+                    "adaptive_sp")]
+    if exact is None or _tracks(exact):
+        return [Row("fig7_5.behaviour", quantity, f"“{claim}”", ours, NO_COMPARISON, MATCH,
+                    "adaptive_sp", criterion=criterion)]
+    # the exact SP does not track either: no SP acts on d, so the claim holds for any estimator
+    rows = [Row("fig7_5.behaviour", quantity, f"“{claim}”", ours, NO_COMPARISON,
+                BY_CONSTRUCTION, "adaptive_sp",
+                criterion=criterion + "; the exact SP (classical_sp) does not track either "
+                f"({_swing_text(exact)}): no SP acts on d, so this holds whatever the estimator "
+                "does")]
+    sa, se = swing(asp), swing(exact)
+    if sa and se and not (_growing(asp) or asp.status == "diverged"):
+        same = abs(sa[0] / se[0] - 1.0) <= SAME_AS_EXACT
+        rows.append(Row("fig7_5.delay_compensated", "the adaptive SP under d against the exact "
+                        "SP (classical_sp): final swing", "“without the need for actual delay "
+                        "measurement” (ch. 6), here under d = sin t", f"±{num_text(sa[0])} "
+                        f"against ±{num_text(se[0])}", f"{sa[0] / se[0] - 1.0:+.2%}",
+                        MATCH if same else DIFFERS, "adaptive_sp",
+                        criterion=f"the swings within {SAME_AS_EXACT:.0%}: after its transient "
+                                  "the adaptive SP is the exact SP's loop" if same else "",
+                        why="" if same else "the adaptive SP's loop is not the exact SP's at the "
+                                            "end of the run (see its τ̂ row)"))
+    return rows
 
 
 # --------------------------------------------------------------------------------------------
@@ -295,7 +360,7 @@ def _fig7_6_rows(tf: TraceFile) -> list[Row]:
     asp, comb = cases.get("adaptive_sp"), cases.get("dob_adaptive_sp")
     exact, dob_exact = cases.get("classical_sp"), cases.get("dob_classical_sp")
     if comb is not None and asp is not None:
-        rows.append(_better_row(comb, asp, beh.value))
+        rows.append(_better_row(tf, comb, asp, beh.value))
     if comb is not None:
         rows += _tracking_rows(tf, comb, exact)
         if dob_exact is not None:
@@ -328,10 +393,10 @@ def _fig7_6_rows(tf: TraceFile) -> list[Row]:
     return rows + _peak_rows("fig7_6.peak", cases)
 
 
-def _better_row(comb: CaseTrace, asp: CaseTrace, claim: str) -> Row:
+def _better_row(tf: TraceFile, comb: CaseTrace, asp: CaseTrace, claim: str) -> Row:
     quantity = ("combined (dob_adaptive_sp) against the adaptive SP alone (adaptive_sp), same "
                 "estimator settings and horizon")
-    unlike = _like_for_like(comb, asp)
+    unlike = _like_for_like(tf, comb, asp)
     if unlike:
         return Row("fig7_6.better", quantity, f"“{claim}”", f"not compared: {unlike}",
                    verdict=MISSING, case="dob_adaptive_sp",
@@ -361,11 +426,18 @@ def _tracking_rows(tf: TraceFile, comb: CaseTrace, exact: CaseTrace | None) -> l
     se = swing(exact) if exact is not None and exact.status != "diverged" else None
     why = q_bandwidth_reason(dob_design(comb), 1.0, se[0] if se else None,
                              without="classical SP alone (classical_sp)",
-                             measured=sw[0] if sw else None)
-    if why and sw:
-        why += (f". The swing's centre, {num_text(sw[1])}, is A(0)/N_P(0) of (5-9) (0.838): the "
-                "thesis's SP closes the loop on y_n = P_n·u while the DOB makes the plant act as "
-                "Pm = P_n·A/N_P")
+                             measured=sw[0] if sw else None, target=TRACK_BAND,
+                             target_text=f"{TRACK_BAND:.0%} of the step")
+    d = dob_design(comb)
+    if why and sw and d.get("n_p_dc"):
+        dc = float(d["approx_dc"]) / float(d["n_p_dc"])
+        if abs(sw[1] - dc) <= TRACK_BAND:
+            why += (f". The swing's centre, {num_text(sw[1])}, is A(0)/N_P(0) = {dc:.4g} of the "
+                    "approximation: the thesis's SP closes the loop on y_n = P_n·u while the DOB "
+                    "makes the plant act as Pm = P_n·A/N_P")
+        else:
+            why += (f". The swing's centre is {num_text(sw[1])} (A(0)/N_P(0) of the "
+                    f"approximation: {dc:.4g})")
     ours = ("grows without bound" if not bounded else
             "tracks" if _tracks(comb) else
             f"bounded, NOT tracking: ±{num_text(sw[0])} around {num_text(sw[1])}" if sw else
@@ -385,13 +457,15 @@ def _tracking_rows(tf: TraceFile, comb: CaseTrace, exact: CaseTrace | None) -> l
                         f"the last {num_text(SWING_WINDOW)} s", NO_COMPARISON,
                         MATCH if resembles else DIFFERS, "dob_adaptive_sp",
                         criterion=f"“resembles” read as: |y − 1| ≤ {RESEMBLE_BAND:.0%} of the "
-                                  f"step over the last {num_text(SWING_WINDOW)} s", why=why))
+                                  f"step over the last {num_text(SWING_WINDOW)} s",
+                        why="" if resembles else "as for tracking (the row above), at a band of "
+                        f"{RESEMBLE_BAND:.0%}"))
     return rows
 
 
 WHY.update({
-    "fig7_6.tau_hat": _TAU_WHY,
-    "fig7_5.tau_hat": _CH6_TAU_WHY,
+    "fig7_6.tau_hat": _tau_why,
+    "fig7_5.tau_hat": _alone_tau_why,
     "fig7_6.better": ("the combination does not do better than the adaptive SP alone here: see "
                       "the swing and status rows"),
     "fig7_5.behaviour": "the adaptive SP alone tracks the step here, against the thesis's claim",

@@ -15,15 +15,15 @@ from .rows import num_text
 
 __all__ = [
     "dob_design",
-    "inner_margin_cost",
+    "inner_margin_text",
     "q_bandwidth_reason",
     "rejection_bandwidth",
     "residual_against",
     "residual_factor",
     "resolved_cases",
     "step_size_of",
-    "swing_of",
     "tau_q_for_bandwidth",
+    "tau_q_of",
 ]
 
 
@@ -55,28 +55,16 @@ def residual_against(c: CaseTrace, ref: CaseTrace) -> float | None:
     return float(np.max(np.abs(y[half] - yr[half])))
 
 
-def swing_of(c: CaseTrace, window: float) -> tuple[float, float] | None:
-    """(centre, half peak-to-peak) of y over the last ``window`` seconds of the run."""
-    y = c.signals.get("y")
-    if y is None or not c.t.size:
-        return None
-    last = c.t >= c.t[-1] - window
-    tail = y[last]
-    tail = tail[np.isfinite(tail)]
-    if not tail.size:
-        return None
-    hi, lo = float(tail.max()), float(tail.min())
-    return (hi + lo) / 2.0, (hi - lo) / 2.0
-
-
 def step_size_of(c: CaseTrace) -> float:
     r = c.signals.get("r")
     return float(np.max(np.abs(r))) if r is not None and r.size else 1.0
 
 
-def _tau_q(d: dict) -> float:
-    # Q = 1/(τs + 1)^k is stored expanded: the leading coefficient is τ^k
-    return float(d["q_den"][0] ** (1.0 / (len(d["q_den"]) - 1)))
+def tau_q_of(d: dict) -> tuple[float, int]:
+    """(τ_Q, k) of the design's binomial Q = 1/(τs + 1)^k (stored expanded: its leading
+    denominator coefficient is τ^k)."""
+    k = len(d["q_den"]) - 1
+    return float(d["q_den"][0] ** (1.0 / k)), k
 
 
 def residual_factor(d: dict, omega: float | np.ndarray, tau_q: float | None = None):
@@ -86,27 +74,39 @@ def residual_factor(d: dict, omega: float | np.ndarray, tau_q: float | None = No
     DOB, P/(1 + P·K), when P·K is small against the DOB's term (exact at K = 0).
 
     ``d`` is a :func:`dob_design`; ``tau_q`` replaces the design's τ_Q (binomial Q)."""
-    k = len(d["q_den"]) - 1
-    tau = _tau_q(d) if tau_q is None else tau_q
+    tau0, k = tau_q_of(d)
+    tau = tau0 if tau_q is None else tau_q
     s = 1j * np.asarray(omega, dtype=float)
     q = 1.0 / (tau * s + 1.0) ** k
     a = np.polyval(d["approx_num"], s) / np.polyval(d["approx_den"], s)
     return np.abs((1 - q) / ((1 - q) + q * np.polyval(d["n_p"], s) / a))
 
 
-def _inner_gm(d: dict, tau_q: float) -> float:
-    """The inner loop's gain margin (eq. 5-10) with the real plant at ``tau_q``; −∞ if the inner
-    loop is unstable, NaN if the plant is not recorded."""
+def _inner_margins(d: dict, tau_q: float) -> tuple[bool, float] | None:
+    """(stable, gain margin in dB) of the inner loop (eq. 5-10) with the real plant at
+    ``tau_q``; None when the plant is not recorded."""
     from ..design import qfilter
 
     plant = d.get("plant_tf")
     if plant is None:
-        return math.nan
-    k = len(d["q_den"]) - 1
+        return None
     inner = qfilter.dob_inner_loop((plant["num"], plant["den"]), (d["pm_num"], d["pm_den"]),
-                                   qfilter.binomial_q(tau_q, k))
+                                   qfilter.binomial_q(tau_q, tau_q_of(d)[1]))
     m = inner.margins()
-    return float(m.gm_db) if m.stable else -math.inf
+    return bool(m.stable), float(m.gm_db)
+
+
+def inner_margin_text(d: dict, tau_q: float) -> str:
+    """The inner loop (eq. 5-10, real plant) at ``tau_q``, in words."""
+    m = _inner_margins(d, tau_q)
+    if m is None:
+        return "the inner loop's margin is not computable (plant not recorded)"
+    stable, gm = m
+    if not stable:
+        return "the inner loop is unstable"
+    if gm < 0:
+        return f"the inner loop is stable, conditionally (GM {gm:.2f} dB)"
+    return f"the inner loop keeps {num_text(gm)} dB of gain margin"
 
 
 def rejection_bandwidth(d: dict, level: float = 1.0 / math.sqrt(2.0),
@@ -139,46 +139,38 @@ def tau_q_for_bandwidth(d: dict, omega_b: float) -> float:
 
 def q_bandwidth_reason(d: dict, omega: float, residual_without: float | None, *,
                        without: str, measured: float | None = None,
-                       step: float = 1.0) -> str:
+                       target: float = 1.0, target_text: str = "±1") -> str:
     """Why a DOB case keeps a residual at the disturbance frequency ``omega``: the Q-filter's
     bandwidth, quantified from the case's design ``d``.
 
-    ``residual_without`` is the same loop's residual without the DOB (named ``without``), which
-    the factor predicts the DOB's residual from; ``measured`` the DOB case's own residual. Also
-    says how small τ_Q would have to be for a residual within ``step`` and what the inner loop's
-    gain margin (eq. 5-10) with the real plant is then."""
+    ``residual_without`` is the same loop's residual without the DOB (named ``without``);
+    ``measured`` the DOB case's own. The factor (:func:`residual_factor`, the outer loop's
+    P·K neglected) is set beside the measured ratio. Also says how small τ_Q would have to be
+    for a residual of ``target`` (the row's criterion, ``target_text`` in words) and what the
+    inner loop (eq. 5-10) with the real plant is then."""
     if not {"q_num", "q_den", "approx_num", "approx_den", "n_p"} <= set(d):
         return ""
-    tau = _tau_q(d)
+    tau, _ = tau_q_of(d)
     factor = float(residual_factor(d, omega))
     text = (f"the Q-filter's bandwidth: at d's {num_text(omega)} rad/s the DOB leaves "
             f"|(1 − Q)/(1 − Q + Q·N_P/A)| = {factor:.3f} of the loop's response (τ_Q = "
-            f"{tau:.4g} s)")
+            f"{tau:.4g} s; the outer loop's P·K neglected)")
     if not residual_without:
         return text
-    text += (f": predicted ±{num_text(factor * residual_without)} from the {without}'s "
-             f"±{num_text(residual_without)}")
+    text += f"; the {without} leaves ±{num_text(residual_without)}"
     if measured is not None:
-        text += f" (measured ±{num_text(measured)})"
-    # the τ_Q that would bring the residual down to the step, and what that costs
-    lo, hi = 1e-5, tau
-    if float(residual_factor(d, omega, lo)) * residual_without >= step:
-        return text + f". Even τ_Q = {lo:g} s leaves more than the step"
-    for _ in range(60):
+        text += (f", the DOB case ±{num_text(measured)}: a measured ratio of "
+                 f"{measured / residual_without:.3f}")
+    # the τ_Q that would bring the residual down to the target, and what that costs
+    lo, hi = 1e-7, tau
+    if float(residual_factor(d, omega, lo)) * residual_without >= target:
+        return text + f". Even τ_Q = {lo:g} s leaves more than {target_text}"
+    for _ in range(80):
         mid = math.sqrt(lo * hi)
-        if float(residual_factor(d, omega, mid)) * residual_without < step:
+        if float(residual_factor(d, omega, mid)) * residual_without < target:
             lo = mid
         else:
             hi = mid
-    return (text + f". A residual within the step (±{num_text(step)}) needs τ_Q ≤ {lo:.3g} s; "
-            f"{inner_margin_cost(d, lo)} (at τ_Q = {tau:.4g} s: {_inner_gm(d, tau):.2f} dB)")
-
-
-def inner_margin_cost(d: dict, tau_q: float) -> str:
-    """What the inner loop (eq. 5-10, real plant) keeps at ``tau_q``, in words."""
-    gm = _inner_gm(d, tau_q)
-    if math.isnan(gm):
-        return "the inner loop's margin is not computable (plant not recorded)"
-    if not math.isfinite(gm) or gm < 0:
-        return "the inner loop is then unstable"
-    return f"the inner loop then keeps {gm:.2f} dB of gain margin"
+    return (text + f". A residual within {target_text} needs τ_Q ≤ {lo:.3g} s, where "
+            f"{inner_margin_text(d, lo)} (at τ_Q = {tau:.4g} s: "
+            f"{inner_margin_text(d, tau).removeprefix('the inner loop ')})")

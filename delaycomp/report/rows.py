@@ -56,8 +56,9 @@ MISSING = "missing"
 #: A quantity the scenario sets (a delay, a run count): equal to the thesis's by configuration,
 #: which says nothing about a result.
 INPUT = "input"
-#: A result that follows from how the case is built (GM ∞ of Q/(1 − Q) for any binomial Q; 6 dB
-#: inner-loop margin when τ_Q is chosen for 6 dB): true, but no evidence of anything else.
+#: A result that follows from how the case is built (GM ∞ of Q/(1 − Q) for a binomial Q of order
+#: ≤ 2; 6 dB inner-loop margin when τ_Q is chosen for 6 dB): true, but no evidence of anything
+#: else.
 BY_CONSTRUCTION = "by construction"
 NO_COMPARISON = "—"
 #: Verdict order of the report's counts.
@@ -168,8 +169,8 @@ def compare_number(rule: str, quantity: str, tv: ThesisValue, ours: float | None
     digits = _decimals(tv.stated) + 2
     ours_s = (_fixed(ours, digits) if tv.tol else num_text(ours)) + unit
     # a set-up value (tol 0) equal to the thesis's is an input, not a match
-    agree = INPUT if not tv.tol else MATCH
-    criterion = ("set by the scenario to the thesis's value" if not tv.tol else
+    agree = INPUT if tv.tol == 0.0 else MATCH
+    criterion = ("set by the scenario to the thesis's value" if tv.tol == 0.0 else
                  f"|ours − thesis| ≤ {num_text(tv.tol)}{unit}, half a unit of the printed "
                  "last digit")
     if math.isinf(ours) or math.isinf(tv.value):

@@ -163,24 +163,32 @@ def test_fig5_10_dob_reduces_the_disturbance_3x_with_6db_inner_margin(tmp_path):
     row = next(line for line in text.splitlines() if "disturbance reduction by the NMP-DOB" in line)
     assert f"{rms_c / rms_d:.2f}×" in row
     assert "| match |" in row
-    from delaycomp.report import BY_CONSTRUCTION, DIFFERS, INPUT, ROW_BUILDERS
+    from delaycomp.report import BY_CONSTRUCTION, DIFFERS, ROW_BUILDERS
+    from delaycomp.report.disturbance import dob_design, rejection_bandwidth, residual_factor
 
-    rows = {(r.rule, r.quantity): r for b in ROW_BUILDERS["fig5_10"] for r in b(tr)}
-    by_rule = {rule: r for (rule, _), r in rows.items()}
-    # the residual is read against the unit step: ±35-ish is not "close", nor "eliminated"
+    rows = {r.rule: r for b in ROW_BUILDERS["fig5_10"] for r in b(tr)}
+    # the residual is read against the unit step: ±35-ish is neither "close" nor "eliminated"
     y_dob, y_nom = tr.cases["dob"].signals["y"], tr.cases["nominal"].signals["y"]
     half = slice(y_dob.size // 2, None)
     residual = float(np.max(np.abs(y_dob[half] - y_nom[half])))
     assert residual > 10.0
-    for rule in ("fig5_10.close", "sec5_5.eliminated"):
-        assert by_rule[rule].verdict == DIFFERS
-        assert "0.276" in by_rule[rule].why  # the Q-bandwidth factor at 1 rad/s
-    assert by_rule["fig5_10.inner"].verdict == BY_CONSTRUCTION
-    assert by_rule["fig5_5.bandwidth"].verdict == DIFFERS
+    close = rows["fig5_10.close"]
+    assert close.verdict == DIFFERS
+    assert "§5.5" in close.thesis  # one row for both claims: the counts do not double
+    # the why gives the Q-bandwidth factor of this trace's own design at d's 1 rad/s ...
+    design = dob_design(tr.cases["dob"])
+    assert f"{float(residual_factor(design, 1.0)):.3f}" in close.why
+    # ... and the measured ratio of the two residuals
+    y_c = tr.cases["controller"].signals["y"]
+    res_c = float(np.max(np.abs(y_c[half] - y_nom[half])))
+    assert f"a measured ratio of {residual / res_c:.3f}" in close.why
+    assert rows["fig5_10.inner"].verdict == BY_CONSTRUCTION  # q_tau: auto, min_gm_db 6
+    # "a bandwidth of 12 rad/s": the DOB's −3 dB rejection band, independently scanned
+    w = np.geomspace(0.01, 100.0, 20001)
+    band = w[np.argmax(residual_factor(design, w) >= 1 / np.sqrt(2))]
+    assert band == pytest.approx(rejection_bandwidth(design), rel=1e-3)
+    assert rows["fig5_5.bandwidth"].verdict == (DIFFERS if abs(band - 12.0) > 0.5 else "match")
     # the outer loop's margins are those of the analysed main loop (eq. 5-11)
     main = tr.cases["dob"].loops["main"]["margins"]
-    assert f"GM {main.gm_db:.4g} dB" in by_rule["eq5_11.outer"].ours
-    # §5.4's signals are configured: inputs, never matches
-    signals = [r for (rule, _), r in rows.items() if rule == "sec5_4.signals"]
-    assert len(signals) == 3
-    assert {r.verdict for r in signals} == {INPUT}
+    assert f"GM {main.gm_db:.4g} dB" in rows["eq5_11.outer"].ours
+    assert "sec5_4.signals" not in rows  # given once, with fig 5.9

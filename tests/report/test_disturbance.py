@@ -12,6 +12,7 @@ from delaycomp.design import qfilter
 from delaycomp.design.mp_approx import THESIS_APPROXIMATIONS
 from delaycomp.design.plants import TOWER_TRAINER_60_DEN, TOWER_TRAINER_60_NUM
 from delaycomp.report.disturbance import (
+    inner_margin_text,
     q_bandwidth_reason,
     rejection_bandwidth,
     residual_factor,
@@ -69,16 +70,27 @@ def test_tau_q_for_a_bandwidth_inverts_rejection_bandwidth():
 
 def test_the_reason_quantifies_the_needed_tau_q_and_its_cost():
     d = _design()
-    text = q_bandwidth_reason(d, 1.0, 138.3, without="H∞ loop", measured=36.13)
+    text = q_bandwidth_reason(d, 1.0, 138.3, without="H∞ loop", measured=36.13, target=0.1,
+                              target_text="10 % of the step")
     factor = float(residual_factor(d, 1.0))
     assert f"{factor:.3f}" in text
-    assert f"±{factor * 138.3:.4g}" in text
+    assert "a measured ratio of 0.261" in text  # 36.13/138.3
     need = float(text.split("needs τ_Q ≤ ")[1].split(" s")[0])
-    # at the τ_Q it names, the predicted residual is the step (to its printed 3 digits)
-    assert float(residual_factor(d, 1.0, need)) * 138.3 == pytest.approx(1.0, rel=5e-3)
+    # at the τ_Q it names, the predicted residual is the row's target (to its printed digits)
+    assert float(residual_factor(d, 1.0, need)) * 138.3 == pytest.approx(0.1, rel=5e-3)
     # and the inner loop (eq. 5-10, real plant) is unstable there: checked independently
     inner = qfilter.dob_inner_loop((d["plant_tf"]["num"], d["plant_tf"]["den"]),
                                    (d["pm_num"], d["pm_den"]), qfilter.binomial_q(need, 2))
     assert not inner.margins().stable
-    assert "the inner loop is then unstable" in text
+    assert "where the inner loop is unstable" in text
     assert q_bandwidth_reason({}, 1.0, 138.3, without="x") == ""
+
+
+def test_the_inner_loop_text_tells_unstable_from_an_infinite_margin():
+    d = _design()
+    assert inner_margin_text(d, 0.02) == "the inner loop is unstable"
+    assert inner_margin_text(d, TAU_Q).startswith("the inner loop keeps 6.0")
+    # with the nominal model as the plant (P = Pm) the inner loop Q/(1 − Q) has GM ∞ and is
+    # stable: an infinite margin is not "unstable"
+    nominal = {**d, "plant_tf": {"num": d["pm_num"], "den": d["pm_den"]}}
+    assert inner_margin_text(nominal, TAU_Q) == "the inner loop keeps ∞ dB of gain margin"
