@@ -15,6 +15,12 @@ figure:
   signals: [y]
   title: "Fig 5.10 — closed-loop responses without and with the NMP-DOB"
   colors: {nominal: green, controller: red, dob: blue}
+  labels: {nominal: "nominal: no disturbance, no DOB", controller: "d = sin t and noise, no DOB",
+           dob: "d = sin t and noise, with the NMP-DOB"}
+  focus: [controller, dob]
+  panels:
+    "without (red) and with (blue) the NMP-DOB, beside the nominal response": [nominal, controller, dob]
+    "the nominal response at its own scale": [nominal]
 fast:
   time: {t_end: 30}
 cases:

@@ -23,6 +23,7 @@ figure:
   title: "Fig 5.11 — inverse systems from the original (5-13) and modified (5-14) solutions"
   colors: {original: red, modified: blue}
   labels: {original: "original cost (5-13)", modified: "modified cost (5-14)"}
+  focus: [original, modified]
 cases:
   original: {}
   modified: {controller: {approximation: "5-14"}}

@@ -11,6 +11,7 @@ figure:
   kind: nyquist
   title: "Fig 5.3 — Nyquist diagram of the nominal system"
   colors: {nominal: tab:blue}
+  labels: {nominal: "nominal loop P_n·K"}
   xlim: [-2.5, 1.5]
   ylim: [-2.5, 2.5]
 cases:

@@ -15,6 +15,7 @@ figure:
   kind: nyquist
   title: "Fig 5.4 — Nyquist diagrams of 100 MC runs, 10 % uncertainty"
   colors: {nominal: tab:blue}
+  labels: {nominal: "P·K, P perturbed"}
   xlim: [-2.5, 1.5]
   ylim: [-2.5, 2.5]
 sweep:

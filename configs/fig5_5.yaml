@@ -15,6 +15,9 @@ figure:
   colors: {nmp: tab:blue, approx: tab:red, mirrored: tab:orange, ours: tab:purple}
   labels: {nmp: "N_P = s − 12.449", approx: "MP approximation (5-9)",
            mirrored: "−s − 12.449 (mirrored)", ours: "our optimum (non-causal constraint)"}
+  response: "N(jω)"     # polynomials and their approximations, not loop gains
+  loop: false
+  marks: {"RHP zero, 12.449 rad/s": 12.449088}
 cases:
   nmp: {analysis: {loop: dob_np}}
   approx: {analysis: {loop: dob_approx}}

@@ -15,6 +15,7 @@ figure:
   title: "Fig 5.7 — Nyquist diagram of the NMP-DOB inner loop"
   colors: {nominal_model: tab:blue, real_plant: tab:red}
   labels: {nominal_model: "P = Pm (thesis)", real_plant: "real NMP plant"}
+  response: "L_inner(jω)"
   view_radius: 3
   xlim: [-2.5, 1.5]
   ylim: [-2.5, 2.5]

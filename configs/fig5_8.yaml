@@ -17,6 +17,8 @@ figure:
   kind: nyquist
   title: "Fig 5.8 — NMP-DOB inner loop, 100 MC runs, 10 % uncertainty"
   colors: {real_plant: tab:orange}
+  labels: {real_plant: "L_inner, real plant P perturbed"}
+  response: "L_inner(jω)"
   view_radius: 3
   xlim: [-2.5, 1.5]
   ylim: [-2.5, 2.5]

@@ -15,6 +15,11 @@ figure:
   signals: [y]
   title: "Fig 5.9 — closed-loop responses with and without disturbances"
   colors: {nominal: green, controller: red}
+  labels: {nominal: "without disturbances", controller: "with d = sin t and noise σ"}
+  focus: [controller]
+  panels:
+    "with (red) and without (green) the disturbances": [nominal, controller]
+    "without them, at the scale of the unit step": [nominal]
 fast:
   time: {t_end: 30}
 cases:

@@ -32,13 +32,16 @@ divergence: {bound: 100.0}
 record: {signals: [smith/y_hat, smith/tau_hat, smith/tau_hat_taps]}
 figure:
   kind: time
-  signals: [tau, smith/tau_hat]
+  signals: [smith/tau_hat]
   title: "Fig 6.10 — varying delay τ(t) = 8 + 2 sin(2πt/80) s and its online estimate τ̂"
   colors: {adaptive_sp: blue, adaptive_sp_taps: orange}
   labels:
     adaptive_sp: "τ̂ from increments Δy_n → Δy (square-wave reference)"
     adaptive_sp_taps: "τ̂ from the SP's own taps (thesis FIR on y_n)"
-  ylim: [0.0, 13.0]
+  focus: [adaptive_sp, adaptive_sp_taps]
+  panels:   # one estimate per panel, each against the true τ(t)
+    "estimate from the increments Δy_n → Δy": [adaptive_sp]
+    "estimate from the SP's own FIR taps (the thesis's estimator)": [adaptive_sp_taps]
 fast:
   time: {t_end: 200}
 cases:

@@ -40,7 +40,7 @@ figure:
     adaptive_sp: "adaptive SP (λ = 0.995)"
     adaptive_098_nocap: "adaptive SP, λ = 0.98, no trace cap"
     adaptive_098: "adaptive SP, λ = 0.98, default trace cap (100·n·p0)"
-  ylim: [-1.0, 2.5]
+  focus: [adaptive_sp, oracle_sp]   # blue, against the oracle; red (no SP) diverges: clipped
 fast:
   time: {t_end: 200}
 cases:

@@ -13,6 +13,8 @@ figure:
   signals: [y]
   title: "Fig 6.6 — closed-loop response, τ = 0.1 s"
   colors: {no_delay: green, tau0_1: red}
+  labels: {no_delay: "no delay", tau0_1: "input delay τ = 0.1 s"}
+  focus: [no_delay, tau0_1]
 fast:
   time: {t_end: 15}
 cases:

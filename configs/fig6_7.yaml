@@ -13,6 +13,8 @@ figure:
   signals: [y]
   title: "Fig 6.7 — closed-loop response, τ = 1 s"
   colors: {no_delay: green, tau1: red}
+  labels: {no_delay: "no delay", tau1: "input delay τ = 1 s"}
+  focus: [no_delay, tau1]
 fast:
   time: {t_end: 20}
 cases:

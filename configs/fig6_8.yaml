@@ -16,6 +16,8 @@ figure:
   signals: [y, u]
   title: "Fig 6.8 — closed-loop response, τ = 10 s"
   colors: {no_delay: green, tau10: red}
+  labels: {no_delay: "no delay", tau10: "input delay τ = 10 s"}
+  focus: [no_delay]   # the delayed loop diverges: clipped, with where it went
 fast:
   time: {t_end: 150}
 cases:

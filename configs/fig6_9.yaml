@@ -30,7 +30,7 @@ figure:
     ideal_sp: "classical SP, exact τ (reference)"
     no_sp: "no SP"
     adaptive_sp: "adaptive SP (RLS, λ = 0.995, τ unknown)"
-  ylim: [-0.5, 2.5]
+  focus: [adaptive_sp]   # blue; red (no SP) diverges: clipped, with where it went
 fast:
   time: {t_end: 100}
 cases:

@@ -31,6 +31,7 @@ figure:
   labels:
     no_sp: "no SP"
     adaptive_sp: "adaptive SP (RLS, λ = 0.995, τ unknown)"
+  focus: [adaptive_sp]   # blue; red (no SP) diverges to the bound 1e4: clipped
 fast:
   time: {t_end: 100}
 cases:

@@ -40,17 +40,21 @@ figure:
   kind: time
   signals: [y]
   title: "Fig 7.6 — τ = 10 s, d = sin t: adaptive SP alone and with the NMP-DOB"
-  ylim: [-250.0, 250.0]
-  xlim: [0.0, 430.0]   # the legend sits right of the data (t ≤ 200 s)
-  legend_loc: center right
   colors:
     adaptive_sp: red
     dob_adaptive_sp: blue
-    dob_adaptive_sp_fast: "#9edae5"
+    dob_adaptive_sp_fast: cyan
     dob_classical_sp: green
     dob: "0.6"
-    dob_delayed_classical_sp: "#ff7f0e"
-    dob_delayed_adaptive_sp: "#9467bd"
+    dob_delayed_classical_sp: orange
+    dob_delayed_adaptive_sp: purple
+  focus: [dob_adaptive_sp, dob_classical_sp]   # the combined structures; diverged ones clipped
+  panels:
+    "every case": {}
+    "the bounded ones, y averaged over one period of d (2π s): the offset from r":
+      cases: [dob_classical_sp, dob_adaptive_sp]
+      average: 6.283185307179586
+      t_range: [60.0, 200.0]
   labels:   # DOB = the NMP-DOB (eq. 5-9)
     adaptive_sp: "adaptive SP alone"
     dob_adaptive_sp: "DOB (plant) + adaptive SP, λ = .999"

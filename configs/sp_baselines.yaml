@@ -38,24 +38,34 @@ figure:
   kind: time
   signals: [y]
   title: "Delay compensators at τ = 10 s: where each holds and where it breaks"
-  ylim: [-0.5, 2.7]
-  xlim: [0.0, 540.0]   # the legend sits right of the data (t ≤ 300 s)
-  legend_loc: center right
-  colors:
+  colors:   # per panel distinct; the exact classical SP (grey) is every panel's yardstick
     no_sp: red
-    ideal_sp: green
-    sp_tau_p10: "#ff7f0e"
-    sp_tau_m10: "#ffbb78"
-    sp_tau_p50: "#8c564b"
-    sp_tau_m50: "#c49c94"
-    cdob_exact: "#7f7f7f"
-    cdob_mp: "#e377c2"
+    ideal_sp: "0.55"
+    sp_tau_p10: orange
+    sp_tau_m10: cyan
+    sp_tau_p50: purple
+    sp_tau_m50: green
+    cdob_exact: red
+    cdob_mp: purple
     adaptive_sp: blue
-    gain_sp: "#17becf"
-    gain_asp: "#9edae5"
-    gain_variant: "#9467bd"
-    dist_sp: "#bcbd22"
-    dist_asp: navy
+    gain_sp: orange
+    gain_asp: red
+    gain_variant: green
+    dist_sp: orange
+    dist_asp: blue
+  panels:   # one family of baselines each
+    "classical SP with its model delay τ_m off":
+      cases: [no_sp, ideal_sp, sp_tau_p10, sp_tau_m10, sp_tau_p50, sp_tau_m50]
+      focus: [ideal_sp, sp_tau_p10, sp_tau_m10, sp_tau_m50]
+    "CDOB (Figs 2.4–2.6), exact and eq. 5-9 inverse":
+      cases: [ideal_sp, cdob_exact, cdob_mp]
+      focus: [ideal_sp, cdob_mp]
+    "adaptive SP, and a plant gain off by ×1.2":
+      cases: [ideal_sp, adaptive_sp, gain_sp, gain_asp, gain_variant]
+      focus: [adaptive_sp, gain_sp, gain_asp, gain_variant]
+    "a step input disturbance d = 0.001 from t = 150 s":
+      cases: [ideal_sp, dist_sp, dist_asp]
+      focus: [dist_sp, dist_asp]
   labels:
     no_sp: "no SP"
     ideal_sp: "SP, exact τ_m = 10 s"
@@ -68,7 +78,7 @@ figure:
     adaptive_sp: "adaptive SP"
     gain_sp: "gain ×1.2: SP"
     gain_asp: "gain ×1.2: adaptive SP"
-    gain_variant: "gain ×1.2: identified_model"
+    gain_variant: "gain ×1.2: adaptive SP, identified-model variant"
     dist_sp: "d at 150 s: SP"
     dist_asp: "d at 150 s: adaptive SP"
 fast:

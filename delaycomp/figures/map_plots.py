@@ -17,14 +17,22 @@ from ..analysis.maps import CELL_CATEGORIES, map_cells, tolerated_delays
 from ..traces import TraceFile
 from .common import figure_kind
 
-__all__ = ["CATEGORIES", "CATEGORY_COLORS"]
+__all__ = ["CATEGORIES", "CATEGORY_COLORS", "CATEGORY_HATCHES"]
 
-#: Cell colour per category (:data:`delaycomp.analysis.maps.CELL_CATEGORIES`).
-CATEGORY_COLORS = {"good": "#1a9850", "fair": "#a6d96a", "poor": "#fee08b", "bad": "#c2a5cf",
-                   "partly": "#fc8d59", "unstable": "#b2182b", "error": "#7f7f7f"}
+#: Cell colour per category (:data:`delaycomp.analysis.maps.CELL_CATEGORIES`): the bounded
+#: cells on a colour-blind-safe sequential scale (ColorBrewer YlGnBu, dark = good: the order
+#: reads in lightness alone, in grey print too); cells where samples diverged are grey and
+#: hatched, so they do not read as a step of that scale.
+CATEGORY_COLORS = {"good": "#253494", "fair": "#2c7fb8", "poor": "#7fcdbb", "bad": "#edf8b1",
+                   "partly": "#d9d9d9", "unstable": "#969696", "error": "#ffffff"}
+#: Hatching per category (None: plain).
+CATEGORY_HATCHES = {"good": None, "fair": None, "poor": None, "bad": None, "partly": "//",
+                    "unstable": "xx", "error": ".."}
 #: Cell categories, in legend order: (key, colour, legend text).
 CATEGORIES = tuple((k, CATEGORY_COLORS[k], text) for k, text in CELL_CATEGORIES)
 _COLOR = CATEGORY_COLORS
+#: Categories whose cells are dark (white text).
+_DARK = frozenset({"good", "fair"})
 
 
 def _cell_text(c: dict) -> str:
@@ -38,6 +46,19 @@ def _cell_text(c: dict) -> str:
     if not math.isfinite(perf):
         return "n/a"
     return f"{perf:.1f}" if perf < 10 else ">10" if cat == "bad" else f"{perf:.0f}"
+
+
+def _normalisation(tf: TraceFile, cells: list[dict]) -> tuple[float, str | None]:
+    """IAE₀ the cells are divided by, and the case it comes from: the smallest IAE of the
+    file's nominal runs at τ = 0 (as :func:`delaycomp.analysis.maps.map_cells` takes it)."""
+    best: tuple[float, str | None] = (1.0, None)
+    for name in dict.fromkeys(c["case"] for c in cells if c["tau"] == 0.0):
+        case = tf.cases.get(name)
+        v = None if case is None or not case.metrics else case.metrics.get("iae")
+        if v is not None and math.isfinite(float(v)) and float(v) > 0 and (
+                best[1] is None or float(v) < best[0]):
+            best = (float(v), name)
+    return best
 
 
 @figure_kind("delay_map", sweep=True,
@@ -78,21 +99,30 @@ def _delay_map(tf: TraceFile) -> dict[str, Any]:
         for c in sc_cells:
             x, y = tx[c["tau"]], uy[c["uncertainty"]]
             cat = c["category"]
+            hatch = CATEGORY_HATCHES[cat]
             patches.append({"axis": scheme, "case": c["case"], "role": "cell",
                             "x0": x - 0.5, "x1": x + 0.5, "y0": y - 0.5, "y1": y + 0.5,
-                            "color": _COLOR[cat], "text": _cell_text(c),
-                            "text_color": "white" if cat in ("good", "unstable") else "black"})
+                            "color": _COLOR[cat], "hatch": hatch,
+                            "edgecolor": "0.35" if hatch else "white", "text": _cell_text(c),
+                            "text_color": "white" if cat in _DARK else "black",
+                            # hatched cells: the number on a white ground, readable
+                            "text_bg": "white" if hatch else None})
             seen.add(cat)
         for key, color, text in CATEGORIES:  # legend: the categories this map shows
             if key in seen:
                 lines.append({"axis": scheme, "case": None, "role": "legend",
                               "label": text, "x": np.array([np.nan]), "y": np.array([np.nan]),
-                              "color": color, "linestyle": "none", "marker": "s"})
+                              "color": color, "linestyle": "none", "marker": "s",
+                              "hatch": CATEGORY_HATCHES[key] or ""})
     n_per = int(data.attrs.get("n_per_point", 1))
     title = str(fig.get("title") or f"{data.scenario}: delay × uncertainty")
+    iae0, iae0_case = _normalisation(tf, cells)
+    # the normalisation is written on the map: maps of different runs (with and without a
+    # disturbance) divide by their own delay-free IAE
+    norm = (f"IAE₀ = {iae0:.4g}, from the nominal {iae0_case} run of this file" if iae0_case
+            else "IAE₀ = 1 (no nominal τ = 0 run in this file)")
     sub = (f"{n_per} sample(s) per cell; u: every plant coefficient ×(1 + δ), δ ~ U(−u, u)\n"
-           f"cell: median (IAE − τ)/IAE₀ (IAE₀: the smallest nominal IAE at τ = 0), or "
-           f"bounded/samples")
+           f"cell: median (IAE − τ)/IAE₀, or bounded/samples; {norm}")
     return {"kind": "time", "sweep_kind": "delay_map", "axes": axes, "lines": lines,
             "patches": patches, "texts": [], "title": f"{title}\n{sub}", "cells": cells,
             "layout": {"figsize": (10.0, 1.35 * len(axes) + 1.0), "sharex": True}}

@@ -12,6 +12,7 @@ import contextlib
 import os
 import re
 import tempfile
+import textwrap
 from collections.abc import Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -19,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..errors import TraceError
-from ..registry import FIGURE_ENTRY_POINT_GROUP, load_plugins
+from ..registry import FIGURE_ENTRY_POINT_GROUP, load_plugins, suggest
 from ..traces import CaseTrace, TraceFile, read_traces
 from .common import (
     DEFAULT_VIEW_RADIUS,
@@ -28,13 +29,23 @@ from .common import (
     NyquistOptions,
     TimeOptions,
     case_colors,
+    case_label,
+    case_linestyles,
     figure_kind,
     format_margins,
     line,
     padded,
     pair,
+    signal_label,
 )
-from .style import DPI, SAVE_METADATA, figure_size, project_style
+from .rules import (
+    clamp_inside,
+    finish_legends,
+    format_value,
+    limits,
+    separate_coinciding,
+)
+from .style import DPI, REFERENCE_COLOR, SAVE_METADATA, figure_size, project_style
 
 if TYPE_CHECKING:  # matplotlib is imported when a figure is drawn, not to read figure data
     from matplotlib.figure import Figure
@@ -43,11 +54,6 @@ __all__ = ["FORMATS", "figure_data", "plot_traces", "render_figure"]
 
 #: Output formats :func:`plot_traces` can write.
 FORMATS = tuple(SAVE_METADATA)
-
-# "best" legend placement scans every drawn point; above this many it is slow enough for
-# matplotlib to warn, so large figures use a fixed corner instead.
-_BEST_LEGEND_MAX_POINTS = 50_000
-
 
 # --------------------------------------------------------------------------------------------
 # Public API
@@ -92,6 +98,7 @@ def figure_data(path: str | os.PathLike | TraceFile) -> dict[str, Any]:
         raise TraceError(f"{tf.path}: unknown figure kind {kind!r} in figure_json "
                          f"(known: {', '.join(FIGURE_KINDS)})") from None
     data = builder(tf)
+    finish_legends(data)
     data.setdefault("scenario", tf.scenario)
     data.setdefault("kind", kind)
     data.setdefault("title", str(tf.figure.get("title") or ""))  # the config's default is None
@@ -103,38 +110,55 @@ def render_figure(data: dict[str, Any]) -> Figure:
     """Draw figure data (from :func:`figure_data`) on a new Agg figure; nothing else is drawn.
 
     Call inside :func:`~delaycomp.figures.style.project_style` for the project look (and keep
-    saving inside it).
+    saving inside it). A legend without a set place goes to the first corner of its axes that
+    no drawn line crosses; when an axis has none free, every legend goes right of its axes.
     """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
-    from matplotlib.patches import Rectangle
+    from matplotlib.patches import Patch, Rectangle
 
     axes_spec = data["axes"]
     kind = data["kind"]
     layout = data.get("layout") or {}
-    fig = Figure(figsize=tuple(layout.get("figsize") or figure_size(len(axes_spec), kind=kind)))
+    size = tuple(layout.get("figsize") or figure_size(len(axes_spec), kind=kind))
+    fig = Figure(figsize=size)
     FigureCanvasAgg(fig)  # Agg canvas on this figure only: no pyplot, no global backend
     grid = {"height_ratios": layout["height_ratios"]} if layout.get("height_ratios") else None
-    axs = fig.subplots(len(axes_spec), 1, sharex=layout.get("sharex", kind != "nyquist"),
-                       squeeze=False, gridspec_kw=grid)[:, 0]
+    sharex = layout.get("sharex", kind != "nyquist")
+    axs = fig.subplots(len(axes_spec), 1, sharex=sharex, squeeze=False, gridspec_kw=grid)[:, 0]
     by_id = {spec["id"]: ax for spec, ax in zip(axes_spec, axs, strict=True)}
-    n_points = {spec["id"]: 0 for spec in axes_spec}
-    for ln in data["lines"]:
-        n_points[ln["axis"]] += int(np.size(ln["x"]))
+    extra_handles: dict[str, list] = {}
     for ln in data["lines"]:
         ax = by_id[ln["axis"]]
-        style = _ROLE_STYLE.get(ln["role"], {})
+        style = dict(_ROLE_STYLE.get(ln["role"], {}))
+        style.update({k: ln[k] for k in ("linewidth", "zorder", "alpha") if ln.get(k) is not None})
+        swatch = ln.get("hatch") is not None  # a legend swatch of (hatched) cells
         ax.plot(ln["x"], ln["y"], color=ln["color"], linestyle=ln["linestyle"],
-                marker=ln["marker"] or "", label=ln["label"] or "_nolegend_", **style)
+                marker=ln["marker"] or "",
+                label="_nolegend_" if swatch or not ln["label"] else ln["label"], **style)
+        if swatch and ln.get("label"):
+            extra_handles.setdefault(ln["axis"], []).append(
+                Patch(facecolor=ln["color"], hatch=ln["hatch"] or None, edgecolor="0.25",
+                      label=ln["label"]))
     for patch in data.get("patches", ()):
         ax = by_id[patch["axis"]]
         ax.add_patch(Rectangle((patch["x0"], patch["y0"]), patch["x1"] - patch["x0"],
                                patch["y1"] - patch["y0"], facecolor=patch["color"],
-                               edgecolor="white", linewidth=1.5))
+                               edgecolor=patch.get("edgecolor") or "white", linewidth=1.5,
+                               hatch=patch.get("hatch")))
         if patch.get("text"):
             ax.text(0.5 * (patch["x0"] + patch["x1"]), 0.5 * (patch["y0"] + patch["y1"]),
                     patch["text"], ha="center", va="center", fontsize=8,
-                    color=patch.get("text_color") or "black")
+                    color=patch.get("text_color") or "black",
+                    bbox={"boxstyle": "round,pad=0.15", "facecolor": patch["text_bg"],
+                          "edgecolor": "none"} if patch.get("text_bg") else None)
+    titles: dict[str, list[str]] = {}
+    for item in data["texts"]:
+        if item.get("x") is not None and item.get("y") is not None:
+            by_id[item["axis"]].text(item["x"], item["y"], item["text"], fontsize=7.5,
+                                     ha=item.get("ha", "left"), va=item.get("va", "center"))
+        else:  # above the axes, clear of the data
+            titles.setdefault(item["axis"], []).append(item["text"])
     for spec, ax in zip(axes_spec, axs, strict=True):
         ax.set_xscale(spec.get("xscale", "linear"))
         for which in ("x", "y"):
@@ -143,7 +167,7 @@ def render_figure(data: dict[str, Any]) -> Figure:
                 getattr(ax, f"set_{which}ticks")(list(ticks[0]), [str(t) for t in ticks[1]])
         if spec.get("grid") is False:
             ax.grid(False)
-        if spec.get("xlabel") and (kind == "nyquist" or ax is axs[-1]):
+        if spec.get("xlabel") and (not sharex or ax is axs[-1]):
             ax.set_xlabel(spec["xlabel"])
         if spec.get("ylabel"):
             ax.set_ylabel(spec["ylabel"])
@@ -153,24 +177,103 @@ def render_figure(data: dict[str, Any]) -> Figure:
             ax.set_ylim(*spec["ylim"])
         if spec.get("aspect"):
             ax.set_aspect(spec["aspect"], adjustable="box")
-        if spec.get("legend") and ax.get_legend_handles_labels()[0]:
-            loc = spec.get("legend_loc") or (
-                "best" if n_points[spec["id"]] <= _BEST_LEGEND_MAX_POINTS else "upper right")
-            if spec.get("legend_outside"):  # right of the axis, clear of the data
-                ax.legend(loc="center left", bbox_to_anchor=(1.01, 0.5))
-            else:
-                ax.legend(loc=loc)
-    texts: dict[str, list[str]] = {}
-    for item in data["texts"]:
-        texts.setdefault(item["axis"], []).append(item["text"])
-    for axis, lines in texts.items():
-        by_id[axis].text(0.02, 0.03, "\n".join(lines), transform=by_id[axis].transAxes,
-                         ha="left", va="bottom",
-                         bbox={"boxstyle": "round", "facecolor": "white", "alpha": 0.85,
-                               "edgecolor": "0.7"})
+        if spec.get("title"):
+            ax.set_title(spec["title"], loc="left", fontsize=9, fontweight="bold")
+        if titles.get(spec["id"]):
+            ax.set_title("\n".join(titles[spec["id"]]), loc="left", fontsize=8)
     if data.get("title"):
         fig.suptitle(data["title"])
+    _legends(fig, axes_spec, axs, extra_handles, sized=bool(layout.get("figsize")))
     return fig
+
+
+#: Legend texts beside the axes are wrapped at this many characters.
+_LEGEND_WRAP = 58
+
+#: Where a legend may go inside its axes, in the order tried.
+_LEGEND_CORNERS = ("upper right", "upper left", "lower right", "lower left", "center right",
+                   "center left", "upper center", "lower center")
+
+
+def _legends(fig, axes_spec, axs, extra_handles, sized: bool) -> None:
+    """Place every legend: outside when the figure data says so or its place is set; else in
+    the first corner no drawn line crosses, and all outside when one axis has no such corner."""
+    wanted = []
+    for spec, ax in zip(axes_spec, axs, strict=True):
+        handles, labels = ax.get_legend_handles_labels()
+        handles += extra_handles.get(spec["id"], [])
+        labels += [h.get_label() for h in extra_handles.get(spec["id"], [])]
+        if spec.get("legend") and handles:
+            wanted.append((spec, ax, handles, [textwrap.fill(t, _LEGEND_WRAP) for t in labels]))
+    outside = any(spec.get("legend_outside") for spec, *_ in wanted)
+    if not outside and any(not spec.get("legend_loc") for spec, *_ in wanted):
+        fig.draw_without_rendering()  # the constrained layout: where the axes really are
+        renderer = fig.canvas.get_renderer()
+        for spec, ax, handles, labels in wanted:
+            loc = spec.get("legend_loc")
+            if loc:
+                ax.legend(handles, labels, loc=loc)
+                continue
+            for loc in _LEGEND_CORNERS:
+                leg = ax.legend(handles, labels, loc=loc)
+                if not _covers_a_line(ax, leg.get_window_extent(renderer)):
+                    break
+            else:
+                outside = True
+                break
+    if outside:
+        if not sized:  # the default width is the axes': make room for the legends beside them
+            widest = max((len(row) for *_, labels in wanted for t in labels
+                          for row in t.split("\n")), default=0)
+            w, h = fig.get_size_inches()
+            fig.set_size_inches(w + min(4.8, 0.5 + 0.062 * widest), h)
+        for _spec, ax, handles, labels in wanted:
+            ax.legend(handles, labels, loc="center left", bbox_to_anchor=(1.01, 0.5))
+
+
+def _covers_a_line(ax, box) -> bool:
+    """Whether any line drawn on ``ax`` (segments and markers, in display space) enters the
+    window-extent ``box`` (grown by 2 px for the line width)."""
+    x0, y0, x1, y1 = box.x0 - 2.0, box.y0 - 2.0, box.x1 + 2.0, box.y1 + 2.0
+    for ln in ax.get_lines():
+        xy = ax.transData.transform(np.asarray(ln.get_xydata(), float))
+        if xy.size == 0:
+            continue
+        if ln.get_linestyle() in ("None", "none", "", " "):
+            ok = np.all(np.isfinite(xy), axis=1)
+            p = xy[ok]
+            if np.any((p[:, 0] >= x0 - 5) & (p[:, 0] <= x1 + 5) & (p[:, 1] >= y0 - 5)
+                      & (p[:, 1] <= y1 + 5)):
+                return True
+            continue
+        if _segments_enter(xy, (x0, y0, x1, y1)):
+            return True
+    return False
+
+
+def _segments_enter(xy: np.ndarray, box: tuple[float, float, float, float]) -> bool:
+    """Whether a polyline (NaN: a gap) enters an axis-aligned box (Liang–Barsky, vectorised)."""
+    a, b = xy[:-1], xy[1:]
+    ok = np.all(np.isfinite(a), axis=1) & np.all(np.isfinite(b), axis=1)
+    if xy.shape[0] == 1:
+        p = xy[0]
+        return bool(np.all(np.isfinite(p)) and box[0] <= p[0] <= box[2]
+                    and box[1] <= p[1] <= box[3])
+    a, b = a[ok], b[ok]
+    if a.size == 0:
+        return False
+    d = b - a
+    t0, t1 = np.zeros(len(a)), np.ones(len(a))
+    hit = np.ones(len(a), bool)
+    for p, q in ((-d[:, 0], a[:, 0] - box[0]), (d[:, 0], box[2] - a[:, 0]),
+                 (-d[:, 1], a[:, 1] - box[1]), (d[:, 1], box[3] - a[:, 1])):
+        zero = p == 0
+        hit &= ~(zero & (q < 0))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            r = np.where(zero, 0.0, q / np.where(zero, 1.0, p))
+        t0 = np.where(~zero & (p < 0), np.maximum(t0, r), t0)
+        t1 = np.where(~zero & (p > 0), np.minimum(t1, r), t1)
+    return bool(np.any(hit & (t0 <= t1)))
 
 
 def plot_traces(path: str | os.PathLike, out_dir: str | os.PathLike | None = None, *,
@@ -224,46 +327,278 @@ def plot_traces(path: str | os.PathLike, out_dir: str | os.PathLike | None = Non
 # --------------------------------------------------------------------------------------------
 
 @figure_kind("time", options=TimeOptions,
-             summary="time responses, one axis per signal, one line per case")
+             summary="time responses, one axis per signal (per panel), one line per case")
 def _time_data(tf: TraceFile) -> dict[str, Any]:
+    panels = _panels(tf)
+    colors, styles = case_colors(tf), case_linestyles(tf)
+    ylabels = tf.figure.get("ylabels") or {}
+    axes: list[dict[str, Any]] = []
+    lines: list[dict[str, Any]] = []
+    spans: list[tuple[float, float]] = []
+    for k, panel in enumerate(panels):
+        notes: dict[str, list[str]] = {}
+        panel_axes: list[dict[str, Any]] = []
+        panel_lines: list[dict[str, Any]] = []
+        # the cases' legend goes on the first axis drawing them (not on a shared τ(t) or r)
+        legend_at = next((i for i, s in enumerate(panel.signals) if s not in _SHARED), 0)
+        for i, sig in enumerate(panel.signals):
+            ax_id = sig if len(panels) == 1 else f"{k + 1}:{sig}"
+            ax, ax_lines = _time_axis(tf, panel, sig, ax_id, first=i == legend_at,
+                                      colors=colors, styles=styles, ylabels=ylabels,
+                                      notes=notes)
+            if i == 0 and panel.title:
+                ax["title"] = panel.title
+            panel_axes.append(ax)
+            panel_lines.extend(ax_lines)
+        # the legend axis's lines carry the labels, with what the other axes noted
+        for ln in panel_lines:
+            if ln["role"] == "trace" and ln.get("label") and ln["case"] in notes:
+                ln["label"] += _note_text(notes[ln["case"]])
+        xs = [ln["x"][np.isfinite(ln["x"])] for ln in panel_lines if np.size(ln["x"])]
+        xs = [x for x in xs if x.size]
+        spans.append((min(float(x.min()) for x in xs), max(float(x.max()) for x in xs)))
+        axes.extend(panel_axes)
+        lines.extend(panel_lines)
+    _same_style_per_case(lines, styles)
+    given_x = pair(tf.figure.get("xlim"))
+    shared = len(set(spans)) == 1
+    whole = (min(s[0] for s in spans), max(s[1] for s in spans))
+    n_axes = [len(p.signals) for p in panels]
+    for k, span in enumerate(spans):
+        for ax in axes[sum(n_axes[:k]):sum(n_axes[:k + 1])]:
+            ax["xlim"] = given_x or (whole if shared else span)
+    layout = {"sharex": shared}
+    return {"axes": axes, "lines": lines, "texts": [], "layout": layout}
+
+
+class _Panel:
+    """One panel of a time figure, resolved against the trace file."""
+
+    def __init__(self, title, cases, signals, focus, average, t_range, ylim):
+        self.title, self.cases, self.signals, self.focus = title, cases, signals, focus
+        self.average, self.t_range, self.ylim = average, t_range, ylim
+
+
+def _known(tf: TraceFile, names, key: str) -> list[str]:
+    names = [str(n) for n in names]
+    bad = [n for n in names if n not in tf.cases]
+    if bad:
+        raise TraceError(f"{tf.path}: figure.{key} names no case {bad[0]!r}"
+                         f"{suggest(bad[0], tf.case_order)} (cases: {', '.join(tf.case_order)})")
+    return names
+
+
+def _panels(tf: TraceFile) -> list[_Panel]:
     fig = tf.figure
     signals = list(fig.get("signals") or ["y"])
-    colors = case_colors(tf)
-    labels = fig.get("labels") or {}
-    axes, lines = [], []
-    for i, sig in enumerate(signals):
-        having = [c for c in tf.cases.values() if sig in c.signals]
-        if not having:
-            recorded = sorted({s for c in tf.cases.values() for s in c.signals})
-            raise TraceError(f"{tf.path}: figure signal {sig!r} is recorded by no case "
-                             f"(recorded: {', '.join(recorded) or 'none'})")
-        unit = having[0].units.get(sig, "")
-        axes.append({"id": sig, "xlabel": "t [s]", "ylabel": f"{sig} [{unit}]" if unit else sig,
-                     "xscale": "linear", "legend": i == 0, "legend_loc": fig.get("legend_loc"),
-                     "xlim": pair(fig.get("xlim")), "ylim": pair(fig.get("ylim")) if i == 0
-                     else None, "aspect": None})
+    focus = _known(tf, fig["focus"], "focus") if fig.get("focus") else None
+    ylim = pair(fig.get("ylim"))
+    raw = fig.get("panels")
+    if not raw:
+        return [_Panel(None, list(tf.case_order), signals, focus, None, None, ylim)]
+    out = []
+    for title, spec in raw.items():
+        spec = {"cases": spec} if isinstance(spec, list | tuple) else dict(spec)
+        where = f"panels.{title}"
+        cases = _known(tf, spec.get("cases") or tf.case_order, f"{where}.cases")
+        own = spec.get("focus")
+        pf = (_known(tf, own, f"{where}.focus") if own else
+              [c for c in focus if c in cases] or None if focus else None)
+        out.append(_Panel(str(title), cases, list(spec.get("signals") or signals), pf,
+                          spec.get("average"), pair(spec.get("t_range")),
+                          pair(spec.get("ylim")) or ylim))
+    return out
+
+
+#: Signals that are the same thing in every case (drawn once, not per case) and their words.
+_SHARED = {"tau": "true delay τ(t)", "r": "reference r", "d": "input disturbance d",
+           "noise": "measurement noise σ"}
+#: Short symbols of signals in legend notes.
+_SYMBOL = {"y": "y", "y_meas": "y_meas", "u": "u", "r": "r", "d": "d", "tau": "τ",
+           "smith/tau_hat": "τ̂", "smith/tau_hat_taps": "τ̂", "dob/d_hat": "d̂",
+           "dob_delayed/d_hat": "d̂", "cdob/d_hat": "d̂", "smith/y_hat": "ŷ"}
+
+
+def _symbol(sig: str) -> str:
+    return _SYMBOL.get(sig, sig.rpartition("/")[2].replace("_hat", "̂").replace("_", " "))
+
+
+def _references(sig: str) -> str | None:
+    """What an axis of ``sig`` is compared against: the reference r (outputs), the true delay
+    τ(t) (delay estimates)."""
+    if sig in ("y", "y_meas"):
+        return "r"
+    if "tau_hat" in sig:
+        return "tau"
+    return None
+
+
+def _series(case: CaseTrace, sig: str, panel: _Panel) -> tuple[np.ndarray, np.ndarray]:
+    """A case's signal as drawn in a panel: cut at the divergence, to the panel's t range, and
+    as its trailing mean when the panel averages."""
+    x, y = _time_line(case, sig)
+    if panel.t_range is not None:
+        keep = (x >= panel.t_range[0]) & (x <= panel.t_range[1])
+        x, y = x[keep], y[keep]
+    if panel.average and x.size > 1:
+        x, y = _trailing_mean(x, y, float(panel.average))
+    return x, y
+
+
+def _trailing_mean(x: np.ndarray, y: np.ndarray, window: float):
+    """The mean of the linear interpolant of (x, y) over [t − window, t], at every sample t a
+    whole window after the first (exact for any window, not only whole samples: over one
+    period of a sinusoid it is 0). NaN where the window holds a gap."""
+    fin = np.isfinite(y)
+    yz = np.where(fin, y, 0.0)
+    integral = np.concatenate([[0.0], np.cumsum(0.5 * (yz[1:] + yz[:-1]) * np.diff(x))])
+    keep = np.flatnonzero(x >= x[0] + window - 1e-9 * max(1.0, window))
+    start = x[keep] - window
+    mean = (integral[keep] - np.interp(start, x, integral)) / window
+    n_bad = np.cumsum(~fin)  # non-finite samples in y[0..k]
+    first = np.maximum(np.searchsorted(x, start, side="right") - 1, 0)
+    mean[n_bad[keep] - np.where(first > 0, n_bad[first - 1], 0) > 0] = np.nan
+    return x[keep], mean
+
+
+def _distinct(tf: TraceFile, cases: list[str], sig: str, panel: _Panel):
+    """The different series of ``sig`` among ``cases``: ``[(case names, x, y)]``, equal series
+    (on their common samples) merged into the longest."""
+    groups: list[tuple[list[str], np.ndarray, np.ndarray]] = []
+    for name in cases:
+        c = tf.cases[name]
+        if sig not in c.signals:
+            continue
+        x, y = _series(c, sig, panel)
+        for g in groups:
+            n = min(g[1].size, x.size)
+            if n and np.allclose(g[2][:n], y[:n], rtol=1e-9, atol=1e-12, equal_nan=True):
+                g[0].append(name)
+                if x.size > g[1].size:
+                    groups[groups.index(g)] = (g[0], x, y)
+                break
+        else:
+            groups.append(([name], x, y))
+    return groups
+
+
+def _time_axis(tf: TraceFile, panel: _Panel, sig: str, ax_id: str, *, first: bool, colors,
+               styles, ylabels, notes: dict[str, list[str]]):
+    """One axis of a time figure: its spec and lines (limits, clip markers, coincidences)."""
+    having = [tf.cases[n] for n in panel.cases if sig in tf.cases[n].signals]
+    if not having:
+        recorded = sorted({s for c in tf.cases.values() for s in c.signals})
+        where = f" in panel {panel.title!r}" if panel.title else ""
+        raise TraceError(f"{tf.path}: figure signal {sig!r} is recorded by no case{where} "
+                         f"(recorded: {', '.join(recorded) or 'none'})")
+    unit = having[0].units.get(sig, "")
+    ylabel = signal_label(sig, unit, ylabels)
+    if panel.average:
+        ylabel += f",\nmean over {panel.average:.3g} s"
+    out: list[dict[str, Any]] = []
+    who = {c.name: case_label(tf, c.name) for c in having}
+    shared = sig in _SHARED
+    if shared:  # the same thing in every case: drawn once per different series
+        groups = _distinct(tf, panel.cases, sig, panel)
+        for names, x, y in groups:
+            text = _SHARED[sig] if len(groups) == 1 else \
+                f"{_SHARED[sig]}: {', '.join(who.get(n, n) for n in names)}"
+            out.append(line(ax_id, None, "reference", text, x, y, REFERENCE_COLOR, "--",
+                            zorder=3.0))
+    else:
         for case in having:
-            x, y = _time_line(case, sig)
-            label = str(labels.get(case.name, case.name))
-            diverged = case.status == "diverged" and case.diverged_at is not None
-            if diverged:
+            x, y = _series(case, sig, panel)
+            label = who[case.name] if first else None
+            if label is not None and case.status == "diverged" and case.diverged_at is not None:
                 label += f" — diverged at {case.diverged_at:.4g} s"
-            lines.append(line(sig, case.name, "trace", label, x, y, colors[case.name], "-"))
-            if diverged:
-                end = _last_finite(x, y)
-                if end is not None:
-                    lines.append(line(sig, case.name, "divergence", None, np.array([end[0]]),
-                                       np.array([end[1]]), colors[case.name], "none",
-                                       marker="X"))
-    return {"axes": axes, "lines": lines, "texts": []}
+            out.append(line(ax_id, case.name, "trace", label, x, y, colors[case.name],
+                            styles[case.name]))
+    ref = _references(sig)
+    if ref is not None:
+        groups = _distinct(tf, panel.cases, ref, panel)
+        for names, x, y in groups:
+            text = _SHARED[ref] if len(groups) == 1 else \
+                f"{_SHARED[ref]}: {', '.join(case_label(tf, n) for n in names)}"
+            out.append(line(ax_id, None, "reference", text, x, y, REFERENCE_COLOR,
+                            ":" if ref == "r" else "--", zorder=3.0))
+    traces = [ln for ln in out if ln["role"] == "trace"]
+    focus = set(panel.focus or ()) & {c.name for c in having}
+    if not focus:  # the default: every case that did not diverge (all, if none stayed)
+        focus = {c.name for c in having if c.status != "diverged"} or {c.name for c in having}
+    ylim = panel.ylim if first and panel.ylim is not None else limits(
+        [ln["y"] for ln in traces if ln["case"] in focus]
+        + [ln["y"] for ln in out if ln["role"] == "reference"]) or (-1.0, 1.0)
+    for ln in traces:
+        out.extend(_clip_marks(tf.cases[ln["case"]], ln, ylim, _symbol(sig), panel, notes))
+    for idx, note in separate_coinciding(out, None, ylim, who=who).items():
+        notes.setdefault(out[idx]["case"], []).append(note if first else f"{_symbol(sig)} "
+                                                      f"{note}")
+    ax = {"id": ax_id, "xlabel": "t [s]", "ylabel": ylabel, "xscale": "linear", "xlim": None,
+          "ylim": ylim, "aspect": None, "legend": any(ln.get("label") for ln in out),
+          "legend_loc": tf.figure.get("legend_loc")}
+    return ax, out
+
+
+def _clip_marks(case: CaseTrace, ln: dict[str, Any], ylim: tuple[float, float], sym: str,
+                panel: _Panel, notes: dict[str, list[str]]) -> list[dict[str, Any]]:
+    """The marker of a diverged case (inside the axes, at its last sample) and, for a curve the
+    y-limits cut, a marker at the edge where it left and a note of where it went."""
+    x, y = ln["x"], ln["y"]
+    ok = np.isfinite(x) & np.isfinite(y)
+    if not ok.any():
+        return []
+    lo, hi = ylim
+    off = ok & ((y < lo) | (y > hi))
+    diverged = case.status == "diverged" and case.diverged_at is not None
+    ends_there = diverged and (panel.t_range is None or panel.t_range[1] >= float(x[ok][-1]))
+    marks = []
+    if ends_there and not panel.average:
+        end = _last_finite(x, y)
+        yv = clamp_inside(end[1], ylim)
+        marks.append(line(ln["axis"], case.name, "divergence", None, [end[0]], [yv], ln["color"],
+                          "none", marker="X", zorder=5.0))
+        if yv != end[1]:
+            notes.setdefault(case.name, []).append(f"off:{sym} → {format_value(end[1])}")
+            off[np.flatnonzero(ok)[-1]] = False
+    if off.any() and not (ends_there and not panel.average):
+        # a bounded curve beyond the scale: a marker at the edge where it went furthest
+        k = int(np.argmax(np.where(off, np.maximum(y - hi, lo - y), -np.inf)))
+        up = y[k] > hi
+        marks.append(line(ln["axis"], case.name, "clipped", None, [x[k]],
+                          [clamp_inside(y[k], ylim)], ln["color"], "none",
+                          marker="^" if up else "v", zorder=5.0))
+        notes.setdefault(case.name, []).append(
+            f"off:{sym} {format_value(float(np.min(y[ok])))} … "
+            f"{format_value(float(np.max(y[ok])))}")
+    return marks
+
+
+def _note_text(items: list[str]) -> str:
+    """A legend note: what coincides, then where the curve went off scale."""
+    off = [t.removeprefix("off:") for t in items if t.startswith("off:")]
+    rest = [t for t in items if not t.startswith("off:")]
+    parts = rest + ([f"off scale: {', '.join(off)}"] if off else [])
+    return f" ({'; '.join(parts)})" if parts else ""
+
+
+def _same_style_per_case(lines: list[dict[str, Any]], styles: dict[str, str]) -> None:
+    """A case keeps one line style over a panel's axes (its legend handle shows it): the dash a
+    coincidence gave it on one axis is used on all."""
+    chosen: dict[str, str] = {}
+    for ln in lines:
+        if ln["role"] == "trace" and ln["linestyle"] != styles.get(ln["case"], ln["linestyle"]):
+            chosen.setdefault(ln["case"], ln["linestyle"])
+    for ln in lines:
+        if ln["role"] == "trace" and ln["case"] in chosen:
+            ln["linestyle"] = chosen[ln["case"]]
 
 
 @figure_kind("nyquist", options=NyquistOptions,
              summary="Nyquist diagram of each case's analysed loop, with its margins")
 def _nyquist_data(tf: TraceFile) -> dict[str, Any]:
     fig = tf.figure
-    colors = case_colors(tf)
-    labels = fig.get("labels") or {}
+    colors, styles = case_colors(tf), case_linestyles(tf)
+    resp = str(fig.get("response") or "L(jω)")
     lines, texts = [], []
     view: list[np.ndarray] = []
     radius = float(fig.get("view_radius") or DEFAULT_VIEW_RADIUS)
@@ -272,46 +607,52 @@ def _nyquist_data(tf: TraceFile) -> dict[str, Any]:
     for case in responding:
         L = _finite_complex(case.frequency["L"])
         color = colors[case.name]
-        label = str(labels.get(case.name, case.name))
+        label = case_label(tf, case.name)
         single = len(responding) == 1
         lines.append(line("nyquist", case.name, "trace", f"{label}, ω > 0" if single else label,
-                           L.real, L.imag, color, "-"))
+                          L.real, L.imag, color, "-"))
         # The response for ω < 0 is the complex conjugate: the same curve mirrored. Labelled
         # only for a single case, or a Monte Carlo figure would list every run twice.
         mirror_label = f"{label}, ω < 0" if single else None
         lines.append(line("nyquist", case.name, "mirror", mirror_label, L.real, -L.imag, color,
-                           "--"))
+                          "--"))
         near = L[np.abs(L) <= radius]
         view.extend([near, np.conj(near)])
         if case.margins is not None:
             prefix = f"{label}: " if len(with_margins) > 1 else ""
             texts.append({"axis": "nyquist", "case": case.name,
                           "text": prefix + format_margins(case.margins)})
-    theta = np.linspace(0.0, 2.0 * np.pi, 361)
-    circle = np.exp(1j * theta)
-    lines.append(line("nyquist", None, "unit_circle", None, circle.real, circle.imag,
-                       "0.55", ":"))
-    lines.append(line("nyquist", None, "critical_point", "−1", np.array([-1.0]),
-                       np.array([0.0]), "#d62728", "none", marker="+"))
-    view.extend([circle, np.array([-1.0 + 0j])])
+    del styles  # ω > 0 solid, ω < 0 dashed: the line style says which half
+    lines.extend(_critical_point_lines("nyquist"))
+    view.extend([np.exp(1j * np.linspace(0.0, 2.0 * np.pi, 361)), np.array([-1.0 + 0j])])
     pts = np.concatenate([v[np.isfinite(v)] for v in view])
     xlim = pair(fig.get("xlim")) or padded(pts.real)
     ylim = pair(fig.get("ylim")) or padded(pts.imag)
-    axes = [{"id": "nyquist", "xlabel": "Re L(jω)", "ylabel": "Im L(jω)", "xscale": "linear",
-             "xlim": xlim, "ylim": ylim, "aspect": "equal", "legend": True,
+    axes = [{"id": "nyquist", "xlabel": f"Re {resp}", "ylabel": f"Im {resp}",
+             "xscale": "linear", "xlim": xlim, "ylim": ylim, "aspect": "equal", "legend": True,
              "legend_loc": fig.get("legend_loc")}]
     return {"axes": axes, "lines": lines, "texts": texts}
 
 
+def _critical_point_lines(axis: str) -> list[dict[str, Any]]:
+    """The unit circle (dotted) and the critical point −1 (a black cross) of a Nyquist plane."""
+    theta = np.linspace(0.0, 2.0 * np.pi, 361)
+    circle = np.exp(1j * theta)
+    return [line(axis, None, "unit_circle", None, circle.real, circle.imag, "0.55", ":"),
+            line(axis, None, "critical_point", "critical point −1", [-1.0], [0.0],
+                 REFERENCE_COLOR, "none", marker="+")]
+
+
 @figure_kind("bode", options=BodeOptions,
-             summary="Bode magnitude and phase of each case's analysed loop")
+             summary="Bode magnitude and phase of each case's analysed response")
 def _bode_data(tf: TraceFile) -> dict[str, Any]:
     fig = tf.figure
-    colors = case_colors(tf)
-    labels = fig.get("labels") or {}
+    colors, styles = case_colors(tf), case_linestyles(tf)
+    resp = str(fig.get("response") or "L(jω)")
+    loop = fig.get("loop", True) is not False
     lines, texts = [], []
     with_margins = [c for c in tf.cases.values() if c.margins is not None]
-    w_all: list[np.ndarray] = []
+    anchor = None
     for case in _cases_with_response(tf):
         w = np.asarray(case.frequency["omega"], dtype=float)
         L = np.asarray(case.frequency["L"], dtype=complex)
@@ -321,24 +662,58 @@ def _bode_data(tf: TraceFile) -> dict[str, Any]:
         w, L = w[order], L[order]
         mag = 20.0 * np.log10(np.abs(L))
         phase = np.degrees(np.unwrap(np.angle(L)))
-        label = str(labels.get(case.name, case.name))
-        lines.append(line("magnitude", case.name, "trace", label, w, mag, colors[case.name], "-"))
-        lines.append(line("phase", case.name, "trace", None, w, phase, colors[case.name], "-"))
-        w_all.append(w)
+        # one 360° branch for all: each phase starts within 180° of the first case's, so two
+        # responses equal at low frequency are drawn on each other, not a turn apart
+        if anchor is None:
+            anchor = float(phase[0]) if phase.size else 0.0
+        elif phase.size:
+            phase = phase - 360.0 * round((float(phase[0]) - anchor) / 360.0)
+        label = case_label(tf, case.name)
+        lines.append(line("magnitude", case.name, "trace", label, w, mag, colors[case.name],
+                          styles[case.name]))
+        lines.append(line("phase", case.name, "trace", None, w, phase, colors[case.name],
+                          styles[case.name]))
         if case.margins is not None:
             prefix = f"{label}: " if len(with_margins) > 1 else ""
             texts.append({"axis": "magnitude", "case": case.name,
                           "text": prefix + format_margins(case.margins)})
-    if w_all and np.concatenate(w_all).size:
-        span = np.array([np.concatenate(w_all).min(), np.concatenate(w_all).max()])
+    traces = [ln for ln in lines if ln["role"] == "trace"]
+    ws = [ln["x"] for ln in traces if ln["x"].size]
+    xlim = pair(fig.get("xlim")) or ((min(float(w.min()) for w in ws),
+                                      max(float(w.max()) for w in ws)) if ws else None)
+    refs = {"magnitude": [0.0], "phase": [-180.0]} if loop else {"magnitude": [], "phase": []}
+    lims = {}
+    for axis in ("magnitude", "phase"):
+        ys = [ln["y"] for ln in traces if ln["axis"] == axis] + [np.array(refs[axis])]
+        lims[axis] = limits(ys) or (-1.0, 1.0)
+    if pair(fig.get("ylim")):
+        lims["magnitude"] = pair(fig.get("ylim"))
+    if loop and xlim is not None:
+        span = np.array(xlim)
         lines.append(line("magnitude", None, "reference", None, span, np.zeros(2), "0.4", ":"))
         lines.append(line("phase", None, "reference", None, span, np.full(2, -180.0),
-                           "0.4", ":"))
-    axes = [{"id": "magnitude", "xlabel": "ω [rad/s]", "ylabel": "|L(jω)| [dB]", "xscale": "log",
-             "xlim": pair(fig.get("xlim")), "ylim": pair(fig.get("ylim")), "aspect": None,
+                          "0.4", ":"))
+    for text, omega in (fig.get("marks") or {}).items():
+        for axis in ("magnitude", "phase"):
+            lines.append(line(axis, None, "mark", f"{text}" if axis == "magnitude" else None,
+                              [float(omega)] * 2, list(lims[axis]), REFERENCE_COLOR, "-.",
+                              zorder=3.0))
+    who = {c: case_label(tf, c) for c in tf.case_order}
+    notes: dict[str, list[str]] = {}
+    for axis, word in (("magnitude", "magnitude"), ("phase", "phase")):
+        on_axis = [ln for ln in lines if ln["axis"] == axis]
+        for idx, note in separate_coinciding(on_axis, xlim, lims[axis], who=who, x_word="ω",
+                                             x_unit="rad/s").items():
+            notes.setdefault(on_axis[idx]["case"], []).append(f"{word} {note}")
+    _same_style_per_case(lines, styles)
+    for ln in lines:
+        if ln["role"] == "trace" and ln.get("label") and ln["case"] in notes:
+            ln["label"] += _note_text(notes[ln["case"]])
+    axes = [{"id": "magnitude", "xlabel": "ω [rad/s]", "ylabel": f"|{resp}| [dB]",
+             "xscale": "log", "xlim": xlim, "ylim": lims["magnitude"], "aspect": None,
              "legend": True, "legend_loc": fig.get("legend_loc")},
-            {"id": "phase", "xlabel": "ω [rad/s]", "ylabel": "∠L(jω) [deg]", "xscale": "log",
-             "xlim": None, "ylim": None, "aspect": None, "legend": False}]
+            {"id": "phase", "xlabel": "ω [rad/s]", "ylabel": f"∠{resp} [deg]", "xscale": "log",
+             "xlim": xlim, "ylim": lims["phase"], "aspect": None, "legend": False}]
     return {"axes": axes, "lines": lines, "texts": texts}
 
 
@@ -350,10 +725,15 @@ def _bode_data(tf: TraceFile) -> dict[str, Any]:
 _ROLE_STYLE: dict[str, dict[str, Any]] = {
     "trace": {},
     "mirror": {"linewidth": 1.0},
-    "divergence": {"markersize": 8.0, "zorder": 5},
+    # drawn whole where they sit on the axis edge (the end of the data)
+    "divergence": {"markersize": 8.0, "zorder": 5, "clip_on": False},
     "unit_circle": {"linewidth": 0.9},
     "critical_point": {"markersize": 11.0, "markeredgewidth": 1.8, "zorder": 6},
     "reference": {"linewidth": 0.9},
+    "mark": {"linewidth": 0.9},
+    "clipped": {"markersize": 7.0, "zorder": 5, "clip_on": False},
+    "nominal": {"linewidth": 2.0, "zorder": 4},
+    "nominal_margin": {"linewidth": 1.6, "zorder": 4},
 }
 
 

@@ -17,16 +17,23 @@ from ..traces import TraceFile
 from .common import (
     DEFAULT_VIEW_RADIUS,
     NyquistOptions,
-    TimeOptions,
+    SweepTimeOptions,
     case_colors,
     figure_kind,
     format_margins,
     line,
     padded,
     pair,
+    signal_label,
 )
+from .style import REFERENCE_COLOR
 
-__all__ = ["MAX_CURVES", "OVERLAY_LAYOUT", "histogram_outline"]
+#: The nominal loop of an overlay, drawn over the coloured samples.
+NOMINAL_COLOR = REFERENCE_COLOR
+#: The critical point −1.
+CRITICAL_COLOR = REFERENCE_COLOR
+
+__all__ = ["CRITICAL_COLOR", "MAX_CURVES", "NOMINAL_COLOR", "OVERLAY_LAYOUT", "histogram_outline"]
 
 #: Samples drawn at most per case (all are in the file; beyond this the figure only gets
 #: slower, not more informative).
@@ -55,6 +62,12 @@ def histogram_outline(values: np.ndarray, bins: int = 20) -> tuple[np.ndarray, n
     x = np.repeat(edges, 2)
     y = np.concatenate([[0.0], np.repeat(counts.astype(float), 2), [0.0]])
     return x, y
+
+
+def _hist_xlim(lines: list[dict[str, Any]], axis: str) -> tuple[float, float] | None:
+    """The histogram's x-range: every bin and the nominal margin, with a little room."""
+    xs = [ln["x"] for ln in lines if ln["axis"] == axis and ln["x"].size]
+    return padded(np.concatenate(xs), 0.03) if xs else None
 
 
 def _alpha(color: str, n: int) -> str:
@@ -108,12 +121,13 @@ def _nyquist_overlay(tf: TraceFile) -> dict[str, Any]:
             view.extend([near, np.conj(near)])
         nominal = tf.cases.get(name)
         if nominal is not None and nominal.frequency and "L" in nominal.frequency:
+            # the nominal loop in black and bold over the thin coloured samples
             Ln = np.asarray(nominal.frequency["L"], complex)
             Ln = np.where(np.isfinite(Ln), Ln, complex(np.nan, np.nan))
-            lines.append(line("nyquist", name, "nominal", who + "nominal loop", Ln.real,
-                               Ln.imag, color))
-            lines.append(line("nyquist", name, "nominal", None, Ln.real, -Ln.imag, color,
-                               "--"))
+            lines.append(line("nyquist", name, "nominal", who + "nominal loop (ω > 0; ω < 0 "
+                               "dashed)", Ln.real, Ln.imag, NOMINAL_COLOR))
+            lines.append(line("nyquist", name, "nominal", None, Ln.real, -Ln.imag,
+                               NOMINAL_COLOR, "--"))
             view.extend([Ln[np.abs(Ln) <= radius]])
             if nominal.margins is not None:
                 texts.append({"axis": "nyquist", "case": name, "text": f"{who}nominal: "
@@ -131,6 +145,13 @@ def _nyquist_overlay(tf: TraceFile) -> dict[str, Any]:
             x, y = histogram_outline(v)
             lines.append(line(axis, name, "histogram", label if len(names) > 1 else None, x, y,
                                color))
+            nominal_v = None if nominal is None or nominal.margins is None else \
+                getattr(nominal.margins, key, None)
+            if nominal_v is not None and math.isfinite(float(nominal_v)) and y.size:
+                # the nominal loop's margin among the samples' (black, dashed)
+                lines.append(line(axis, name, "nominal_margin", f"{who}nominal loop: "
+                                   f"{float(nominal_v):.1f} {unit}", [float(nominal_v)] * 2,
+                                   [0.0, float(y.max())], NOMINAL_COLOR, "--"))
             fin = v[np.isfinite(v)]
             stats = (f"{prefix}{fin.size} samples, {fin.min():.1f} … {fin.max():.1f} {unit}, "
                      f"median {np.median(fin):.1f}" if fin.size else f"{prefix}no finite value")
@@ -142,21 +163,23 @@ def _nyquist_overlay(tf: TraceFile) -> dict[str, Any]:
     circle = np.exp(1j * theta)
     lines.append(line("nyquist", None, "unit_circle", None, circle.real, circle.imag, "0.55",
                        ":"))
-    lines.append(line("nyquist", None, "critical_point", "−1", [-1.0], [0.0], "#d62728",
-                       "none", marker="+"))
+    lines.append(line("nyquist", None, "critical_point", "critical point −1", [-1.0], [0.0],
+                       CRITICAL_COLOR, "none", marker="+"))
     view.extend([circle, np.array([-1.0 + 0j])])
     pts = np.concatenate([v[np.isfinite(v)] for v in view if v.size])
     xlim = pair(fig.get("xlim")) or padded(pts.real)
     ylim = pair(fig.get("ylim")) or padded(pts.imag)
     title = str(fig.get("title") or f"{data.scenario}: {data.n} Monte Carlo runs")
-    axes = [{"id": "nyquist", "xlabel": "Re L(jω)", "ylabel": "Im L(jω)", "xscale": "linear",
-             "xlim": xlim, "ylim": ylim, "aspect": "equal", "legend": True,
-             "legend_loc": fig.get("legend_loc") or "upper left"},
+    resp = str(fig.get("response") or "L(jω)")
+    axes = [{"id": "nyquist", "xlabel": f"Re {resp}", "ylabel": f"Im {resp}",
+             "xscale": "linear", "xlim": xlim, "ylim": ylim, "aspect": "equal", "legend": True,
+             "legend_loc": fig.get("legend_loc")},
             {"id": "gm_hist", "xlabel": "gain margin [dB]", "ylabel": "samples",
-             "xscale": "linear", "xlim": None, "ylim": None, "aspect": None,
-             "legend": len(names) > 1},
+             "xscale": "linear", "xlim": _hist_xlim(lines, "gm_hist"), "ylim": None,
+             "aspect": None, "legend": True},
             {"id": "pm_hist", "xlabel": "phase margin [deg]", "ylabel": "samples",
-             "xscale": "linear", "xlim": None, "ylim": None, "aspect": None, "legend": False}]
+             "xscale": "linear", "xlim": _hist_xlim(lines, "pm_hist"), "ylim": None,
+             "aspect": None, "legend": True}]
     # "nyquist" as the rendered kind: independent x axes (the histograms do not share the
     # Nyquist plane's) and a label under every axis
     return {"kind": "nyquist", "sweep_kind": "nyquist_overlay", "axes": axes, "lines": lines,
@@ -164,7 +187,7 @@ def _nyquist_overlay(tf: TraceFile) -> dict[str, Any]:
             "layout": dict(OVERLAY_LAYOUT)}
 
 
-@figure_kind("sweep_time", options=TimeOptions, sweep=True,
+@figure_kind("sweep_time", options=SweepTimeOptions, sweep=True,
              summary="every sample's time response over the nominal one")
 def _sweep_time(tf: TraceFile) -> dict[str, Any]:
     fig = tf.figure
@@ -185,8 +208,10 @@ def _sweep_time(tf: TraceFile) -> dict[str, Any]:
         signals = stored[:1]
     axes, lines, parts = [], [], []
     for k, sig in enumerate(signals):
-        axes.append({"id": sig, "xlabel": "t [s]", "ylabel": sig, "xscale": "linear",
-                     "legend": k == 0, "legend_loc": fig.get("legend_loc") or "upper right",
+        axes.append({"id": sig, "xlabel": "t [s]",
+                     "ylabel": signal_label(sig, given=fig.get("ylabels") or {}),
+                     "xscale": "linear",
+                     "legend": k == 0, "legend_loc": fig.get("legend_loc"),
                      "xlim": pair(fig.get("xlim")), "ylim": pair(fig.get("ylim")) if k == 0
                      else None, "aspect": None})
         for name in names:
@@ -212,6 +237,11 @@ def _sweep_time(tf: TraceFile) -> dict[str, Any]:
         prefix = f"{labels.get(name, name)}: " if len(names) > 1 else ""
         parts.append(f"{prefix}{n_div}/{data.n} diverged ({_pct(n_div / max(1, data.n))})"
                      + (f", {n_err} errors" if n_err else ""))
+    xs = [np.asarray(ln["x"], float) for ln in lines if np.size(ln["x"])]
+    if xs and not fig.get("xlim"):  # the x-axis ends where the data end
+        for ax in axes:
+            ax["xlim"] = (min(float(np.nanmin(x)) for x in xs),
+                          max(float(np.nanmax(x)) for x in xs))
     title = str(fig.get("title") or f"{data.scenario}: {data.n} samples")
     return {"kind": "time", "sweep_kind": "sweep_time", "axes": axes, "lines": lines,
             "texts": [], "title": f"{title}\n{'; '.join(parts)}"}

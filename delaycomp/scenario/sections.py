@@ -205,7 +205,7 @@ class FigureOptions(Section):
 SWEEP_FIGURE_DEFAULTS = {"frequency": "nyquist_overlay", "time": "sweep_time"}
 
 #: The keys every figure kind takes (:class:`FigureConfig`'s fields but the options).
-FIGURE_COMMON_KEYS = ("kind", "title", "colors", "labels", "legend_loc")
+FIGURE_COMMON_KEYS = ("kind", "title", "colors", "labels", "legend_loc", "palette")
 
 
 class FigureConfig(Section):
@@ -226,6 +226,10 @@ class FigureConfig(Section):
     labels: dict[str, str] = Field(default_factory=dict,
                                    description="case → legend label (default: the case name)")
     legend_loc: str | None = Field(None, strict=True, description="matplotlib legend location")
+    palette: Literal["okabe_ito", "thesis"] = Field(
+        "okabe_ito", description="`okabe_ito`: colour-blind-safe colours (a thesis colour word "
+                                 "such as red is drawn as its Okabe–Ito counterpart) with line "
+                                 "styles cycling; `thesis`: the colours as written, solid lines")
     options: SerializeAsAny[FigureOptions] = Field(default_factory=FigureOptions,
                                    description="the kind's own options (written beside the "
                                                "common keys)")

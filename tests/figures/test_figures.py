@@ -13,7 +13,7 @@ import pytest
 
 from delaycomp.errors import TraceError
 from delaycomp.figures import figure_data, plot_traces, project_style, render_figure
-from delaycomp.figures.style import CASE_COLORS, STYLE
+from delaycomp.figures.style import CASE_COLORS, OKABE_ITO, STYLE
 from delaycomp.results import CaseResult, SimResult
 from delaycomp.traces import write_traces
 
@@ -84,7 +84,9 @@ def test_time_figure_lines_are_the_h5_arrays(time_trace):
     assert data["scenario"] == "timefig"
     assert data["title"] == "Time"
     assert [a["id"] for a in data["axes"]] == ["y", "dob/d_hat"]
-    assert data["axes"][0]["ylabel"] == "y [m]"
+    # axis labels are words with units, not signal paths (issue 10 §1; was "y [m]")
+    assert data["axes"][0]["ylabel"] == "output y [m]"
+    assert data["axes"][1]["ylabel"] == "disturbance estimate d̂ [deg]"
     with h5py.File(time_trace) as f:
         for sig in ("y", "dob/d_hat"):
             traces = {ln["case"]: ln for ln in _lines(data, "trace", sig)}
@@ -98,15 +100,25 @@ def test_time_figure_lines_are_the_h5_arrays(time_trace):
             assert cut.sum() < t.size
             np.testing.assert_array_equal(traces["tau1"]["x"], t[cut])
             np.testing.assert_array_equal(traces["tau1"]["y"], f[f"cases/tau1/{sig}"][()][cut])
-            assert traces["tau1"]["label"] == "tau1 — diverged at 7.5 s"
+            if sig == "y":  # the legend axis: the label says it diverged, and where it went
+                assert traces["tau1"]["label"].startswith("tau1 — diverged at 7.5 s (")
+                assert "off scale: y → " in traces["tau1"]["label"]
             (marker,) = _lines(data, "divergence", sig)
             assert marker["case"] == "tau1"
             assert marker["marker"] == "X"
             assert marker["x"][0] == t[cut][-1]
-            assert marker["y"][0] == f[f"cases/tau1/{sig}"][()][cut][-1]
-            # colours: the figure section's mapping, the style cycle by case position otherwise
-            assert traces["no_delay"]["color"] == "green"
-            assert traces["tau1"]["color"] == "red"
+            # the marker sits at the last value, or inside the axis edge it went past (issue 10
+            # §1: the marker of a diverged case is inside the axes; was the value itself)
+            last = f[f"cases/tau1/{sig}"][()][cut][-1]
+            lo, hi = next(a for a in data["axes"] if a["id"] == sig)["ylim"]
+            assert lo < marker["y"][0] < hi
+            if lo <= last <= hi:
+                assert marker["y"][0] == last
+            # colours: the figure section's thesis colour words, drawn in their Okabe–Ito
+            # counterparts (the default palette, issue 10 §1; was "green"/"red" as written),
+            # the palette's cycle by case position otherwise
+            assert traces["no_delay"]["color"] == OKABE_ITO["bluish_green"]
+            assert traces["tau1"]["color"] == OKABE_ITO["vermillion"]
             assert traces["third"]["color"] == CASE_COLORS[2]
 
 
@@ -120,7 +132,7 @@ def test_rendered_lines_are_exactly_the_figure_data(time_trace):
         np.testing.assert_array_equal(line2d.get_xdata(), spec["x"])
         np.testing.assert_array_equal(line2d.get_ydata(), spec["y"])
     labels = fig.axes[0].get_legend_handles_labels()[1]
-    assert "tau1 — diverged at 7.5 s" in labels
+    assert any(t.startswith("tau1 — diverged at 7.5 s") for t in labels)
 
 
 def test_nyquist_lines_and_margin_text_come_from_the_h5(nyquist_trace):
