@@ -1,7 +1,8 @@
 """Figures drawn from trace files alone: the ``time``, ``nyquist`` and ``bode`` kinds.
 
-:func:`figure_data` turns a trace file into plain data (the exact line arrays); :func:`plot_traces`
-draws that data and nothing else, with fixed metadata (the same file gives the same bytes).
+:func:`figure_data` turns a trace file into plain data (the exact line arrays, following the
+rules of :mod:`.rules`); :func:`plot_traces` draws that data and nothing else, with fixed
+metadata (the same file gives the same bytes).
 
 Method: docs/methods/figures.md
 """
@@ -74,14 +75,20 @@ def figure_data(path: str | os.PathLike | TraceFile) -> dict[str, Any]:
         ``axes``: list of ``{"id", "xlabel", "ylabel", "xscale", "xlim", "ylim", "aspect",
         "legend"}``;
         ``lines``: list of ``{"axis", "case", "role", "label", "x", "y", "color", "linestyle",
-        "marker"}`` where ``x``/``y`` are the float arrays handed to ``Axes.plot`` (roles:
-        ``trace``, ``divergence``, ``mirror``, ``unit_circle``, ``critical_point``,
-        ``reference``);
-        ``texts``: list of ``{"axis", "case", "text"}`` (margin annotations);
+        "marker"}`` (optional ``linewidth``, ``zorder``: drawing order, ``hatch``: a legend
+        swatch) where ``x``/``y`` are the float arrays handed to ``Axes.plot`` (roles:
+        ``trace``, ``divergence`` and ``clipped`` markers, ``mirror``, ``unit_circle``,
+        ``critical_point``, ``reference`` (r, τ(t), 0 dB), ``mark``, ``sample``, ``nominal``,
+        ``nominal_margin``, ``histogram``);
+        ``texts``: list of ``{"axis", "case", "text"}`` (margin annotations, drawn above the
+        axes; with ``x``/``y``: at that point);
         optional ``patches``: list of ``{"axis", "case", "x0", "x1", "y0", "y1", "color",
-        "text"}``, filled rectangles with a centred label (map cells);
-        axes may add ``xticks``/``yticks`` ``(positions, labels)``, ``grid: False`` and
-        ``legend_outside: True`` (legend right of the axis).
+        "text"}`` (optional ``hatch``, ``edgecolor``, ``text_color``, ``text_bg``), filled
+        rectangles with a centred label (map cells);
+        optional ``layout``: ``figsize``, ``height_ratios``, ``sharex``;
+        axes may add ``title`` (a panel's), ``xticks``/``yticks`` ``(positions, labels)``,
+        ``grid: False`` and ``legend_outside: True`` (legend right of the axis; set for more
+        than five entries).
         Non-finite samples are NaN in ``x``/``y`` (drawn as gaps).
 
     Raises

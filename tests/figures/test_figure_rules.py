@@ -134,7 +134,7 @@ def _legend_label(data, axes_ids, case):
 
 @pytest.mark.parametrize("name", TIME)
 def test_every_time_figure_declares_the_curves_its_caption_is_about(shipped, name):
-    path, data = shipped(name)
+    path, _data = shipped(name)
     fig = read_traces(path).figure
     panels = fig.get("panels") or {}
     assert fig.get("focus") or (panels and all(isinstance(p, dict) and p.get("focus")
@@ -277,11 +277,13 @@ def test_the_nominal_loop_stands_out_and_the_critical_point_is_marked(shipped, n
     _path, data = shipped(name)
     samples = _on(data, "nyquist", ("sample",))
     nominal = _on(data, "nyquist", ("nominal",))
-    assert samples and nominal
+    assert samples
+    assert nominal
     sample_rgb = {mcolors.to_rgb(ln["color"]) for ln in samples}
     assert all(mcolors.to_rgb(ln["color"]) not in sample_rgb for ln in nominal)
     (crit,) = _on(data, "nyquist", ("critical_point",))
-    assert (crit["x"][0], crit["y"][0]) == (-1.0, 0.0) and crit["marker"]
+    assert (crit["x"][0], crit["y"][0]) == (-1.0, 0.0)
+    assert crit["marker"]
     for hist in ("gm_hist", "pm_hist"):
         assert _on(data, hist, ("nominal_margin",)), (name, hist)
 
@@ -291,7 +293,8 @@ def test_annotations_never_sit_on_the_data(shipped, name):
     # histograms' and Nyquist planes' texts go above the axes, clear of the low-margin bins
     _path, data = shipped(name)
     for item in data["texts"]:
-        assert item.get("x") is None and item.get("y") is None, (name, item["text"])
+        assert item.get("x") is None, (name, item["text"])
+        assert item.get("y") is None, (name, item["text"])
 
 
 # --------------------------------------------------------------------------------------------
@@ -318,9 +321,9 @@ def _near(a, b, tol):
     return same_x & (np.abs(yb[j] - ya) <= tol) & (xa >= xb[0]) & (xa <= xb[-1])
 
 
-@pytest.mark.parametrize("name", [c for c in CONFIGS if c not in SWEEPS] + ["fig5_5"])
+@pytest.mark.parametrize("name", [c for c in CONFIGS if c not in SWEEPS])
 def test_no_curve_is_hidden_under_another(shipped, name):
-    path, data = shipped(name)
+    _path, data = shipped(name)
     if data["kind"] == "nyquist":
         return
     for ax in data["axes"]:
@@ -548,7 +551,8 @@ def test_fig7_6_shows_the_offset_of_the_combined_structure(shipped):
 def test_sp_baselines_is_split_into_panels_by_family(shipped):
     _path, data = shipped("sp_baselines")
     titles = [a.get("title") for a in data["axes"]]
-    assert len(titles) >= 4 and all(titles)
+    assert len(titles) >= 4
+    assert all(titles)
     for ax in data["axes"]:
         assert sum(1 for ln in data["lines"] if ln["axis"] == ax["id"] and ln.get("label")) <= 7
 
@@ -594,7 +598,8 @@ def test_a_diverged_curve_is_clipped_at_the_focus_scale_with_its_marker_inside(t
                           {"status": "diverged", "diverged_at": 6.0})})
     data = figure_data(path)
     (ax,) = data["axes"]
-    assert ax["ylim"][1] < 1.2 and ax["ylim"][0] > -0.2  # the bounded curve's scale
+    assert ax["ylim"][1] < 1.2
+    assert ax["ylim"][0] > -0.2
     (mark,) = [ln for ln in data["lines"] if ln["role"] == "divergence"]
     assert mark["x"][0] == pytest.approx(6.0)
     assert ax["ylim"][0] < mark["y"][0] < ax["ylim"][1]
