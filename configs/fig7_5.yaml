@@ -27,12 +27,20 @@ figure:
   kind: time
   signals: [y, smith/tau_hat]
   title: "Fig 7.5 — τ = 10 s, d = sin t: without and with the adaptive SP"
-  colors: {no_sp: red, adaptive_sp: blue, adaptive_sp_ch6: "#9edae5", classical_sp: green}
+  colors: {no_sp: red, adaptive_sp: blue, adaptive_sp_ch6: cyan, classical_sp: green}
   labels:
     no_sp: "no SP"
     adaptive_sp: "adaptive SP (RLS, λ = 0.999, τ unknown)"
     adaptive_sp_ch6: "adaptive SP, ch. 6 settings (λ = 0.995)"
     classical_sp: "classical SP (exact delay and model)"
+  focus: [adaptive_sp]   # blue, with its transient; red (no SP) grows to the bound 1e8: clipped
+  panels:
+    "every case": {}
+    "after the transient: the adaptive SP against the exact SP":
+      cases: [classical_sp, adaptive_sp]
+      signals: [y]
+      focus: [classical_sp, adaptive_sp]
+      t_range: [60.0, 200.0]
 cases:
   # drawn in this order: the thesis's red and blue last, on top
   classical_sp:

@@ -41,25 +41,38 @@ figure:
   kind: time
   signals: [y]
   title: "Fig 7.6 — τ = 10 s, d = sin t: adaptive SP alone and with the NMP-DOB"
-  ylim: [-250.0, 250.0]
-  xlim: [0.0, 430.0]   # the legend sits right of the data (t ≤ 200 s)
-  legend_loc: center right
   colors:
     adaptive_sp: red
     dob_adaptive_sp: blue
-    dob_adaptive_sp_ch6: "#9edae5"
-    classical_sp: "#8c564b"
+    dob_adaptive_sp_ch6: cyan
     dob_adaptive_sp_undisturbed: "0.3"
+    classical_sp: yellow
     dob_classical_sp: green
     dob: "0.6"
-    dob_delayed_classical_sp: "#ff7f0e"
-    dob_delayed_adaptive_sp: "#9467bd"
+    dob_delayed_classical_sp: orange
+    dob_delayed_adaptive_sp: purple
+  focus: [dob_adaptive_sp]   # the combined structure (blue); the others clipped
+  panels:
+    "the thesis's comparison: the adaptive SP alone (red) and with the NMP-DOB (blue)":
+      cases: [adaptive_sp, dob_adaptive_sp]
+      focus: [dob_adaptive_sp]
+    "the baselines: the exact SP without and with the DOB, the DOB alone, the ch. 6 settings":
+      cases: [dob, classical_sp, dob_adaptive_sp_ch6, dob_classical_sp]
+      focus: [classical_sp, dob_classical_sp, dob_adaptive_sp_ch6]
+    "the DOB on the controller side (Figs 1.6/7.1), against the DOB at the plant":
+      cases: [dob_delayed_classical_sp, dob_delayed_adaptive_sp, dob_classical_sp]
+      focus: [dob_delayed_classical_sp, dob_classical_sp]
+    "y averaged over one period of d (2π s): the offset from r":
+      cases: [dob_classical_sp, dob_adaptive_sp, dob_adaptive_sp_undisturbed]
+      focus: [dob_classical_sp, dob_adaptive_sp, dob_adaptive_sp_undisturbed]
+      average: 6.283185307179586
+      t_range: [60.0, 200.0]
   labels:   # DOB = the NMP-DOB (eq. 5-9)
     adaptive_sp: "adaptive SP alone, λ = .999"
     dob_adaptive_sp: "DOB (plant) + adaptive SP, λ = .999"
     dob_adaptive_sp_ch6: "DOB (plant) + adapt. SP, λ = .995 (ch. 6)"
-    classical_sp: "classical SP alone"
     dob_adaptive_sp_undisturbed: "DOB + adaptive SP, no d"
+    classical_sp: "classical SP alone"
     dob_classical_sp: "DOB (plant) + classical SP"
     dob: "DOB (plant) alone"
     dob_delayed_classical_sp: "DOB (controller side) + classical SP"
