@@ -173,3 +173,28 @@ def test_two_scenarios_with_one_name_are_refused(runner, tmp_path):
     assert "b.yaml" in res.output
     assert "'small'" in res.output
     assert not (tmp_path / "o").exists()
+
+
+def test_design_mp_approx_states_the_dc_error_as_a_magnitude_ratio(runner):
+    """N_P = s − 3 (RHP zero at 3): the design's A(0) is more negative than N_P(0) = −3, so its
+    magnitude is larger; the text says so, with the ratio A(0)/N_P(0), instead of a negative
+    percentage that reads as "too small"."""
+    import re
+
+    res = runner.invoke(app, ["design", "mp-approx", "--num=-1,3", "--starts", "2"])
+    assert res.exit_code == 0, res.output
+    m = re.search(r"DC A\(0\) = (\S+) vs N_P\(0\) = (\S+) \(A\(0\)/N_P\(0\) = (\S+): \|A\(0\)\| "
+                  r"(\S+) % (larger|smaller), (same|opposite) sign\)", res.output)
+    assert m, res.output
+    a0, np0, ratio, pct = (float(m.group(i)) for i in range(1, 5))
+    assert np0 == -3.0
+    assert ratio == pytest.approx(a0 / np0, rel=1e-3)
+    assert pct == pytest.approx(abs(abs(a0 / np0) - 1.0) * 100.0, abs=0.01)
+    assert m.group(5) == ("larger" if abs(a0) > abs(np0) else "smaller")
+    assert m.group(6) == "same"
+    # the thesis's (5-9) against its own N_P: |A(0)| = 10.43 is 16.2 % smaller than 12.45
+    from delaycomp.design.mp_approx import dc_ratio_text
+
+    assert dc_ratio_text(-10.431, -12.449) == ("A(0)/N_P(0) = 0.8379: |A(0)| 16.21 % smaller, "
+                                               "same sign")
+    assert dc_ratio_text(1.0, -2.0).endswith("|A(0)| 50.00 % smaller, opposite sign")

@@ -38,6 +38,7 @@ __all__ = [
     "RHPFactor",
     "ThesisApproximation",
     "check_approximation",
+    "dc_ratio_text",
     "design_key",
     "mp_approximation",
     "polynomial_roots",
@@ -640,7 +641,7 @@ class MPApproximation:
             f"{c.hurwitz_den} (max Re {c.max_real_den:.4g}); non-causal {c.non_causal} "
             f"(leading {c.leading:.6g}); min damping num {c.min_damping_num:.4g} den "
             f"{c.min_damping_den:.4g}; DC A(0) = {c.dc_value:.6g} vs N_P(0) = "
-            f"{c.dc_target:.6g} ({100 * c.dc_error:+.2f} %); constraints satisfied "
+            f"{c.dc_target:.6g} ({dc_ratio_text(c.dc_value, c.dc_target)}); constraints satisfied "
             f"{c.satisfied}",
             f"  magnitude on the band: max |20 log10|A/N_P|| = {c.max_magnitude_error_db:.4g} dB "
             f"(band edge {c.magnitude_error_db_at_edge:+.4g} dB)"
@@ -658,8 +659,8 @@ class MPApproximation:
                 val = self.score_of(t.num, t.den)
                 tc = check_approximation(self.n_p, t.num, t.den, omega_max=self.omega_max)
                 lines.append(f"    ({t.equation}) ({_poly_str(t.num)}) / ({_poly_str(t.den)}): "
-                             f"cost {val:.6g} [ours {self.cost:.6g}], DC error "
-                             f"{100 * tc.dc_error:+.2f} %")
+                             f"cost {val:.6g} [ours {self.cost:.6g}], DC "
+                             f"{dc_ratio_text(tc.dc_value, tc.dc_target)}")
         return "\n".join(lines)
 
 
@@ -2052,6 +2053,29 @@ def _atomic_write(path: Path, text: str) -> None:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def dc_ratio_text(value: float, target: float) -> str:
+    """The DC error of an approximation as words that read the right way round.
+
+    ``A(0)/N_P(0)`` and how much larger or smaller ``|A(0)|`` is than ``|N_P(0)|``, in percent;
+    "opposite sign" when the two disagree in sign. (``CheckResult.dc_error`` is signed by
+    ``A(0) − N_P(0)``, which for a negative ``N_P(0)`` reads backwards: −3.948 against −3 is
+    −31.6 % there, while ``|A(0)|`` is 31.6 % *larger*.)
+
+    >>> dc_ratio_text(-3.94757, -3.0)
+    'A(0)/N_P(0) = 1.316: |A(0)| 31.59 % larger, same sign'
+    >>> dc_ratio_text(-10.431, -12.449)
+    'A(0)/N_P(0) = 0.8379: |A(0)| 16.21 % smaller, same sign'
+    """
+    if target == 0.0 or not (math.isfinite(value) and math.isfinite(target)):
+        return f"A(0)/N_P(0) undefined (N_P(0) = {target:.6g})"
+    ratio = value / target
+    rel = abs(ratio) - 1.0
+    size = ("equal magnitude" if rel == 0.0 else
+            f"|A(0)| {100 * abs(rel):.2f} % {'larger' if rel > 0 else 'smaller'}")
+    sign = "same sign" if ratio > 0 else "opposite sign"
+    return f"A(0)/N_P(0) = {ratio:.4g}: {size}, {sign}"
 
 
 def _poly_str(p: Sequence[float]) -> str:
