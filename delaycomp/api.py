@@ -57,14 +57,18 @@ def run_scenario(path, *, overrides: Sequence[str] = (), fast: bool = False, out
     Returns
     -------
     (SimResult, Path, list of Path)
-        The result, the trace file and the figure files.
+        The result, the trace file and the figure files. A case that could not be built is
+        in the result and the file with status ``failed`` and its error as ``reason``
+        (:func:`~delaycomp.runner.simulate` with ``keep_going``); the figure draws the others
+        (none when every case failed).
     """
     scenario = load_scenario(path, overrides=overrides, fast=fast)
-    result = simulate(scenario, cache_dir=cache_dir, progress=progress)
+    result = simulate(scenario, cache_dir=cache_dir, progress=progress, keep_going=True)
     out = Path(out_dir) if out_dir is not None else Path("results") / scenario.name
     out.mkdir(parents=True, exist_ok=True)
     trace_path = write_traces(result, out / "traces.h5")
-    figures = plot_traces(trace_path, out) if plot else []
+    drawable = any(c.status != "failed" for c in result.cases.values())
+    figures = plot_traces(trace_path, out) if plot and drawable else []
     return result, trace_path, figures
 
 

@@ -50,27 +50,60 @@ def _fmt(v, spec=".3g") -> str:
     return format(v, spec)
 
 
+def _pole_text(g) -> str:
+    """The rightmost closed-loop pole σ ± jω (1/s, rad/s), where the analysis located it."""
+    if g is None or g.is_batch or math.isnan(g.max_real_pole):
+        return "-"
+    w = g.max_real_pole_freq
+    return f"{g.max_real_pole:.3g}" + (f"±{w:.3g}j" if w > 0 else "")
+
+
 def case_table(result) -> str:
-    """The per-case table `run` prints: status, peak, overshoot, settling, errors, margins."""
+    """The per-case table `run` prints: status, divergence (with its bound) and growth rate,
+    peak |y| / max y / min y, overshoot, settling, errors, and the analysed loop's stability
+    and margins ("unstable (Z = …)" in their place for an unstable loop)."""
     ref = None
     for c in result.cases.values():
         ref = ref or next((k[7:] for k in c.metrics if k.startswith("rms_vs_")), None)
-    head = ["case", "status", "t_div s", "peak", "OS %", "t_s s", "e_ss", "IAE", "ISE",
-            f"RMS vs {ref}" if ref else "RMS", "GM dB", "PM deg", "wall s"]
+    head = ["case", "status", "diverged at", "growth 1/s", "pole 1/s", "peak |y|", "max y",
+            "min y", "OS %", "t_s s", "e_ss", "IAE", "ISE", f"RMS vs {ref}" if ref else "RMS",
+            "stable", "margins", "wall s"]
     rows = [head]
+    idealised = []
     for c in result.cases.values():
         m = c.metrics
         g = c.margins
-        rows.append([c.name, c.status, _fmt(c.diverged_at), _fmt(m.get("peak")),
+        div = c.divergence_text()
+        loop = c.attrs.get("analysed_loop", "main")
+        mark = "" if c.attrs.get("analysed_loop_exact", True) else "*"
+        if mark:
+            idealised.append(f"{c.name} ({loop})")
+        if g is None:
+            stable, margins = "-", "-"
+        else:
+            stable = ("-" if g.stable is None else "yes" if g.stable else "no") + mark
+            margins = ("" if loop == "main" else f"{loop}: ") + g.margins_text() + mark
+        rows.append([c.name, c.status, div[len("diverged at "):] if div else "-",
+                     _fmt(m.get("growth_rate")), _pole_text(g), _fmt(m.get("peak")),
+                     _fmt(m.get("max_y")), _fmt(m.get("min_y")),
                      _fmt(m.get("overshoot_pct")), _fmt(m.get("settling_time_s")),
                      _fmt(m.get("steady_state_error")), _fmt(m.get("iae")), _fmt(m.get("ise")),
-                     _fmt(m.get(f"rms_vs_{ref}")) if ref else "-",
-                     _fmt(g.gm_db if g else None, ".2f"), _fmt(g.pm_deg if g else None, ".2f"),
+                     _fmt(m.get(f"rms_vs_{ref}")) if ref else "-", stable, margins,
                      _fmt(c.timing.get("wall_s"), ".2f")])
     widths = [max(len(r[i]) for r in rows) for i in range(len(head))]
-    lines = ["  ".join(cell.ljust(w) for cell, w in zip(r, widths, strict=True)) for r in rows]
+    lines = ["  ".join(cell.ljust(w) for cell, w in zip(r, widths, strict=True)).rstrip()
+             for r in rows]
     lines.insert(1, "  ".join("-" * w for w in widths))
-    return "\n".join(lines)
+    notes = ["growth: the fitted exponent of the envelope of y − r of a diverged run (a line "
+             "through ln|y − r| at its last peaks); pole: the analysed loop's rightmost "
+             "closed-loop pole σ ± jω"]
+    if idealised:
+        notes.append("* the analysed loop is an idealisation, not the loop simulated (its "
+                     "description in the trace says which): " + ", ".join(idealised))
+    failed = [c.name for c in result.cases.values() if c.status == "failed"]
+    if failed:
+        notes.append(f"failed (not simulated, see the error above): {', '.join(failed)}")
+    return "\n".join(lines + notes)
 
 
 ScenariosArg = Annotated[list[Path], typer.Argument(help="Scenario YAML file(s)",
@@ -91,9 +124,14 @@ def _run_one(path: Path, overrides: tuple[str, ...], fast: bool, out: Path | Non
             echo(text, err)
 
     def progress(name, res):
-        extra = f" at t = {res.diverged_at:.3f} s" if res.diverged_at is not None else ""
+        if res.status == "failed":
+            say(f"  {name}: failed", True)
+            say(f"error: {res.reason}", True)
+            return
+        div = res.divergence_text()
+        status = div if div else res.status
         tm = res.timing
-        say(f"  {name}: {res.status}{extra} (build {tm['build_s']:.2f} s, compile "
+        say(f"  {name}: {status} (build {tm['build_s']:.2f} s, compile "
             f"{tm['compile_s']:.3f} s + jit {tm['jit_s']:.2f} s, run {tm['run_s']:.3f} s)", True)
         for w in res.warnings:
             say(f"  warning [{name}]: {w}", True)
@@ -108,6 +146,12 @@ def _run_one(path: Path, overrides: tuple[str, ...], fast: bool, out: Path | Non
     say(f"traces: {trace}")
     for f in figures:
         say(f"figure: {f}")
+    failed = [c.name for c in result.cases.values() if c.status == "failed"]
+    if failed:
+        # the other cases ran and are in the trace file; the exit status says one did not
+        say(f"error: {path}: {len(failed)} case(s) failed: {', '.join(failed)} (recorded "
+            f"with status 'failed' in {trace})", True)
+        return False, lines
     return True, lines
 
 
@@ -127,7 +171,9 @@ def run(scenarios: ScenariosArg, set_: SetOpt = None, fast: FastOpt = False,
 
     Several scenario files are all checked first (nothing runs when one is invalid), then run
     one after the other, or in --jobs worker processes; a scenario that fails is reported and the
-    others still run (exit status 2 at the end).
+    others still run (exit status 2 at the end). A case that cannot be built is recorded with
+    status `failed` and its error, the other cases run, are written and drawn, and the exit
+    status is 2.
     """
     from .scenario import load_scenario
 

@@ -16,7 +16,8 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["STANDARD_SIGNALS", "CaseResult", "KernelResult", "Margins", "SimResult"]
+__all__ = ["STANDARD_SIGNALS", "CaseResult", "KernelResult", "Margins", "SimResult",
+           "divergence_text"]
 
 #: Signals every case records (trace names), with their meaning.
 STANDARD_SIGNALS = {
@@ -44,8 +45,8 @@ class KernelResult:
     status : str
         ``"ok"`` or ``"diverged"``.
     diverged_at : float or None
-        Time of the first step at which an element output was non-finite or beyond the
-        divergence bound, s; ``None`` when ok.
+        Time of the first step at which a loop signal was non-finite or beyond the divergence
+        bound (an estimator output in its own units, non-finite), s; ``None`` when ok.
     compile_s : float
         Wall time of :func:`~delaycomp.sim.compile.compile_diagram`, s.
     run_s : float
@@ -75,6 +76,12 @@ class KernelResult:
     jit_s: float
     warnings: tuple[str, ...]
     estimates: dict[str, dict] = field(default_factory=dict)
+    #: The signal that stopped the run (the first, in signal order, at the diverging step).
+    diverged_signal: str | None = None
+    #: Its value then (beyond the bound, or non-finite).
+    diverged_value: float = math.nan
+    #: The bound |signal| <= bound the loop signals were held to.
+    divergence_bound: float = math.inf
 
     @property
     def n_steps(self) -> int:
@@ -105,6 +112,12 @@ class Margins:
     stable : bool, ndarray of bool or None
         Closed-loop stability of 1/(1 + L·e^(−sτ)); None where it was not determined (margins
         read off a frequency grid).
+    unstable_poles : int or None
+        Z, the number of closed-loop poles in the unstable region (Re s > 0, |z| > 1): from
+        the poles for a rational loop, from the Nyquist count Z = N + P with a delay. 0 for a
+        stable loop; 0 with ``stable`` False for a pole on the boundary (marginal). None where
+        not determined. An unstable loop's GM/PM/DM are numbers of its crossings, not margins:
+        :meth:`margins_text` prints ``unstable (Z = …)`` in their place.
     phase_crossings : tuple of (float, float) or None
         Every phase crossover as (ω rad/s, GM dB), by increasing frequency (None: many loops).
     gain_crossings : tuple of (float, float) or None
@@ -116,7 +129,12 @@ class Margins:
     delay_s : float
         The loop delay the margins include, s.
     max_real_pole : float
-        Largest real part of the closed-loop poles, rad/s, where they were computed (else NaN).
+        Largest real part of the closed-loop poles, 1/s (rad/s), where they were computed (else
+        NaN): every pole of a continuous rational loop; with a delay, only for an unstable loop
+        whose Z right-half-plane roots were all located. The exponent at which the closed loop
+        grows (> 0) or decays.
+    max_real_pole_freq : float
+        |Im| of that pole, rad/s (0 for a real pole; NaN with ``max_real_pole``).
     """
 
     gm_db: Any
@@ -132,6 +150,8 @@ class Margins:
     truncated: bool = False
     delay_s: float = 0.0
     max_real_pole: float = math.nan
+    unstable_poles: Any = None
+    max_real_pole_freq: float = math.nan
 
     def __post_init__(self):
         for name in ("phase_crossings", "gain_crossings"):
@@ -150,6 +170,36 @@ class Margins:
         """The margins of many loops (array fields)."""
         return np.ndim(self.gm_db) > 0
 
+    def unstable_text(self) -> str | None:
+        """``"unstable (Z = 2)"`` for an unstable closed loop, ``"marginal (Z = 0, …)"`` for a
+        closed-loop pole on the boundary; None for a stable loop, one whose stability was not
+        determined, or many loops."""
+        if self.is_batch or self.stable is None or bool(self.stable):
+            return None
+        z = self.unstable_poles
+        if z is None:
+            return "unstable"
+        if int(z) == 0:
+            return "marginal (Z = 0, a closed-loop pole on the stability boundary)"
+        return f"unstable (Z = {int(z)})"
+
+    def margins_text(self, digits: int = 2) -> str:
+        """GM/PM/DM as text — or, for an unstable loop, :meth:`unstable_text` in their place
+        (its crossings exist, but they are no margins: a "GM 5.86 dB" of a diverging loop is
+        read off a later −180° crossing)."""
+        bad = self.unstable_text()
+        if bad is not None:
+            return bad
+
+        def num(v: float, unit: str) -> str:
+            v = float(v)
+            if math.isnan(v):
+                return "-"
+            return ("∞" if v > 0 else "−∞") if math.isinf(v) else f"{v:.{digits}f}{unit}"
+
+        return (f"GM {num(self.gm_db, ' dB')}, PM {num(self.pm_deg, '°')}, "
+                f"DM {num(self.dm_s, ' s')}")
+
     def to_dict(self) -> dict[str, Any]:
         """The trace-file form: the scalars (``stable`` as bool, ``delay_s``) and the crossings
         as (n, 2) float arrays; for many loops, the per-loop arrays. Inverse of
@@ -159,13 +209,19 @@ class Margins:
                    for k in ("gm_db", "pm_deg", "wgc", "wpc", "dm_s")}
             if self.stable is not None:
                 out["stable"] = np.asarray(self.stable, bool)
+            if self.unstable_poles is not None:
+                out["unstable_poles"] = np.asarray(self.unstable_poles, np.int64)
             return out
         return {"gm_db": float(self.gm_db), "pm_deg": float(self.pm_deg),
                 "wgc": float(self.wgc), "wpc": float(self.wpc), "dm_s": float(self.dm_s),
                 "stable": bool(self.stable),
                 "phase_crossings": np.asarray(self.phase_crossings or (), float).reshape(-1, 2),
                 "gain_crossings": np.asarray(self.gain_crossings or (), float).reshape(-1, 2),
-                "delay_s": float(self.delay_s)}
+                "delay_s": float(self.delay_s),
+                # -1: not determined (an HDF5 integer attribute has no NaN)
+                "unstable_poles": -1 if self.unstable_poles is None else int(self.unstable_poles),
+                "max_real_pole": float(self.max_real_pole),
+                "max_real_pole_freq": float(self.max_real_pole_freq)}
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> Margins:
@@ -177,7 +233,7 @@ class Margins:
         if np.ndim(d.get("gm_db", 0.0)):
             stable = d.get("stable")
             counts = {k: np.asarray(d[k], np.int64) for k in
-                      ("n_phase_crossings", "n_gain_crossings") if k in d}
+                      ("n_phase_crossings", "n_gain_crossings", "unstable_poles") if k in d}
             return cls(**{k: num(k) for k in ("gm_db", "pm_deg", "wgc", "wpc", "dm_s")},
                        stable=None if stable is None else np.asarray(stable, bool),
                        phase_crossings=None, gain_crossings=None, **counts)
@@ -185,9 +241,12 @@ class Margins:
                               np.asarray(d.get(k, ()), float).reshape(-1, 2))
                      for k in ("phase_crossings", "gain_crossings")}
         stable = d.get("stable")
-        return cls(**{k: num(k) for k in ("gm_db", "pm_deg", "wgc", "wpc", "dm_s")},
+        z = d.get("unstable_poles")
+        z = None if z is None or not np.isfinite(z) or z < 0 else int(z)
+        return cls(**{k: num(k) for k in ("gm_db", "pm_deg", "wgc", "wpc", "dm_s",
+                                          "max_real_pole", "max_real_pole_freq")},
                    stable=None if stable is None else bool(stable), **crossings,
-                   delay_s=float(d.get("delay_s", 0.0)))
+                   delay_s=float(d.get("delay_s", 0.0)), unstable_poles=z)
 
 
 @dataclass(frozen=True)
@@ -205,7 +264,8 @@ class CaseResult:
     units : dict[str, str]
         Trace name → unit.
     status : str
-        ``"ok"`` or ``"diverged"``.
+        ``"ok"``, ``"diverged"`` or ``"failed"`` (the case could not be built or run: no
+        signals, ``reason`` says why).
     diverged_at : float or None
         Time of divergence, seconds.
     margins : Margins or None
@@ -215,7 +275,8 @@ class CaseResult:
         for Nyquist and Bode figures.
     metrics : dict[str, float]
         IAE, ISE, ITAE, overshoot (%), settling time (s), steady-state error, RMS against the
-        reference case (``rms_vs_<case>``).
+        reference case (``rms_vs_<case>``); ``peak`` = max |y|, ``max_y``, ``min_y``; for a
+        diverged case ``growth_rate`` (1/s, the envelope's fitted exponent) and its window.
     warnings : tuple of str
         Build and discretisation warnings.
     timing : dict[str, float]
@@ -240,6 +301,19 @@ class CaseResult:
     #: Online estimators (RLS elements), name → arrays: ``theta_final`` (n,), ``theta_t`` (m,)
     #: in s, ``theta_history`` (m, n), ``P_trace_history`` (m,).
     estimates: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+    #: The signal that stopped a diverged run, and its value then.
+    diverged_signal: str | None = None
+    diverged_value: float = math.nan
+    #: The divergence bound of the case (|loop signal| <= bound).
+    divergence_bound: float = math.nan
+    #: Why a ``failed`` case failed (the error message); "" otherwise.
+    reason: str = ""
+
+    def divergence_text(self) -> str | None:
+        """``"diverged at 100.4 s (|y| > 1e+03)"`` for a diverged case, else None: the time
+        depends on the bound, so it is never printed without it."""
+        return divergence_text(self.diverged_at, self.diverged_signal, self.divergence_bound,
+                               self.diverged_value)
 
 
 @dataclass(frozen=True)
@@ -266,3 +340,28 @@ class SimResult:
     cases: dict[str, CaseResult]
     figure: dict[str, Any] = field(default_factory=dict)
     source: str | None = None
+
+
+def divergence_text(diverged_at: float | None, signal: str | None, bound: float,
+                    value: float | None = None) -> str | None:
+    """``"diverged at 100.4 s (|y| > 1000)"``: the divergence time with the bound it depends on
+    and the signal that crossed it (``"(y not finite)"`` for an inf/NaN ``value``); None when
+    ``diverged_at`` is None.
+
+    >>> divergence_text(100.44, "y", 1000.0)
+    'diverged at 100.4 s (|y| > 1000)'
+    >>> divergence_text(7.5, "smith/tau_hat", 20.0, math.nan)
+    'diverged at 7.5 s (smith/tau_hat not finite)'
+    >>> divergence_text(3.0, None, math.nan)
+    'diverged at 3 s (bound not recorded)'
+    """
+    if diverged_at is None or (isinstance(diverged_at, float) and math.isnan(diverged_at)):
+        return None
+    name = signal or "a loop signal"
+    if value is not None and signal and not math.isfinite(value):
+        cond = f"{name} not finite"
+    elif bound is None or math.isnan(bound):
+        cond = "bound not recorded"
+    else:
+        cond = f"|{name}| > {float(bound):.4g}" if signal else f"{name} beyond ±{float(bound):.4g}"
+    return f"diverged at {float(diverged_at):.4g} s ({cond})"

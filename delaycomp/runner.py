@@ -6,10 +6,14 @@
 'diverged'
 
 A case that diverges is a result (status ``diverged``, time kept); the other cases still run.
+A case that cannot be built (a user error in its configuration) raises by default; with
+``keep_going=True`` (what ``delaycomp run`` does) it becomes a result too, status ``failed``
+with the error as its ``reason``, and the other cases still run.
 """
 
 from __future__ import annotations
 
+import math
 import time
 
 import control
@@ -17,18 +21,23 @@ import numpy as np
 
 from .analysis.frequency import frequency_response
 from .analysis.margins import loop_margins
-from .analysis.metrics import rms, step_metrics
+from .analysis.metrics import growth_rate, peak_metrics, rms, step_metrics
 from .errors import DesignError, SimulationError, TopologyError
 from .loop import build_case
 from .results import CaseResult, Margins, SimResult
 from .sim import compile_diagram, run_compiled
 
-__all__ = ["loop_analysis", "simulate", "simulate_case"]
+__all__ = ["BUILD_ERRORS", "failed_case", "loop_analysis", "simulate", "simulate_case"]
+
+#: What a case's configuration can get wrong when it is built and run (user errors): with
+#: ``keep_going`` such a case is recorded as ``failed`` instead of stopping the scenario.
+BUILD_ERRORS = (TopologyError, DesignError, SimulationError)
 
 
 def loop_analysis(L, delay: float, analysis, *, margins: bool = True) -> tuple[Margins | None,
                                                                               dict]:
-    """Margins and frequency response of the open loop L(s)·e^(−sτ) (continuous model).
+    """Margins and frequency response of the open loop L(s)·e^(−sτ) (continuous model; ``L``
+    may be a :class:`~delaycomp.analysis.open_loop.DelaySum` of several delayed terms).
 
     Returns ``(margins, frequency)``: :class:`~delaycomp.results.Margins` (None when not asked
     for) and ``{"omega": rad/s, "L": complex}`` on the case's analysis grid.
@@ -47,7 +56,15 @@ def loop_analysis(L, delay: float, analysis, *, margins: bool = True) -> tuple[M
 
 
 def simulate_case(case, *, cache_dir: str | None = None, band: float = 0.02) -> CaseResult:
-    """Build, compile and run one case; analyse its loop; no metrics against other cases yet."""
+    """Build, compile and run one case; analyse its loop; no metrics against other cases yet.
+
+    Metrics (:func:`~delaycomp.analysis.metrics.step_metrics` of y against r) and, by name,
+    ``peak`` = max |y|, ``max_y``, ``min_y`` (:func:`~delaycomp.analysis.metrics.peak_metrics`);
+    for a diverged case ``growth_rate`` (1/s), the fitted exponent of the envelope of y − r
+    (:func:`~delaycomp.analysis.metrics.growth_rate`), with its window ``growth_fit_from_s`` …
+    ``growth_fit_to_s``. Each compensator's :meth:`~delaycomp.blocks.Compensator.check_run`
+    adds its warnings about the finished run.
+    """
     t0 = time.perf_counter()
     built = build_case(case, cache_dir=cache_dir)
     t1 = time.perf_counter()
@@ -63,39 +80,65 @@ def simulate_case(case, *, cache_dir: str | None = None, band: float = 0.02) -> 
                                 f"case; analysed loops: {', '.join(built.loops)}")
         for name, spec in built.loops.items():
             m, fr = loop_analysis(spec.system, spec.delay, case.analysis, margins=spec.margins)
-            loops[name] = {"margins": m, "frequency": fr, "description": spec.description}
+            loops[name] = {"margins": m, "frequency": fr, "description": spec.description,
+                           "exact": spec.exact}
         margins = loops[case.analysis.loop]["margins"]
         frequency = loops[case.analysis.loop]["frequency"]
     signals = dict(kr.signals)
-    metrics = step_metrics(kr.t, signals["y"], signals["r"], band=band)
-    y = signals["y"]
-    metrics["peak"] = float(np.max(y)) if y.size else float("nan")
-    warnings = tuple(built.warnings) + tuple(kr.warnings)
+    y, r = signals["y"], signals["r"]
+    metrics = step_metrics(kr.t, y, r, band=band)
+    metrics.update(peak_metrics(y))
+    if kr.status == "diverged":
+        fit = growth_rate(kr.t, y, r)
+        metrics.update(growth_rate=fit.rate, growth_fit_from_s=fit.t_from,
+                       growth_fit_to_s=fit.t_to)
+    warnings = list(built.warnings) + list(kr.warnings)
+    estimates = {name: {k: np.asarray(v) for k, v in est.items()}
+                 for name, est in (getattr(kr, "estimates", None) or {}).items()}
+    for comp in case.compensators:
+        warnings.extend(comp.check_run(built.design, estimates))
+    attrs = {"dt": case.time.dt, "t_end": case.time.t_end, "n_steps": case.time.n_steps,
+             "analysed_loop": case.analysis.loop, "design": built.design}
+    if case.analysis.margins:
+        attrs["analysed_loop_exact"] = bool(built.loops[case.analysis.loop].exact)
     return CaseResult(
         name=case.name, t=kr.t, signals=signals, units=dict(built.diagram.units),
         status=kr.status, diverged_at=kr.diverged_at, margins=margins, frequency=frequency,
-        metrics=metrics, warnings=warnings,
+        metrics=metrics, warnings=tuple(warnings),
         timing={"build_s": t1 - t0, "compile_s": t2 - t1, "jit_s": kr.jit_s, "run_s": kr.run_s,
                 "wall_s": t3 - t0},
-        attrs={"dt": case.time.dt, "t_end": case.time.t_end, "n_steps": case.time.n_steps,
-               "analysed_loop": case.analysis.loop, "design": built.design},
+        attrs=attrs,
         loops=loops if len(loops) > 1 else {},
-        estimates={name: {k: np.asarray(v) for k, v in est.items()}
-                   for name, est in (getattr(kr, "estimates", None) or {}).items()},
+        estimates=estimates,
+        diverged_signal=kr.diverged_signal,
+        diverged_value=kr.diverged_value,
+        divergence_bound=float(case.divergence.bound),
     )
+
+
+def failed_case(case, reason: str, *, wall_s: float = math.nan) -> CaseResult:
+    """The result of a case that could not be built or run: status ``failed``, ``reason`` the
+    error, no signals (an empty time vector), no metrics, no loop analysis."""
+    return CaseResult(
+        name=case.name, t=np.zeros(0), signals={}, units={"t": "s"}, status="failed",
+        metrics={}, timing={"wall_s": wall_s},
+        attrs={"dt": case.time.dt, "t_end": case.time.t_end, "n_steps": case.time.n_steps,
+               "analysed_loop": case.analysis.loop},
+        divergence_bound=float(case.divergence.bound), reason=str(reason))
 
 
 def _rms_against(results: dict[str, CaseResult], ref: str) -> None:
     ref_res = results[ref]
     for res in results.values():
-        if res.name == ref:
+        if res.name == ref or res.status == "failed":
             continue
         n = min(res.t.size, ref_res.t.size)
         value = rms(res.signals["y"][:n], ref_res.signals["y"][:n]) if n else float("nan")
         res.metrics[f"rms_vs_{ref}"] = float(value)
 
 
-def simulate(scenario, *, cache_dir: str | None = None, progress=None) -> SimResult:
+def simulate(scenario, *, cache_dir: str | None = None, progress=None,
+             keep_going: bool = False) -> SimResult:
     """Simulate every case of a validated :class:`~delaycomp.scenario.Scenario`.
 
     Parameters
@@ -106,19 +149,27 @@ def simulate(scenario, *, cache_dir: str | None = None, progress=None) -> SimRes
         Where design results (H∞ controllers) are cached.
     progress : callable, optional
         ``progress(case_name, case_result)`` after each case.
+    keep_going : bool, optional
+        A case whose build or run raises one of :data:`BUILD_ERRORS` becomes a ``failed``
+        result (its message, naming the file and the case, as ``reason``) and the others
+        still run; default False: the error is raised.
     """
     results: dict[str, CaseResult] = {}
     for name, case in scenario.cases.items():
+        t0 = time.perf_counter()
         try:
             res = simulate_case(case, cache_dir=cache_dir, band=scenario.metrics.band)
-        except (TopologyError, DesignError, SimulationError) as err:
+        except BUILD_ERRORS as err:
             # a build-time error knows its block, not its file or case: add both
-            raise type(err)(f"{scenario.file or scenario.name}: case '{name}': {err}") from None
+            message = f"{scenario.file or scenario.name}: case '{name}': {err}"
+            if not keep_going:
+                raise type(err)(message) from None
+            res = failed_case(case, message, wall_s=time.perf_counter() - t0)
         results[name] = res
         if progress is not None:
             progress(name, res)
     ref = scenario.metrics.reference_case
-    if ref is not None:
+    if ref is not None and results[ref].status != "failed":
         _rms_against(results, ref)
     figure = scenario.figure.to_json()
     return SimResult(scenario=scenario.name, resolved_yaml=scenario.resolved_yaml(),

@@ -19,6 +19,7 @@ import importlib
 
 __all__ = [
     "BodeData",
+    "DelaySum",
     "FinitePrefix",
     "Margins",
     "NyquistData",
@@ -43,6 +44,7 @@ __all__ = [
 
 _WHERE = {
     "BodeData": "frequency",
+    "DelaySum": "open_loop",
     "FinitePrefix": "metrics",
     "Margins": "margins",
     "NyquistData": "frequency",

@@ -16,7 +16,7 @@ import numpy as np
 from numba import njit
 
 from .open_loop import (
-    OpenLoop,
+    as_loop,
     check_omega,
     default_grid,
     open_loop_unstable_poles,
@@ -45,8 +45,9 @@ def frequency_response(sys, omega, *, delay: float = 0.0) -> np.ndarray:
 
     Parameters
     ----------
-    sys : control.TransferFunction or control.StateSpace
+    sys : control.TransferFunction, control.StateSpace or DelaySum
         SISO loop. Continuous: evaluated at s = jω. Discrete (``dt > 0``): at z = e^{jωΔt}.
+        A :class:`~delaycomp.analysis.open_loop.DelaySum`: Σ R_k(jω)·e^{-jωτ_k}.
     omega : array_like of float
         Frequencies in rad/s (any shape; negative values give the complex conjugate).
     delay : float, optional
@@ -71,7 +72,7 @@ def frequency_response(sys, omega, *, delay: float = 0.0) -> np.ndarray:
     >>> f"|L| = {abs(Hd):.6f}, arg L = {np.degrees(np.angle(Hd)):.2f} deg"
     '|L| = 0.707107, arg L = -73.65 deg'
     """
-    loop = OpenLoop(sys, delay)
+    loop = as_loop(sys, delay)
     w = np.asarray(omega, dtype=float)
     if not np.all(np.isfinite(w)):
         raise ValueError("omega contains non-finite frequencies")
@@ -105,8 +106,8 @@ def bode_data(sys, omega=None, *, delay: float = 0.0) -> BodeData:
 
     Parameters
     ----------
-    sys : control.TransferFunction or control.StateSpace
-        SISO loop.
+    sys : control.TransferFunction, control.StateSpace or DelaySum
+        SISO loop (a sum of delayed terms: its own phase is unwrapped).
     omega : array_like of float, optional
         Strictly increasing positive frequencies in rad/s; default :func:`default_grid`.
     delay : float, optional
@@ -116,8 +117,8 @@ def bode_data(sys, omega=None, *, delay: float = 0.0) -> BodeData:
     -------
     BodeData
     """
-    loop = OpenLoop(sys, delay)
-    w = default_grid(sys) if omega is None else check_omega(omega, loop)
+    loop = as_loop(sys, delay)
+    w = loop.grid() if omega is None else check_omega(omega, loop)
     val = loop.rational(w)
     with np.errstate(divide="ignore"):
         mag_db = 20.0 * np.log10(np.abs(val))
@@ -173,8 +174,8 @@ def nyquist_data(sys, omega=None, *, delay: float = 0.0) -> NyquistData:
 
     Parameters
     ----------
-    sys : control.TransferFunction or control.StateSpace
-        SISO loop (continuous or discrete).
+    sys : control.TransferFunction, control.StateSpace or DelaySum
+        SISO loop (continuous or discrete), or a continuous sum of delayed terms.
     omega : array_like of float, optional
         Strictly increasing positive frequencies (rad/s) for the returned curve; default
         :func:`default_grid`. The encirclement count does *not* depend on it (see Notes).
@@ -200,8 +201,8 @@ def nyquist_data(sys, omega=None, *, delay: float = 0.0) -> NyquistData:
     loop, or a biproper one with |D| < 1); a loop with |L(∞)| ≥ 1 and a delay is of neutral
     type and is refused.
     """
-    loop = OpenLoop(sys, delay)
-    w = default_grid(sys) if omega is None else check_omega(omega, loop)
+    loop = as_loop(sys, delay)
+    w = loop.grid() if omega is None else check_omega(omega, loop)
     val = loop.full(w)
     n_cw, marginal = winding_number(loop, w)
     p = open_loop_unstable_poles(loop)

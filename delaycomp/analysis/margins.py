@@ -18,8 +18,9 @@ from ..results import Margins
 from .open_loop import (
     BOUNDARY_RTOL,
     OpenLoop,
+    SumLoop,
+    as_loop,
     check_omega,
-    default_grid,
     open_loop_unstable_poles,
     phase_grid,
     winding_number,
@@ -57,9 +58,11 @@ def loop_margins(L, *, delay: float = 0.0, omega=None, max_crossings: int = 100)
 
     Parameters
     ----------
-    L : control.TransferFunction or control.StateSpace
+    L : control.TransferFunction, control.StateSpace or DelaySum
         SISO loop transfer function, continuous or discrete (``dt > 0``; evaluated on
-        z = e^{jωΔt}, frequencies up to π/Δt).
+        z = e^{jωΔt}, frequencies up to π/Δt); or a continuous sum of delayed terms
+        Σ R_k(s)·e^(−sτ_k) (:class:`~delaycomp.analysis.open_loop.DelaySum`: a Smith
+        predictor with a wrong model delay).
     delay : float, optional
         Loop delay τ in seconds (default 0). For a discrete loop, a whole number of samples.
     omega : array_like of float, optional
@@ -74,6 +77,9 @@ def loop_margins(L, *, delay: float = 0.0, omega=None, max_crossings: int = 100)
     Returns
     -------
     Margins
+        With ``stable`` and ``unstable_poles`` (Z, the closed-loop poles in the unstable
+        region), and for an unstable loop its rightmost closed-loop pole ``max_real_pole`` ±
+        j·``max_real_pole_freq``.
 
     Notes
     -----
@@ -83,7 +89,13 @@ def loop_margins(L, *, delay: float = 0.0, omega=None, max_crossings: int = 100)
     arg L + 180° - 360°·n (phase) between samples and solved by vectorised bisection in ln ω
     on the exact response, to ~1e-14 relative in ω. Samples lying on a level (within 1e-12) only
     touch it: a phase that sits at -180° (L = k/s²) has no crossover; nor is the 180° phase
-    jump at an undamped pole on the boundary (±jω₀) a crossover.
+    jump at an undamped pole on the boundary (±jω₀) a crossover. A sum of delayed terms has no
+    delay phase to add analytically: its own phase is unwrapped on a grid bisected to 45° steps.
+
+    Closed-loop stability: from the poles of 1/(1 + L) for a rational loop (Z = the poles with
+    Re s > 0, or |z| > 1); with a delay from the Nyquist count Z = N + P, and the RHP roots of
+    1 + L(s)·e^(−sτ) are then located (Padé and grid starting points, Newton on the exact
+    expression) and kept only if there are exactly Z of them.
 
     Examples
     --------
@@ -98,11 +110,11 @@ def loop_margins(L, *, delay: float = 0.0, omega=None, max_crossings: int = 100)
     >>> loop_margins(L, delay=0.5).stable, loop_margins(L, delay=2.0).stable
     (True, False)
     """
-    loop = OpenLoop(L, delay)
+    loop = as_loop(L, delay)
     max_crossings = int(max_crossings)
     if max_crossings < 1:
         raise ValueError(f"max_crossings must be >= 1, got {max_crossings}")
-    w0 = default_grid(L) if omega is None else check_omega(omega, loop)
+    w0 = loop.grid() if omega is None else check_omega(omega, loop)
     w, v, ph_rat = phase_grid(loop, w0)
     keep = (w >= w0[0]) & (w <= w0[-1])
     w, v, ph_rat = w[keep], v[keep], ph_rat[keep]
@@ -184,13 +196,15 @@ def loop_margins(L, *, delay: float = 0.0, omega=None, max_crossings: int = 100)
         dm = min(math.radians(p % 360.0) / wc for wc, p in gains)
     else:
         wgc, pm_deg, dm = math.nan, math.inf, math.inf
-    stable, max_real = _closed_loop(loop)
+    stable, n_unstable, pole = _closed_loop(loop)
     return Margins(gm_db=float(gm_db), pm_deg=float(pm_deg), wgc=float(wgc), wpc=float(wpc),
                    dm_s=float(dm), stable=stable,
                    phase_crossings=tuple((float(a), float(b)) for a, b in phases),
                    gain_crossings=tuple((float(a), float(b)) for a, b in gains),
-                   truncated=gain_truncated or phase_truncated, delay_s=float(loop.delay),
-                   max_real_pole=max_real)
+                   truncated=gain_truncated or phase_truncated,
+                   delay_s=float(loop.spin_delay if isinstance(loop, SumLoop) else loop.delay),
+                   max_real_pole=float(pole.real), max_real_pole_freq=float(abs(pole.imag)),
+                   unstable_poles=n_unstable)
 
 
 def _bisect(f, lo, hi, *, xtol: float = 1e-14, rtol: float = 1e-15,
@@ -241,20 +255,102 @@ def _boundary_crossing(loop: OpenLoop, w: float) -> tuple[float, float] | None:
     return (float(w), _gm_db(abs(val)))
 
 
-def _closed_loop(loop: OpenLoop) -> tuple[bool, float]:
-    """Closed-loop stability of 1/(1 + L), and the largest real part of the closed-loop poles
-    (rad/s; NaN where they are not computed: a continuous delay, a discrete loop)."""
-    if loop.delay > 0.0 and not loop.discrete:
+_NO_POLE = complex(math.nan, math.nan)
+
+
+def _closed_loop(loop: OpenLoop | SumLoop) -> tuple[bool, int, complex]:
+    """Closed-loop stability of 1/(1 + L), Z (closed-loop poles in the unstable region) and the
+    rightmost closed-loop pole (NaN where it is not known: a discrete loop, a stable loop with a
+    delay, or RHP roots of a delayed loop that could not all be located)."""
+    if not loop.is_rational:
         # not rational: Nyquist criterion Z = N + P on the winding number
-        n_cw, marginal = winding_number(loop, default_grid(loop.sys))
-        return (n_cw + open_loop_unstable_poles(loop)) == 0 and not marginal, math.nan
+        n_cw, marginal = winding_number(loop, loop.grid())
+        z = n_cw + open_loop_unstable_poles(loop)
+        pole = _NO_POLE
+        if z > 0 and not marginal:
+            roots = _rhp_roots(loop)
+            if _count_with_conjugates(roots) == z:
+                pole = complex(roots[int(np.argmax(roots.real))])
+        return z == 0 and not marginal, int(z), pole
     poles = np.atleast_1d(ct.feedback(loop.rational_with_delay(), 1).poles())
     if poles.size == 0:
-        return True, math.nan
+        return True, 0, _NO_POLE
     mag = np.maximum(1.0, np.abs(poles))
     if loop.discrete:
-        return bool(np.all(np.abs(poles) < 1.0 - BOUNDARY_RTOL)), math.nan
-    return bool(np.all(poles.real < -BOUNDARY_RTOL * mag)), float(np.max(poles.real))
+        n_out = int(np.sum(np.abs(poles) > 1.0 + BOUNDARY_RTOL))
+        return bool(np.all(np.abs(poles) < 1.0 - BOUNDARY_RTOL)), n_out, _NO_POLE
+    n_rhp = int(np.sum(poles.real > BOUNDARY_RTOL * mag))
+    right = complex(poles[int(np.argmax(poles.real))])
+    return bool(np.all(poles.real < -BOUNDARY_RTOL * mag)), n_rhp, right
+
+
+def _count_with_conjugates(roots: np.ndarray) -> int:
+    """Roots listed in the upper half-plane, counted with their mirror images."""
+    return int(sum(2 if r.imag > 1e-9 * max(1.0, abs(r)) else 1 for r in roots))
+
+
+#: Padé order bounds for the starting points of the delayed loop's root search.
+_PADE_MIN, _PADE_MAX = 3, 10
+
+
+def _rhp_roots(loop: OpenLoop | SumLoop) -> np.ndarray:
+    """The roots of 1 + Σ R_k(s)·e^(−sτ_k) with Re s > 0 (upper half-plane only, distinct).
+
+    In the right half-plane |e^(−sτ)| <= 1, so a root needs Σ|R_k(s)| >= 1: it lies where the
+    loop is loud, at |s| up to about the last frequency ρ where Σ|R_k(jω)| >= 1. Starting
+    points: the closed-loop poles with every delay replaced by its Padé approximant of order
+    ~ρ·τ (3…10), and a grid over [0, 1.5ρ] × [0, 1.5ρ]; each is polished by Newton's method on
+    the exact expression and kept once |1 + L| <= 1e-10·(1 + Σ|terms|).
+    """
+    parts = loop.terms()
+
+    def f(x):
+        return 1.0 + sum(p.rational_at(x) * np.exp(-x * tau) for p, tau in parts)
+
+    def scale(x):
+        return 1.0 + sum(np.abs(p.rational_at(x) * np.exp(-x * tau)) for p, tau in parts)
+
+    w = loop.grid()
+    env = sum(np.abs(p.rational(w)) for p, _ in parts)
+    loud = w[env >= 1.0]
+    rho = float(loud.max()) if loud.size else float(w[0])
+    tau_max = max(tau for _, tau in parts)
+    seeds: list[complex] = []
+    n = int(np.clip(math.ceil(rho * tau_max) + 2, _PADE_MIN, _PADE_MAX))
+    try:
+        total = None
+        for p, tau in parts:
+            sys = ct.ss(p.sys)
+            if tau > 0.0:
+                sys = ct.series(ct.ss(ct.tf(*ct.pade(tau, n))), sys)
+            total = sys if total is None else ct.parallel(total, sys)
+        seeds.extend(np.atleast_1d(ct.feedback(total, 1).poles()))
+    except (ValueError, np.linalg.LinAlgError, ArithmeticError):
+        pass  # the grid starting points remain
+    re = np.linspace(0.02, 1.5, 8) * rho
+    im = np.linspace(0.0, 1.5, 16) * rho
+    seeds.extend((re[:, None] + 1j * im[None, :]).ravel())
+    z = np.asarray(seeds, complex)
+    z = z[np.isfinite(z)]
+    z = np.where(z.imag < 0.0, np.conj(z), z)
+    reach = 0.5 * (rho + np.abs(z))
+    with np.errstate(all="ignore"):
+        for _ in range(80):
+            h = 1e-7 * (1.0 + np.abs(z))
+            df = (f(z + h) - f(z - h)) / (2.0 * h)
+            step = f(z) / df
+            size = np.abs(step)
+            step = np.where(size > reach, step * reach / size, step)  # no jumps across the plane
+            z = z - step
+            z = np.where(z.imag < 0.0, np.conj(z), z)
+            z = np.where(np.isfinite(z), z, 0.0)
+        good = (np.abs(f(z)) <= 1e-10 * scale(z)) & (z.real > BOUNDARY_RTOL * np.maximum(
+            1.0, np.abs(z)))
+    found: list[complex] = []
+    for r in z[good]:
+        if not any(abs(r - q) <= 1e-6 * max(1.0, abs(r)) for q in found):
+            found.append(complex(r.real, abs(r.imag)))
+    return np.asarray(found, complex)
 
 
 # --------------------------------------------------------------------------------------------

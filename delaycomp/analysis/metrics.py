@@ -14,11 +14,14 @@ import numpy as np
 
 __all__ = [
     "FinitePrefix",
+    "GrowthFit",
     "finite_prefix",
+    "growth_rate",
     "iae",
     "ise",
     "itae",
     "overshoot",
+    "peak_metrics",
     "rms",
     "settling_time",
     "steady_state_error",
@@ -290,3 +293,163 @@ def step_metrics(t, y, r, *, band: float = 0.02, tail: float = 0.1) -> dict[str,
         "truncated": 1.0 if p.truncated else 0.0,
         "t_valid_s": float(p.t[-1] - p.t[0]) if p.n_valid else 0.0,
     }
+
+
+def peak_metrics(y) -> dict[str, float]:
+    """The extremes of a trace, by name, over its finite prefix.
+
+    Returns
+    -------
+    dict of str to float
+        ``peak`` = max |y| (the magnitude, whichever the sign), ``max_y`` = max y and
+        ``min_y`` = min y (signed); ``nan`` without a finite sample.
+
+    Examples
+    --------
+    >>> from delaycomp.analysis.metrics import peak_metrics
+    >>> peak_metrics([0.0, 0.4, -1.5, 1.2])
+    {'peak': 1.5, 'max_y': 1.2, 'min_y': -1.5}
+    """
+    y = np.asarray(y, dtype=float).ravel()
+    bad = ~np.isfinite(y)
+    y = y[:int(np.argmax(bad))] if bad.any() else y
+    if not y.size:
+        return {"peak": float("nan"), "max_y": float("nan"), "min_y": float("nan")}
+    return {"peak": float(np.max(np.abs(y))), "max_y": float(np.max(y)),
+            "min_y": float(np.min(y))}
+
+
+#: Consecutive envelope growth rates agreeing to within this (relative) are "after the
+#: transient"; at least _MIN_PEAKS envelope points must agree for a fit, and the line goes
+#: through the last _MAX_PEAKS of them (the earliest carry the most transient).
+_RATE_RTOL = 0.05
+_MIN_PEAKS = 3
+_MAX_PEAKS = 4
+
+
+class GrowthFit(NamedTuple):
+    """The exponent of a growing trace's envelope, |x(t)| ≈ C·e^(σt).
+
+    Attributes
+    ----------
+    rate : float
+        σ, 1/s; ``nan`` when no fit was possible (too few envelope points after the transient).
+    method : str
+        ``"peaks"`` (a line through ln|x| at the peaks of |x|), ``"tail"`` (through ln|x| on
+        the final monotone rise: a real pole, no oscillation) or ``"none"``.
+    n_points : int
+        Envelope points (peaks, or samples) the line went through.
+    t_from, t_to : float
+        The window of the fit, s (``nan`` without a fit).
+    """
+
+    rate: float
+    method: str
+    n_points: int
+    t_from: float
+    t_to: float
+
+
+_NO_FIT = GrowthFit(float("nan"), "none", 0, float("nan"), float("nan"))
+
+
+def growth_rate(t, y, r=0.0) -> GrowthFit:
+    """Growth exponent σ of the envelope of x = y − r: a property of the loop, not of where a
+    divergence bound cut the trace.
+
+    The peaks of |x| (one per half-period of an oscillation) are found on the finite prefix;
+    the rates between consecutive peaks, ln(p_{k+1}/p_k)/(t_{k+1} − t_k), settle to σ once the
+    dominant mode dominates. The fit keeps the longest run of final rates within 5 % of the
+    last one ("after the transient"; at least three peaks) and puts a least-squares line
+    through ln p_k at the last four peaks of it at most (each peak refined by a parabola
+    through ln|x| at its three samples). Without such an oscillation (a real pole: |x| rises
+    monotonically to the end) the line goes through ln|x| on the last part of the final rise
+    where the local slope d ln|x|/dt is within 1 % of the final one, if that spans at least
+    one e-folding.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Time, s.
+    y : array_like, shape (n,)
+        The trace (e.g. the output of a diverging loop).
+    r : array_like or float, optional
+        Subtracted first (the reference: the step's level is no part of the growth).
+
+    Returns
+    -------
+    GrowthFit
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from delaycomp.analysis.metrics import growth_rate
+    >>> t = np.arange(0.0, 60.0, 0.01)
+    >>> fit = growth_rate(t, 1.0 + np.exp(0.1 * t) * np.cos(2.0 * t), 1.0)
+    >>> round(fit.rate, 4), fit.method
+    (0.1, 'peaks')
+    """
+    p = finite_prefix(t, y, r)
+    x = np.abs(p.y - p.r)
+    tt = p.t
+    if x.size < 5:
+        return _NO_FIT
+    inner = (x[1:-1] > x[:-2]) & (x[1:-1] >= x[2:]) & (x[1:-1] > 0.0)
+    peaks = np.flatnonzero(inner) + 1
+    fit = _fit_peaks(tt, x, peaks)
+    if fit is not None:
+        return fit
+    return _fit_tail(tt, x, peaks) or _NO_FIT
+
+
+def _fit_peaks(t: np.ndarray, x: np.ndarray, peaks: np.ndarray) -> GrowthFit | None:
+    if peaks.size < _MIN_PEAKS:
+        return None
+    # each peak refined by the parabola through ln|x| at its sample and the two neighbours
+    # (the sampled maximum is off by up to dt/2 in time)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a, b, c = (np.log(x[peaks + d]) for d in (-1, 0, 1))
+        curv = a - 2.0 * b + c
+        shift = np.where(curv < 0.0, 0.5 * (a - c) / curv, 0.0)
+    shift = np.clip(np.nan_to_num(shift), -0.5, 0.5)
+    dt = 0.5 * (t[peaks + 1] - t[peaks - 1])
+    tp = t[peaks] + shift * dt
+    lp = b - 0.25 * (a - c) * shift
+    rates = np.diff(lp) / np.diff(tp)
+    last = rates[-1]
+    if not last > 0.0:
+        return None
+    k = rates.size - 1
+    while k > 0 and abs(rates[k - 1] - last) <= _RATE_RTOL * abs(last):
+        k -= 1
+    if peaks.size - k < _MIN_PEAKS:
+        return None
+    k = max(k, peaks.size - _MAX_PEAKS)
+    sel = slice(k, peaks.size)
+    slope = float(np.polyfit(tp[sel], lp[sel], 1)[0])
+    return GrowthFit(slope, "peaks", int(peaks.size - k), float(tp[k]), float(tp[-1]))
+
+
+def _fit_tail(t: np.ndarray, x: np.ndarray, peaks: np.ndarray) -> GrowthFit | None:
+    start = int(peaks[-1]) if peaks.size else 0
+    zero = np.flatnonzero(x[start:] <= 0.0)
+    if zero.size:
+        start += int(zero[-1]) + 1
+    falling = np.flatnonzero(np.diff(x[start:]) <= 0.0)
+    if falling.size:
+        start += int(falling[-1]) + 1  # the final strictly increasing stretch, |x| > 0
+    if x.size - start < 10:
+        return None
+    lx = np.log(x[start:])
+    ts = t[start:]
+    slope = np.gradient(lx, ts)
+    final = slope[-1]
+    if not final > 0.0:
+        return None
+    # a single exponential has a constant slope: keep where it is within 1 % of the final one
+    bad = np.flatnonzero(np.abs(slope - final) > 0.01 * final)
+    k = int(bad[-1]) + 1 if bad.size else 0
+    if ts.size - k < 10 or ts[-1] - ts[k] < 1.0 / final:  # at least one e-folding
+        return None
+    rate = float(np.polyfit(ts[k:], lx[k:], 1)[0])
+    return GrowthFit(rate, "tail", int(ts.size - k), float(ts[k]), float(ts[-1]))

@@ -15,7 +15,10 @@ import numpy as np
 
 __all__ = [
     "BOUNDARY_RTOL",
+    "DelaySum",
     "OpenLoop",
+    "SumLoop",
+    "as_loop",
     "check_omega",
     "default_grid",
     "open_loop_unstable_poles",
@@ -267,6 +270,65 @@ class OpenLoop:
             return self.sys * zk
         return self.sys
 
+    # -- what the winding count and the margins ask of a loop (SumLoop answers them too) -------
+    @property
+    def spin_delay(self) -> float:
+        """The delay whose phase −ωτ turns the curve without bound (s); 0 for none."""
+        return self.delay
+
+    @property
+    def is_rational(self) -> bool:
+        """The closed-loop poles are polynomial roots (no delay, or a discrete one)."""
+        return self.discrete or self.delay == 0.0
+
+    def grid(self) -> np.ndarray:
+        """The default search grid of this loop (:func:`default_grid`)."""
+        return default_grid(self.sys)
+
+    def magnitude(self, omega) -> np.ndarray:
+        """|L(jω)| (the delay does not change it)."""
+        return np.abs(self.rational(omega))
+
+    def envelope(self, omega) -> np.ndarray:
+        """An upper bound of |L(jω)|: |L| itself for one rational part and one delay."""
+        return np.abs(self.rational(omega))
+
+    def loudness(self, omega, values) -> np.ndarray:
+        """|L| on ``omega`` given ``values`` = L(jω) there (a winding count's "loud" test)."""
+        return np.abs(values)
+
+    def rational_turning(self, omega, values) -> np.ndarray:
+        """Per interval of ``omega``: does the delay-free part turn by more than 45°?"""
+        with np.errstate(invalid="ignore"):
+            return np.abs(wrap_phase(np.diff(np.angle(values)) + np.diff(omega) * self.delay)) \
+                > _MAX_PHASE_STEP
+
+    def arg_at_infinity(self) -> float:
+        """arg(1 + L) at the far end of the jω axis (rad); a neutral-type loop is refused."""
+        if self.discrete:
+            return 0.0
+        d_inf = self.feedthrough()
+        if self.delay > 0.0:
+            if abs(d_inf) >= 1.0:
+                raise ValueError("a biproper loop with |L(∞)| >= 1 and a delay is of neutral "
+                                 "type; the Nyquist count is not defined")
+            # 1 + D·e^{-sτ} stays in the disc |F - 1| < 1 there: its arg tends to 0 overall
+            return 0.0
+        return float(np.angle(1.0 + d_inf))
+
+    def terms(self) -> list[tuple[OpenLoop, float]]:
+        """The loop as delayed rational terms ``(rational part, delay s)``: one here."""
+        return [(self, self.delay)]
+
+    def rational_at(self, x) -> np.ndarray:
+        """The delay-free part at points ``x`` of the s-plane (vectorised :meth:`value_at`)."""
+        xa = np.asarray(x, complex)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            if self._factor:
+                return self._factored(xa)
+            return np.asarray(self.sys(xa.ravel(), squeeze=True, warn_infinite=False),
+                              complex).reshape(xa.shape)
+
     def low_frequency_branch(self, eps: float) -> float:
         """Phase (rad) the unwrapped phase must have near ω = eps → 0.
 
@@ -436,8 +498,10 @@ def read_only(a: np.ndarray) -> np.ndarray:
     return a
 
 
-def open_loop_unstable_poles(loop: OpenLoop) -> int:
+def open_loop_unstable_poles(loop: OpenLoop | SumLoop) -> int:
     """P: open-loop poles strictly inside the unstable region (boundary poles excluded)."""
+    if isinstance(loop, SumLoop):
+        return loop.unstable_pole_count()
     p = loop.poles
     if loop.discrete:
         return int(np.sum(np.abs(p) > 1.0 + BOUNDARY_RTOL * np.maximum(1.0, np.abs(p))))
@@ -449,14 +513,14 @@ def _branch_near(delta: float, target: float) -> float:
     return target + float(wrap_phase(delta - target))
 
 
-def _delay_spacing(w: np.ndarray, v: np.ndarray, tau: float) -> np.ndarray:
-    """``w`` with every interval where |L| > 0.5 cut into pieces of at most (π/4)/τ rad/s.
+def _delay_spacing(w: np.ndarray, a: np.ndarray, tau: float) -> np.ndarray:
+    """``w`` with every interval where |L| > 0.5 (``a`` = |L| on ``w``) cut into pieces of at
+    most (π/4)/τ rad/s.
 
     The delay turns the phase by ω·τ, so that spacing is what :func:`winding_number`'s refinement
     asks for there; inserting the points in one pass (evenly spaced) gives the same grid the
     bisection would reach, without its dozen rounds over a grid of 1e5 points.
     """
-    a = np.abs(v)
     loud = np.maximum(a[:-1], a[1:]) > 0.5
     with np.errstate(invalid="ignore"):
         pieces = np.where(loud, np.ceil(np.diff(w) * tau / _MAX_PHASE_STEP), 1.0)
@@ -475,16 +539,7 @@ def winding_number(loop: OpenLoop, omega: np.ndarray) -> tuple[int, bool]:
     fmin = feats.min() if feats.size else 1.0
     fmax = feats.max() if feats.size else 1.0
     wtop = loop.nyquist_frequency if loop.discrete else None
-    arg_inf = 0.0   # arg(1 + L) at the far end of the jω axis / on the large arc
-    if not loop.discrete:
-        d_inf = loop.feedthrough()
-        if loop.delay > 0.0:
-            if abs(d_inf) >= 1.0:
-                raise ValueError("a biproper loop with |L(∞)| >= 1 and a delay is of neutral "
-                                 "type; the Nyquist count is not defined")
-            # 1 + D·e^{-sτ} stays in the disc |F - 1| < 1 there: its arg tends to 0 overall
-        else:
-            arg_inf = float(np.angle(1.0 + d_inf))
+    arg_inf = loop.arg_at_infinity()   # arg(1 + L) at the far end of the jω axis / large arc
     span = 10.0 ** _DECADES
 
     # --- low end: ε so small that the indentation's image is a large arc -----------------
@@ -494,7 +549,7 @@ def winding_number(loop: OpenLoop, omega: np.ndarray) -> tuple[int, bool]:
         eps = min(eps, wtop * 1e-4)
     if m0 > 0:
         for _ in range(60):
-            if abs(loop.rational(np.array([eps]))[0]) >= _BIG_GAIN:
+            if loop.magnitude(np.array([eps]))[0] >= _BIG_GAIN:
                 break
             eps *= 1e-2
     # --- high end ---------------------------------------------------------------------------
@@ -505,7 +560,7 @@ def winding_number(loop: OpenLoop, omega: np.ndarray) -> tuple[int, bool]:
         r = loop.relative_degree()
         if r > 0:  # push the end until the asymptote |L| ~ A·ω^{-r} is small
             for _ in range(60):
-                if abs(loop.rational(np.array([top]))[0]) < 1e-3:
+                if loop.envelope(np.array([top]))[0] < 1e-3:
                     break
                 top *= 10.0
     # --- segments between boundary poles -------------------------------------------------
@@ -518,7 +573,7 @@ def winding_number(loop: OpenLoop, omega: np.ndarray) -> tuple[int, bool]:
         eta = 1e-6
         for _ in range(8):
             lo, hi = wp * (1 - eta), wp * (1 + eta)
-            mags = np.abs(loop.rational(np.array([lo, min(hi, top)])))
+            mags = loop.magnitude(np.array([lo, min(hi, top)]))
             if np.all(mags >= _BIG_GAIN):
                 break
             eta *= 1e-2
@@ -533,7 +588,7 @@ def winding_number(loop: OpenLoop, omega: np.ndarray) -> tuple[int, bool]:
         edges.append(top)
     segs = [(edges[2 * i], edges[2 * i + 1]) for i in range(len(edges) // 2)]
 
-    tau = loop.delay
+    tau = loop.spin_delay
 
     def needs_split(w, v):
         f = 1.0 + v
@@ -545,13 +600,14 @@ def winding_number(loop: OpenLoop, omega: np.ndarray) -> tuple[int, bool]:
                 # the delay-free part's own turning is always followed: a resonance between
                 # two quiet samples turns it by ~180° (and can lift |L| above 1 in between)
                 spin = np.diff(w) * tau
-                big |= np.abs(wrap_phase(dphase + spin)) > _MAX_PHASE_STEP
+                big |= loop.rational_turning(w, v)
         if tau > 0.0:
             # Where |L| <= 0.5 at both ends (and the rational part does not turn), F = 1 + L
             # stays in the disc |F - 1| <= 1/2 and arg F moves by less than 60°: the F test
             # alone follows it. The delay spins L itself (ω·τ) without bound, so L's turning
-            # with the delay only matters where it is loud.
-            a = np.abs(v)
+            # with the delay only matters where it is loud. (With several delayed terms,
+            # "loud" is Σ|R_k| > 0.5 and "turning" any term's own; τ the largest delay.)
+            a = loop.loudness(w, v)
             loud = np.maximum(a[:-1], a[1:]) > 0.5
             big |= loud & (turn | (spin > _MAX_PHASE_STEP))
         else:
@@ -566,7 +622,7 @@ def winding_number(loop: OpenLoop, omega: np.ndarray) -> tuple[int, bool]:
         w = base[(base > a) & (base < b)]
         w = np.concatenate([[a], w, [b]])
         if tau > 0.0:
-            w = _delay_spacing(w, loop.full(w), tau)
+            w = _delay_spacing(w, loop.loudness(w, loop.full(w)), tau)
         w, v = _refine(w, loop.full, needs_split)
         f = 1.0 + v
         if np.nanmin(np.abs(f)) < 1e-9:
@@ -593,3 +649,256 @@ def winding_number(loop: OpenLoop, omega: np.ndarray) -> tuple[int, bool]:
     return round(n_cw), marginal
 
 
+
+
+# --------------------------------------------------------------------------------------------
+# A loop with several delays
+# --------------------------------------------------------------------------------------------
+class DelaySum:
+    """A continuous loop with several delays, L(s) = Σ_k R_k(s)·e^(−s·τ_k).
+
+    What one delay cannot describe: a Smith predictor whose model or model delay is wrong,
+    broken at the controller output, is K·[P·e^(−sτ) + P_m·(1 − e^(−sτ_m))] — three terms, two
+    delays. :func:`~delaycomp.analysis.frequency.frequency_response`,
+    :func:`~delaycomp.analysis.frequency.nyquist_data`,
+    :func:`~delaycomp.analysis.frequency.bode_data` and
+    :func:`~delaycomp.analysis.margins.loop_margins` take one wherever they take a
+    ``control`` system (with ``delay`` an extra delay of the whole sum).
+
+    Parameters
+    ----------
+    terms : iterable of (control.LTI, float)
+        ``(R_k, τ_k)``: a continuous SISO proper rational part and its delay in seconds (>= 0).
+        Two terms that cancel exactly (same delay, R_a = −R_b to 1e-9 in their coefficients)
+        are dropped.
+
+    Examples
+    --------
+    >>> import control
+    >>> from delaycomp.analysis import DelaySum, frequency_response
+    >>> P = control.tf([1.0], [1.0, 1.0])
+    >>> L = DelaySum([(P, 1.0), (P, 0.0), (-P, 0.5)])   # P·(e^(−s) + 1 − e^(−s/2))
+    >>> complex(frequency_response(L, 0.0)[()])         # at ω = 0: P(0)·(1 + 1 − 1)
+    (1+0j)
+    """
+
+    def __init__(self, terms):
+        kept: list[tuple[ct.TransferFunction, float]] = []
+        for k, item in enumerate(terms):
+            try:
+                sys, tau = item
+            except (TypeError, ValueError):
+                raise TypeError(f"term {k}: expected (system, delay), got {item!r}") from None
+            loop = OpenLoop(sys, tau)  # validates: SISO, proper, delay >= 0
+            if loop.discrete:
+                raise ValueError(f"term {k}: a sum of delayed terms must be continuous")
+            tf = ct.tf(sys)
+            for j, (other, t_other) in enumerate(kept):
+                if t_other == loop.delay and _cancel(tf, other):
+                    del kept[j]
+                    break
+            else:
+                kept.append((tf, loop.delay))
+        if not kept:
+            raise ValueError("the delayed terms cancel: L = 0 has no loop to analyse")
+        self.terms: tuple[tuple[ct.TransferFunction, float], ...] = tuple(kept)
+
+    def __repr__(self) -> str:
+        return "DelaySum(" + " + ".join(f"R{k}·e^(−{tau:g}s)" for k, (_, tau) in
+                                        enumerate(self.terms)) + ")"
+
+    def single(self) -> tuple[ct.TransferFunction, float] | None:
+        """``(R, τ)`` when one term is left (then it is an ordinary loop); else None."""
+        return self.terms[0] if len(self.terms) == 1 else None
+
+    def delayed(self, delay: float) -> DelaySum:
+        """The same sum with every delay lengthened by ``delay`` s."""
+        out = DelaySum.__new__(DelaySum)
+        out.terms = tuple((tf, tau + float(delay)) for tf, tau in self.terms)
+        return out
+
+
+def _cancel(a: ct.TransferFunction, b: ct.TransferFunction) -> bool:
+    """a = −b, up to 1e-9 in the monic-normalised coefficients."""
+    na, da = np.ravel(a.num_array[0, 0]), np.ravel(a.den_array[0, 0])
+    nb, db = -np.ravel(b.num_array[0, 0]), np.ravel(b.den_array[0, 0])
+    if na.size != nb.size or da.size != db.size:
+        return False
+    return bool(np.allclose(na / da[0], nb / db[0], rtol=1e-9, atol=1e-12)
+                and np.allclose(da / da[0], db / db[0], rtol=1e-9, atol=1e-12))
+
+
+def as_loop(sys, delay: float = 0.0):
+    """The loop engine's object for ``sys``·e^(−s·delay): an :class:`OpenLoop`, or a
+    :class:`SumLoop` for a :class:`DelaySum` of more than one term."""
+    if isinstance(sys, DelaySum):
+        one = sys.single()
+        if one is not None:
+            return OpenLoop(one[0], one[1] + float(delay))
+        return SumLoop(sys.delayed(delay) if delay else sys)
+    return OpenLoop(sys, delay)
+
+
+#: Poles of different terms closer than this (relative to max(1, |p|)) are one pole of the sum.
+_CLUSTER_RTOL = 1e-6
+
+
+class SumLoop:
+    """The loop engine's view of a :class:`DelaySum`: what :func:`winding_number`, the margins
+    and the frequency analyses ask of a loop, answered for Σ R_k(s)·e^(−sτ_k).
+
+    The phase of a sum is no rational phase minus ω·τ, so :meth:`rational` is the whole
+    response (with its delays) and :attr:`delay` is 0: the margins track the phase of the sum
+    itself on a grid refined to 45° steps. Where the terms' poles meet (the plant's and the
+    model's) the order of the sum's pole is *measured* (|L| ∝ r^(−m) on small circles): the
+    model's integrator cancels in P_m·(1 − e^(−sτ_m)), which no term shows alone.
+    """
+
+    discrete = False
+    dt = 0.0
+    delay = 0.0
+    delay_samples = 0
+    nyquist_frequency = math.inf
+    origin = 0j
+    is_rational = False
+
+    def __init__(self, L: DelaySum):
+        self.sum = L
+        self.parts = [OpenLoop(tf, tau) for tf, tau in L.terms]
+        self.spin_delay = max(p.delay for p in self.parts)
+        self.sys = None
+        roots = [p.poles for p in self.parts] + [p.zeros for p in self.parts]
+        self._roots = np.concatenate(roots) if roots else np.zeros(0, complex)
+        self._orders: dict[complex, int] = {}
+
+    # -- evaluation --------------------------------------------------------------------------
+    def point(self, omega):
+        return 1j * np.asarray(omega, float)
+
+    def rational(self, omega) -> np.ndarray:
+        """The whole response Σ R_k(jω)·e^(−jωτ_k) (there is no common delay to take out)."""
+        omega = np.asarray(omega, float)
+        return sum(p.full(omega) for p in self.parts)
+
+    full = rational
+
+    def rational_at(self, x) -> np.ndarray:
+        xa = np.asarray(x, complex)
+        with np.errstate(over="ignore", invalid="ignore"):
+            return sum(p.rational_at(xa) * np.exp(-xa * p.delay) for p in self.parts)
+
+    def value_at(self, x: complex) -> complex:
+        return complex(self.rational_at(np.array([x]))[0])
+
+    def rational_with_delay(self):
+        raise ValueError("a sum of delayed terms has no rational form")
+
+    def terms(self) -> list[tuple[OpenLoop, float]]:
+        return [(p, p.delay) for p in self.parts]
+
+    # -- what the winding count asks ---------------------------------------------------------
+    def grid(self) -> np.ndarray:
+        """A logarithmic grid spanning every term's :func:`default_grid`."""
+        grids = [default_grid(p.sys) for p in self.parts]
+        lo = min(g[0] for g in grids)
+        hi = max(g[-1] for g in grids)
+        n = max(g.size for g in grids)
+        return np.geomspace(lo, hi, n)
+
+    def magnitude(self, omega) -> np.ndarray:
+        return np.abs(self.rational(omega))
+
+    def envelope(self, omega) -> np.ndarray:
+        """Σ|R_k(jω)| >= |L(jω)|."""
+        return sum(np.abs(p.rational(omega)) for p in self.parts)
+
+    def loudness(self, omega, values) -> np.ndarray:
+        return self.envelope(omega)
+
+    def rational_turning(self, omega, values) -> np.ndarray:
+        out = np.zeros(np.size(omega) - 1, bool)
+        with np.errstate(invalid="ignore"):
+            for p in self.parts:
+                v = p.rational(omega)
+                out |= ~(np.abs(wrap_phase(np.diff(np.angle(v)))) <= _MAX_PHASE_STEP)
+        return out
+
+    def arg_at_infinity(self) -> float:
+        d0 = sum(p.feedthrough() for p in self.parts if p.delay == 0.0)
+        dd = sum(abs(p.feedthrough()) for p in self.parts if p.delay > 0.0)
+        if dd >= abs(1.0 + d0):
+            raise ValueError("a loop whose delayed terms' |L(∞)| reach |1 + L_0(∞)| is of "
+                             "neutral type; the Nyquist count is not defined")
+        return float(np.angle(1.0 + d0))
+
+    def feedthrough(self) -> complex:
+        return complex(sum(p.feedthrough() for p in self.parts if p.delay == 0.0))
+
+    def features(self) -> np.ndarray:
+        return np.unique(np.concatenate([p.features() for p in self.parts]))
+
+    def relative_degree(self) -> int:
+        return min(p.relative_degree() for p in self.parts)
+
+    # -- structure: measured where the terms' poles meet -------------------------------------
+    def net_multiplicity_at(self, x0: complex) -> int:
+        """Poles minus zeros of the sum at ``x0``, measured from |L| on two small circles."""
+        x0 = complex(x0)
+        key = complex(round(x0.real, 12), round(x0.imag, 12))
+        if key not in self._orders:
+            self._orders[key] = self._measure_order(x0)
+        return self._orders[key]
+
+    def _measure_order(self, x0: complex) -> int:
+        scale = max(1.0, abs(x0))
+        dist = np.abs(self._roots - x0)
+        far = dist[dist > _CLUSTER_RTOL * scale]
+        d = float(far.min()) if far.size else scale
+        direction = np.exp(0.3j)
+        orders = []
+        for r in (1e-3 * d, 1e-4 * d, 1e-5 * d):
+            pts = x0 + direction * np.array([r, r / 10.0])
+            mag = np.abs(self.rational_at(pts))
+            if not (np.all(np.isfinite(mag)) and np.all(mag > 0)):
+                continue
+            orders.append(math.log10(mag[1] / mag[0]))
+        close = [m for m in orders if abs(m - round(m)) <= 0.05]
+        if len(close) < 2 or round(close[0]) != round(close[1]):
+            raise ValueError(f"the order of the loop at s = {x0:.6g} could not be measured "
+                             f"(slopes {', '.join(f'{m:.3f}' for m in orders)})")
+        return round(close[-1])
+
+    def _pole_clusters(self, which) -> list[complex]:
+        """Representatives of the terms' poles selected by ``which(p)``, nearby ones merged."""
+        reps: list[complex] = []
+        for part in self.parts:
+            for p in part.poles:
+                if not which(p):
+                    continue
+                if not any(abs(p - q) <= _CLUSTER_RTOL * max(1.0, abs(p)) for q in reps):
+                    reps.append(complex(p))
+        return reps
+
+    def boundary_poles(self) -> list[tuple[float, int]]:
+        """Poles of the sum at s = +jω, ω > 0, as (ω rad/s, multiplicity > 0)."""
+        found = []
+        for x0 in self._pole_clusters(
+                lambda p: abs(p.real) <= BOUNDARY_RTOL * max(1.0, abs(p))
+                and p.imag > BOUNDARY_RTOL):
+            m = self.net_multiplicity_at(1j * x0.imag)
+            if m > 0:
+                found.append((float(x0.imag), m))
+        return sorted(found)
+
+    def unstable_pole_count(self) -> int:
+        """P: poles of the sum with Re s > 0 (the measured order of each cluster of the terms'
+        unstable poles)."""
+        reps = self._pole_clusters(lambda p: p.real > BOUNDARY_RTOL * max(1.0, abs(p)))
+        return sum(max(self.net_multiplicity_at(x0), 0) for x0 in reps)
+
+    def low_frequency_branch(self, eps: float) -> float:
+        """As :meth:`OpenLoop.low_frequency_branch`: L ≈ K·s^(−m) near s = 0, K real."""
+        m = self.net_multiplicity_at(0j)
+        x = complex(self.point(eps))
+        k = self.value_at(x) * x ** m
+        return (0.0 if k.real >= 0.0 else -math.pi) - m * math.pi / 2

@@ -184,6 +184,16 @@ class Compensator(Block):
     def build(self, loop) -> None:
         raise NotImplementedError
 
+    def check_run(self, design: dict[str, Any],
+                  estimates: dict[str, dict[str, np.ndarray]]) -> tuple[str, ...]:
+        """Warnings about the finished run of a case, shown by ``run`` and stored with it.
+
+        ``design`` is what the build recorded (:attr:`delaycomp.loop.BuiltLoop.design`),
+        ``estimates`` the online estimators' final state by element name
+        (:attr:`delaycomp.results.KernelResult.estimates`: ``theta_final``, …). Default: none.
+        """
+        return ()
+
     def frozen(self, spec: dict[str, Any], case, design: dict[str, Any]) -> dict[str, Any]:
         """Pin, in ``spec`` (this compensator's mapping in the case), what it would otherwise
         re-derive from a sweep sample's perturbed case; return the original values pinned.

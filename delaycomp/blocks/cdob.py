@@ -109,7 +109,8 @@ class CommunicationDisturbanceObserver(Compensator):
         loop.loops["main"] = LoopSpec(
             control.series(loop.controller_model, sys), 0.0,
             "L = K·P_n, no delay: the CDOB's ideal limit (Q = 1, exact inverse); with the real "
-            "Q the loop K·(Q·P_n + (1 − Q·P_n/Pm)·P·e^(−sτ)) is judged by the simulation")
+            "Q the loop K·(Q·P_n + (1 − Q·P_n/Pm)·P·e^(−sτ)) is judged by the simulation",
+            exact=False)
         s0 = 1e-9  # P_n/Pm at DC (the integrators of both cancel)
         pn_over_pm_dc = float(np.real(np.polyval(num, s0) * np.polyval(pm[1], s0)
                                       / (np.polyval(den, s0) * np.polyval(pm[0], s0))))

@@ -8,6 +8,7 @@ Method: docs/methods/nmp_dob.md
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
@@ -93,3 +94,10 @@ class DelayedDisturbanceObserver(DisturbanceObserver):
             ctx.warn(f"dob_delayed: max |Q·(Pm⁻¹P − 1)| = {sg:.3g} ≥ 1: the estimator loop "
                      f"through the model delay may be unstable; {description}")
         loop.design["dob_delayed"] = info
+        # the estimator loop runs through the model delay: the loop without it is no longer
+        # the real one, and a Smith predictor after this block must not build on it
+        main = loop.loops.get("main")
+        if main is not None:
+            loop.loops["main"] = dataclasses.replace(
+                main, exact=False, description=f"{main.description} — without the "
+                "controller-side DOB, which this loop does not include")

@@ -35,6 +35,14 @@ _AUTO_CAP = 100.0
 #: enough never to act on an excited estimator, low enough that P/λ^m cannot overflow at rest.
 _OVERFLOW_GUARD = 1e6
 
+#: "Within a few taps of tau_max": a dominant tap at a lag of tau_max/T − this or more is
+#: reported. A delay beyond the FIR's last lag is fitted by its last taps (the FIR extrapolates
+#: y_n there: the largest weight lands on the last tap or the one before), and below that the
+#: estimate is resolved to ±1 tap (a fractional delay splits over two neighbours,
+#: delay_from_taps weighs i*−1 … i*+1), so a dominant tap within two taps of tau_max cannot be
+#: told from a delay at or beyond it.
+EDGE_TAPS = 2
+
 
 # --------------------------------------------------------------------------------------------
 # Classical Smith predictor
@@ -92,21 +100,56 @@ class SmithPredictor(Compensator):
 
         exact_model = p.model is None or _same_tf(sys, loop.plant_model)
         exact_delay = _same_delay(loop, tau)
+        ideal = control.series(loop.controller_model, sys)
+        before = loop.loops.get("main")
         loop.keep_uncompensated()
-        desc = "L = K·P_m, no delay: the SP loop seen by the controller (eq. 3-2, 1 + P_m K)"
-        if exact_model and exact_delay:
-            desc += "; model and delay exact, so this is the real loop"
-        else:
-            desc += ("; NOT the real loop: the model or the delay is wrong, the real "
-                     "characteristic equation is eq. 3-4's denominator (two exponentials), "
-                     "judge stability by the simulation")
-        loop.loops["main"] = LoopSpec(control.series(loop.controller_model, sys), 0.0, desc)
+        loop.loops["ideal"] = LoopSpec(
+            ideal, 0.0, "L_ideal = K·P_m, no delay: the SP loop the controller sees when model "
+                        "and delay are exact (eq. 3-2, 1 + P_m K)")
+        loop.loops["main"] = _real_loop(before, ideal, tau, exact_model and exact_delay)
         loop.design["smith"] = {"kind": "classical",
                                 "tau_model": (float(tau) if np.isscalar(tau)
                                               else p.tau.spec()),
                                 "tau_case_max": loop.loop_delay, "model_exact": exact_model,
                                 "delay_exact": exact_delay, "u_source": u_src,
                                 "model": blk.spec(), "model_tf": loop.coefficients(blk)}
+
+
+def _real_loop(before, ideal, tau, exact: bool):
+    """The SP loop as simulated, broken at the controller output.
+
+    The controller sees e = r − [y_meas + P_m·u − P_m·e^(−sτ_m)·u] (eq. 3-1, the elements
+    above), so cutting at u gives L = L_before + K·P_m·(1 − e^(−sτ_m)) with L_before = K·P·e^(−sτ)
+    the loop without the SP (or what a compensator before it made of it, e.g. a DOB's eq. 5-11):
+
+        L = K·[P·e^(−sτ) + P_m·(1 − e^(−sτ_m))],      1 + L = eq. 3-4's denominator.
+
+    With P_m = P and τ_m = τ the delayed terms cancel and L = K·P_m (eq. 3-2), the ideal loop
+    itself. A time-varying model delay, or a loop before the SP that is no real loop, leaves no
+    LTI expression: then ``main`` is the ideal loop, marked ``exact=False`` unless model and
+    delay are exact.
+    """
+    from ..analysis.open_loop import DelaySum
+    from ..loop import LoopSpec
+
+    ideal_desc = "L = K·P_m, no delay (eq. 3-2, 1 + P_m K)"
+    if before is not None and before.exact and np.isscalar(tau):
+        terms = DelaySum([(before.system, before.delay), (ideal, 0.0), (-ideal, float(tau))])
+        if terms.single() is not None:  # the delayed terms cancelled: the ideal loop is real
+            return LoopSpec(ideal, 0.0, f"{ideal_desc}; model and delay exact, so this is the "
+                                        "real loop")
+        return LoopSpec(terms, 0.0,
+                        f"L = L_before + K·P_m·(1 − e^(−sτ_m)), τ_m = {float(tau):g} s: the real SP "
+                        "loop, model and delay as simulated (K·[P·e^(−sτ) + P_m·(1 − e^(−sτ_m))] "
+                        "without other compensators; 1 + L is eq. 3-4's denominator); "
+                        f"L_before: {before.description}")
+    if exact and (before is None or before.exact):
+        return LoopSpec(ideal, 0.0, f"{ideal_desc}; model and (varying) delay exact, so this "
+                                    "is the real loop")
+    why = ("the model delay varies" if not np.isscalar(tau) else
+           "the loop before the SP is not the real one")
+    return LoopSpec(ideal, 0.0, f"{ideal_desc}; NOT the real loop ({why}): judge stability by "
+                                "the simulation", exact=False)
 
 
 def _same_tf(a, b) -> bool:
@@ -224,6 +267,30 @@ class AdaptiveSmithPredictor(Compensator):
                                  f"{self.tau_max} s")
             return self
 
+    # -- after the run -------------------------------------------------------------------------
+    def check_run(self, design, estimates) -> tuple[str, ...]:
+        """Warn when the delay estimator's dominant tap (argmax |θ_i| at the end of the run)
+        lies within :data:`EDGE_TAPS` taps of tau_max or beyond it: the delay may exceed the
+        FIR, and τ̂ then sits on its last taps without a sign that anything is wrong."""
+        info = design.get("smith") or {}
+        name = info.get("delay_estimator")
+        est = estimates.get(name) if name else None
+        if est is None or "theta_final" not in est:
+            return ()
+        n, T, tau_max = int(info["n_taps"]), float(info["sample_time"]), float(info["tau_max"])
+        theta = np.asarray(est["theta_final"], float)[:n]
+        if not (theta.size and np.all(np.isfinite(theta)) and np.any(theta != 0.0)):
+            return ()
+        lag0 = int(info.get("first_lag", 0)) if name == "smith/rls" else 0
+        lag = lag0 + int(np.argmax(np.abs(theta)))
+        if lag * T < tau_max - EDGE_TAPS * T - 1e-9 * T:
+            return ()
+        return (f"adaptive_smith: the dominant identified FIR tap is at lag {lag} ({lag * T:.4g} "
+                f"s), within {EDGE_TAPS} taps ({EDGE_TAPS * T:.3g} s) of tau_max = "
+                f"{tau_max:g} s or beyond it (the FIR ends at {(lag0 + n - 1) * T:.4g} s): the "
+                f"delay may be longer than tau_max, and the estimate τ̂ then sits on the last "
+                f"taps; raise tau_max",)
+
     # -- sizing --------------------------------------------------------------------------------
     def sizing(self, dt: float) -> tuple[int, float, int]:
         """``(every, T, n_taps)`` for a loop step ``dt``; clear errors for bad settings."""
@@ -305,7 +372,10 @@ class AdaptiveSmithPredictor(Compensator):
                             method=method, every=m_every))
         target = signal_sum("y_meas")
         slot = loop.slot("feedback")
+        estimator = {"taps": "smith/rls", "increments": "smith/rls_delay",
+                     "none": None}[p.delay_estimate]
         info: dict[str, Any] = {"kind": "adaptive", "variant": p.variant,
+                                "delay_estimator": estimator,
                                 "regressor": p.regressor, "tau_max": p.tau_max,
                                 "sample_time": T, "every": every, "n_taps": n,
                                 "forgetting": p.forgetting, "p0": p.p0,
@@ -386,6 +456,6 @@ class AdaptiveSmithPredictor(Compensator):
             control.series(loop.controller_model, sys), 0.0,
             "L = K·P_n, no delay: the loop of the exact SP (eq. 3-2), reached once the "
             "estimator has converged to P e^(−sτ) with P = P_n; the adaptive loop is "
-            "time-varying, judge it by the simulation")
+            "time-varying, judge it by the simulation", exact=False)
         loop.design["smith"] = info
 

@@ -105,6 +105,10 @@ class LoopSpec:
     #: The loop's delay is the case's τ_i + τ_o, so a swept delay moves it (a DOB's inner loop
     #: sits inside the delay and keeps 0).
     case_delay: bool = False
+    #: The loop as simulated, broken at the controller output. False: an idealisation (a CDOB's
+    #: Q = 1 limit, the adaptive SP once converged) that the description names; a compensator
+    #: that extends ``main`` (a Smith predictor) cannot form the real loop on top of it.
+    exact: bool = True
 
 
 @dataclass(frozen=True)

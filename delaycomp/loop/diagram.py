@@ -182,7 +182,10 @@ class RLSElement:
         Output signal: ``target − y_hat`` at the estimator sample, held.
     tau_hat : str, optional
         Output signal: the delay estimate from regressor 0's taps (s,
-        :func:`~delaycomp.estimation.rls.delay_from_taps`), held.
+        :func:`~delaycomp.estimation.rls.delay_from_taps`), held. Not a loop signal (seconds,
+        up to the FIR's length, whatever the loop's amplitude): the divergence bound does not
+        apply to it; a non-finite value still stops the run. ``y_hat`` and ``error`` are in
+        the target's units and are bounded like every loop signal.
     every : int
         Estimator period in loop steps (e.g. 5: 50 ms in a 10 ms loop).
     forgetting : float
@@ -260,8 +263,10 @@ class Diagram:
     units : dict[str, str]
         Trace name → unit string, written as HDF5 attributes.
     divergence_bound : float
-        A recorded or internal signal whose magnitude exceeds this (or turns non-finite) stops
-        the case with status ``diverged``.
+        A loop signal (recorded or internal) whose magnitude exceeds this, or any element
+        output that turns non-finite, stops the case with status ``diverged``. Exogenous
+        signals are open loop and not tested; an RLS element's ``tau_hat`` is no loop signal
+        and is tested for finiteness only.
     """
 
     dt: float

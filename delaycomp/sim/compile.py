@@ -183,7 +183,8 @@ class CompiledLoop:
     n_steps : int
         Number of steps.
     signal_names : tuple of str
-        Signal index → name (exogenous first).
+        Signal index → name: the exogenous signals, the loop signals, then the outputs that
+        are no loop signals (an RLS element's ``tau_hat``, in seconds).
     record : dict[str, str]
         Trace name → signal name, as in :attr:`Diagram.record`.
     order : tuple of str
@@ -193,9 +194,13 @@ class CompiledLoop:
     compile_s : float
         Wall time of :func:`compile_diagram`, s.
     divergence_bound : float
-        An element output with ``not |v| <= bound`` stops the run (exogenous signals are open
+        A loop signal with ``not |v| <= bound`` stops the run (exogenous signals are open
         loop and not tested); an infinite bound is stored as the largest float, so inf and
         NaN still stop it.
+    n_bounded : int
+        Signals ``0 … n_bounded − 1`` are exogenous or loop signals; the divergence bound
+        applies to the loop signals among them. The rest (:attr:`unbounded`) are estimator
+        outputs in their own units: only a non-finite value stops the run there.
     exo : ndarray, shape (n_steps, n_exo)
         Exogenous signals, one row per step.
     order_kind, order_idx : ndarray of int64
@@ -228,6 +233,12 @@ class CompiledLoop:
     static: StaticTables
     record_idx: np.ndarray
     rls: RLSTables
+    n_bounded: int = -1
+
+    @property
+    def unbounded(self) -> tuple[str, ...]:
+        """The signals the divergence bound does not watch (a non-finite value still stops)."""
+        return self.signal_names[self.n_bounded:]
 
 
 # ------------------------------------------------------------------------------------------------
@@ -352,7 +363,7 @@ def compile_diagram(diagram: Diagram) -> CompiledLoop:
     dt, n_steps = _check_grid(diagram)
     warnings: list[str] = []
 
-    names = _signal_table(diagram)
+    names, n_bounded = _signal_table(diagram)
     index = {n: i for i, n in enumerate(names)}
     exo = _exogenous(diagram, n_steps)
 
@@ -386,7 +397,8 @@ def compile_diagram(diagram: Diagram) -> CompiledLoop:
 
     compiled = _flatten(ordered, diagram, names, exo, np.asarray(record_idx, np.uint64),
                         tuple(warnings), dt, n_steps)
-    return dataclasses.replace(compiled, compile_s=time.perf_counter() - t0)
+    return dataclasses.replace(compiled, compile_s=time.perf_counter() - t0,
+                               n_bounded=n_bounded)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -407,8 +419,12 @@ def _check_grid(diagram: Diagram) -> tuple[float, int]:
     return dt, int(n_steps)
 
 
-def _signal_table(diagram: Diagram) -> list[str]:
+def _signal_table(diagram: Diagram) -> tuple[list[str], int]:
+    """Signal names by index, and how many of them (from index 0) the divergence test bounds:
+    exogenous, then loop signals, then the outputs in other units (RLS ``tau_hat``, seconds:
+    up to ``tau_max``, whatever the loop's amplitude)."""
     names: list[str] = []
+    unbounded: list[str] = []
     owner: dict[str, str] = {}
     for name in diagram.exogenous:
         names.append(name)
@@ -430,8 +446,12 @@ def _signal_table(diagram: Diagram) -> list[str]:
                 raise TopologyError(f"element {el.name!r}: output signal {sig!r} is already "
                                     f"produced by {owner[sig]}")
             owner[sig] = f"element {el.name!r}"
-            names.append(sig)
-    return names
+            if isinstance(el, RLSElement) and sig == el.tau_hat:
+                unbounded.append(sig)
+            else:
+                names.append(sig)
+    n_bounded = len(names)
+    return names + unbounded, n_bounded
 
 
 def _exogenous(diagram: Diagram, n_steps: int) -> np.ndarray:

@@ -377,7 +377,7 @@ def step_loop(exo, order_kind, order_idx, port_ptr, term_sig, term_gain,
               st_tab, st_par,
               rls_tab, rls_par, rls_theta, rls_P, rls_phi, rls_g, rls_h, rls_state, rls_cnt,
               rg_tab, rg_buf, rg_head, rls_hist, rls_hist_tr, rls_hist_k,
-              sig, rec, out, bound):  # pragma: no cover - compiled
+              sig, rec, out, bound, n_bounded):  # pragma: no cover - compiled
     """Run all steps of a compiled loop; mutates the state arrays, ``sig`` and ``out``.
 
     Parameters
@@ -421,7 +421,10 @@ def step_loop(exo, order_kind, order_idx, port_ptr, term_sig, term_gain,
     out : float64[n_rec, n_steps]
         Recorded traces.
     bound : float
-        Divergence bound on ``|signal|`` of every element output.
+        Divergence bound on ``|signal|`` of the loop signals ``n_exo … n_bounded − 1``.
+    n_bounded : int
+        Signals from here on are estimator outputs in their own units (an RLS ``tau_hat``):
+        only a non-finite value stops the run there.
 
     Returns
     -------
@@ -513,8 +516,11 @@ def step_loop(exo, order_kind, order_idx, port_ptr, term_sig, term_gain,
                 sig[st_tab[j, STATIC_OUT]] = v
 
         # ---- divergence, then record ---------------------------------------------------------
-        for i in range(n_exo, n_sig):  # exogenous signals are open loop, checked finite before
+        for i in range(n_exo, n_bounded):  # exogenous: open loop, checked finite before
             if not abs(sig[i]) <= bound:
+                return STATUS_DIVERGED, k
+        for i in range(n_bounded, n_sig):  # a delay estimate in s: only inf/NaN stops the run
+            if not math.isfinite(sig[i]):
                 return STATUS_DIVERGED, k
         for i in range(n_rec):
             out[i, k] = sig[rec[i]]

@@ -67,6 +67,7 @@ def run_compiled(compiled: CompiledLoop) -> KernelResult:
         n, pb, ld = int(r.tab[j, RLS_N]), int(r.tab[j, RLS_P]), int(r.tab[j, RLS_LD])
         rls["P"][pb:pb + n * ld:ld + 1] = r.p0[j]  # P(0) = p0 · I
         rls["state"][j, RLS_S_TR] = n * r.p0[j]
+    sig = np.zeros(len(c.signal_names))  # the signals of the last step run
     args = (c.exo, c.order_kind, c.order_idx, c.port_ptr, c.term_sig, c.term_gain,
             c.lti.tab, c.lti.mat, c.lti.out, np.zeros(2 * c.lti.n_xu),
             c.delay.tab, c.delay.samples, np.zeros(c.delay.buffer_size),
@@ -76,7 +77,8 @@ def run_compiled(compiled: CompiledLoop) -> KernelResult:
             rls["state"], rls["cnt"],
             r.reg, np.zeros(r.buf_size), np.zeros(r.reg.shape[0], np.int64),
             rls["hist"], rls["hist_tr"], rls["hist_k"],
-            np.zeros(len(c.signal_names)), c.record_idx, out, c.divergence_bound)
+            sig, c.record_idx, out, c.divergence_bound,
+            np.int64(c.n_bounded if c.n_bounded >= 0 else len(c.signal_names)))
     t0 = time.perf_counter()
     if not step_loop.signatures:
         # compile (or load from cache) explicitly so run_s is the stepping alone
@@ -104,7 +106,21 @@ def run_compiled(compiled: CompiledLoop) -> KernelResult:
         jit_s=t1 - t0,
         warnings=c.warnings,
         estimates=_estimates(c, rls),
+        **(_tripped(c, sig) if diverged else {}),
+        divergence_bound=c.divergence_bound,
     )
+
+
+def _tripped(c: CompiledLoop, sig: np.ndarray) -> dict:
+    """``diverged_signal`` and ``diverged_value``: the first signal of the diverging step that
+    failed the kernel's test (the one it stopped on)."""
+    n_exo = c.exo.shape[1]
+    n_bounded = c.n_bounded if c.n_bounded >= 0 else sig.size
+    for i in range(n_exo, sig.size):
+        limit = c.divergence_bound if i < n_bounded else np.inf
+        if not abs(sig[i]) <= limit or not np.isfinite(sig[i]):
+            return {"diverged_signal": c.signal_names[i], "diverged_value": float(sig[i])}
+    return {}
 
 
 def _aligned_zeros(n: int) -> np.ndarray:

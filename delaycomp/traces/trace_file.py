@@ -36,7 +36,7 @@ import numpy as np
 
 from .._version import __version__
 from ..errors import TraceError
-from ..results import Margins, SimResult
+from ..results import Margins, SimResult, divergence_text
 
 __all__ = [
     "DEPENDENCIES",
@@ -96,9 +96,11 @@ class CaseTrace:
     units : dict[str, str]
         Trace name → unit, including ``t``.
     status : str
-        ``"ok"`` or ``"diverged"``.
+        ``"ok"``, ``"diverged"`` or ``"failed"`` (the case could not be built or run: no
+        signals, ``t`` empty, ``reason`` says why).
     diverged_at : float or None
-        Divergence time, s (None when the case did not diverge).
+        Divergence time, s (None when the case did not diverge). It depends on the bound:
+        read it with :meth:`divergence_text`.
     margins : Margins or None
         The analysed loop's margins, when recorded.
     frequency : dict or None
@@ -118,7 +120,14 @@ class CaseTrace:
         ``theta_history``, ``P_trace_history``, ….
     loops : dict
         Further analysed loops (e.g. a DOB's inner loop), name → ``{"margins", "frequency",
-        "description"}``; ``margins``/``frequency`` above are those of the case's chosen loop.
+        "description", "exact"}``; ``margins``/``frequency`` above are those of the case's
+        chosen loop.
+    reason : str
+        Why a ``failed`` case failed; "" otherwise.
+    divergence_bound : float
+        The case's divergence bound (NaN in files written before it was recorded).
+    diverged_signal : str or None
+        The signal that stopped a diverged run, and ``diverged_value`` its value then.
     """
 
     name: str
@@ -136,6 +145,15 @@ class CaseTrace:
     raw_attrs: dict[str, Any] = field(default_factory=dict)
     loops: dict[str, dict[str, Any]] = field(default_factory=dict)
     estimates: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+    reason: str = ""
+    divergence_bound: float = math.nan
+    diverged_signal: str | None = None
+    diverged_value: float = math.nan
+
+    def divergence_text(self) -> str | None:
+        """``"diverged at 100.4 s (|y| > 1000)"``, or None when the case did not diverge."""
+        return divergence_text(self.diverged_at, self.diverged_signal, self.divergence_bound,
+                               self.diverged_value)
 
     @property
     def n_samples(self) -> int:
@@ -303,6 +321,10 @@ def _write_case(cases: h5py.Group, name: str, case) -> None:
     a = g.attrs
     a["status"] = str(case.status)
     a["diverged_at"] = np.float64(math.nan if diverged_at is None else diverged_at)
+    a["divergence_bound"] = np.float64(getattr(case, "divergence_bound", math.nan))
+    a["diverged_signal"] = str(getattr(case, "diverged_signal", None) or "")
+    a["diverged_value"] = np.float64(getattr(case, "diverged_value", math.nan))
+    a["reason"] = str(getattr(case, "reason", "") or "")
     a["warnings"] = json.dumps([str(w) for w in case.warnings])
     a["metrics_json"] = _dumps(dict(case.metrics))
     a["timing_json"] = _dumps(dict(case.timing))
@@ -329,6 +351,7 @@ def _write_case(cases: h5py.Group, name: str, case) -> None:
         for loop_name, loop in loops.items():
             sub = lg.create_group(loop_name)
             sub.attrs["description"] = str(loop.get("description", ""))
+            sub.attrs["exact"] = np.bool_(loop.get("exact", True))
             _write_loop(sub, loop.get("margins"), loop.get("frequency"))
 
 
@@ -553,7 +576,8 @@ def _read_case(g: h5py.Group) -> CaseTrace:
         for loop_name, sub in g["loops"].items():
             m, fr = _read_loop(sub)
             loops[loop_name] = {"margins": m, "frequency": fr,
-                                "description": attr_value(sub.attrs.get("description", ""))}
+                                "description": attr_value(sub.attrs.get("description", "")),
+                                "exact": bool(attr_value(sub.attrs.get("exact", True)))}
 
     diverged = float(raw.get("diverged_at", math.nan))
     return CaseTrace(
@@ -572,6 +596,10 @@ def _read_case(g: h5py.Group) -> CaseTrace:
         raw_attrs=raw,
         loops=loops,
         estimates=estimates,
+        reason=str(raw.get("reason", "")),
+        divergence_bound=float(raw.get("divergence_bound", math.nan)),
+        diverged_signal=str(raw.get("diverged_signal", "")) or None,
+        diverged_value=float(raw.get("diverged_value", math.nan)),
     )
 
 
@@ -648,9 +676,9 @@ def inspect_traces(path: str | os.PathLike) -> str:
     lines.append(f"cases ({len(tf.cases)}): {', '.join(tf.case_order)}")
     for case in tf.cases.values():
         lines.append("")
-        status = case.status
-        if case.diverged_at is not None:
-            status = f"{status} at {_fmt(case.diverged_at)} s"
+        status = case.divergence_text() or case.status
+        if case.status == "failed":
+            status = f"failed: {case.reason}"
         if case.n_samples:
             span = (f"t = {_fmt(case.t[0])} … {_fmt(case.t[-1])} s "
                     f"(duration {_fmt(case.duration)} s)")
@@ -667,6 +695,9 @@ def inspect_traces(path: str | os.PathLike) -> str:
                 lines.append(f"    {sig:<{width}}  {unit:<{uwidth}}  min {lo:>11}  max {hi:>11}")
         if case.margins is not None:
             lines.append("  margins: " + _margins_text(case.margins))
+        growth = case.metrics.get("growth_rate")
+        if growth is not None or (case.margins is not None and case.margins.unstable_poles):
+            lines.append("  growth: " + _growth_text(case))
         if case.metrics:
             lines.append("  metrics: " + ", ".join(f"{k} {_fmt(v)}"
                                                    for k, v in case.metrics.items()))
@@ -682,12 +713,35 @@ def inspect_traces(path: str | os.PathLike) -> str:
 
 
 def _margins_text(m: Margins) -> str:
-    parts = [f"GM {_fmt(m.gm_db)} dB at {_fmt(m.wpc)} rad/s",
-             f"PM {_fmt(m.pm_deg)} deg at {_fmt(m.wgc)} rad/s", f"DM {_fmt(m.dm_s)} s"]
-    if m.stable is not None:
-        parts.append(f"closed loop stable: {'yes' if m.stable else 'no'}")
+    unstable = m.unstable_text()
+    if unstable is not None:
+        # an unstable loop's crossings are no margins
+        parts = [f"{unstable}: no margins"]
+    else:
+        parts = [f"GM {_fmt(m.gm_db)} dB at {_fmt(m.wpc)} rad/s",
+                 f"PM {_fmt(m.pm_deg)} deg at {_fmt(m.wgc)} rad/s", f"DM {_fmt(m.dm_s)} s"]
+        if m.stable is not None:
+            parts.append(f"closed loop stable: {'yes' if m.stable else 'no'}")
     parts += [f"{m.n_phase_crossings} phase crossings", f"{m.n_gain_crossings} gain crossings"]
     return ", ".join(parts)
+
+
+def _growth_text(case: CaseTrace) -> str:
+    """The growth rate: the envelope's fitted exponent and the loop's rightmost pole."""
+    parts = []
+    rate = case.metrics.get("growth_rate")
+    if rate is not None:
+        rate = float(rate)
+        parts.append("envelope fit: not possible (too few peaks after the transient)"
+                     if math.isnan(rate) else
+                     f"envelope fit σ = {_fmt(rate)} 1/s (t = "
+                     f"{_fmt(case.metrics.get('growth_fit_from_s'))} … "
+                     f"{_fmt(case.metrics.get('growth_fit_to_s'))} s)")
+    m = case.margins
+    if m is not None and not math.isnan(m.max_real_pole):
+        parts.append(f"rightmost closed-loop pole {_fmt(m.max_real_pole)} ± "
+                     f"{_fmt(m.max_real_pole_freq)}j rad/s")
+    return "; ".join(parts) or "not known"
 
 
 def _finite_range(arr: np.ndarray) -> tuple[str, str]:

@@ -131,10 +131,18 @@ def test_classical_sp_records_design_and_loops():
     assert d["tau_model"] == 1.0
     assert d["delay_exact"] is False
     assert d["model_exact"] is True
-    assert "NOT the real loop" in res.loops["main"]["description"]
-    # main: K·P_m without delay (L = 2/s: PM 90°); uncompensated keeps the delay
-    assert res.margins.pm_deg == pytest.approx(90.0, abs=0.5)
+    # main is the real loop, model delay as simulated: L = K·P·(e^(−1.5s) + 1 − e^(−s)) with
+    # K·P = 2/s; `ideal` is K·P_m without delay (L = 2/s: PM 90°); uncompensated keeps the delay
+    assert "the real SP loop" in res.loops["main"]["description"]
+    assert res.loops["main"]["exact"] is True
+    assert res.loops["ideal"]["margins"].pm_deg == pytest.approx(90.0, abs=0.5)
     assert res.loops["uncompensated"]["margins"].delay_s == 1.5
+    w = res.margins.wgc
+    L = 2.0 / (1j * w) * (np.exp(-1.5j * w) + 1.0 - np.exp(-1j * w))
+    assert abs(L) == pytest.approx(1.0, rel=1e-9)
+    assert res.margins.pm_deg == pytest.approx(np.degrees(np.angle(L)) + 180.0, abs=1e-6)
+    assert res.margins.pm_deg < 60.0  # not the ideal loop's 90°
+    assert res.margins.stable and res.status == "ok"
 
 
 # --------------------------------------------------------------------------------------------

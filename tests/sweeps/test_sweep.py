@@ -261,10 +261,14 @@ def test_fig5_8_perturbs_the_real_plant_of_the_dob_inner_loop(tmp_path):
     assert frozen["q_num"] is not None
 
 
-def test_a_smith_predictors_main_loop_does_not_follow_the_perturbed_plant(tmp_path):
-    # the SP's `main` is K·P_m with the nominal model pinned: no factor of the plant, so each
-    # sample is analysed as built, and every sample has the nominal loop's margins (a sweep
-    # that took main as P_i·K would move with P_i)
+def test_a_smith_predictors_main_loop_is_analysed_per_sample_as_built(tmp_path):
+    # the SP's `main` is its real loop K·[P_i·e^(−sτ) + P_m·(1 − e^(−sτ))] with the nominal
+    # model P_m pinned: no factor of the plant, so each sample is analysed as built — neither
+    # as P_i·K (what the batched path would take) nor as the ideal K·P_m (the nominal margins)
+    import control
+
+    from delaycomp.analysis import DelaySum, loop_margins
+
     cfg = _write(tmp_path, """
 time: {dt: 0.01, t_end: 20}
 plant: {type: tf, num: [1], den: [2, 1]}
@@ -278,8 +282,17 @@ sweep: {kind: frequency, n: 5, uncertainty: {relative: 0.3}}
     assert c.attrs["method"] == "per-sample"
     with h5py.File(res.path, "r") as f:  # the nominal run's analysis, stored beside them
         pm0 = f["cases/main/margins"].attrs["pm_deg"]
-    np.testing.assert_allclose(c.margins.pm_deg, pm0, rtol=1e-9)
     assert len(set(np.round(c.plant_den[:, 0], 9))) == 5  # the plants did differ
+    K = control.tf([1.0, 0.5], [1.0, 0.0])
+    Pm = control.tf([1.0], [2.0, 1.0])
+    want = [loop_margins(DelaySum([(K * control.tf(c.plant_num[i], c.plant_den[i]), 1.0),
+                                   (K * Pm, 0.0), (-K * Pm, 1.0)])).pm_deg
+            for i in range(5)]
+    # (the built loop is a state-space series, ours transfer functions: their roots agree to
+    # ~1e-8)
+    np.testing.assert_allclose(c.margins.pm_deg, want, rtol=1e-6)
+    assert np.ptp(c.margins.pm_deg) > 1.0  # the model error moves the real loop's margins
+    assert loop_margins(K * Pm).pm_deg == pytest.approx(pm0, abs=1e-9)  # nominal: P = P_m
 
 
 def test_the_controller_is_designed_once_not_per_sample(tmp_path, monkeypatch):

@@ -43,17 +43,21 @@ def synthetic_result(scenario: str = "synthetic") -> SimResult:
         name="no_delay", t=t, signals=_signals(t, y0, 0.0), units=dict(UNITS),
         margins={"gm_db": 38.53, "pm_deg": 76.08, "wgc": 0.41, "wpc": 12.2, "dm_s": 3.24,
                  "stable": True, "phase_crossings": np.array([[12.2, 38.53]]),
-                 "gain_crossings": np.array([[0.41, 76.08], [2.0, 120.0]]), "delay_s": 0.0},
+                 "gain_crossings": np.array([[0.41, 76.08], [2.0, 120.0]]), "delay_s": 0.0,
+                 "unstable_poles": 0, "max_real_pole": -0.33, "max_real_pole_freq": 0.0},
         frequency={"omega": w, "L": L},
         metrics={"iae": 1.25, "settling_time": 11.7, "overshoot": 0.0, "sse": float("nan")},
         warnings=(), timing={"build_s": 0.5, "compile_s": 1.5, "run_s": 0.01},
         attrs={"dt": 0.01, "t_end": 50.0},
         loops={"dob_inner": {
-            "description": "L_inner = P·Q/(Pm·(1−Q)) (eq. 5-10)",
+            "description": "L_inner = P·Q/(Pm·(1−Q)) (eq. 5-10)", "exact": True,
             "margins": {"gm_db": 8.1, "pm_deg": 68.0, "wgc": 3.0, "wpc": 9.0, "dm_s": 0.4,
                         "stable": True, "phase_crossings": np.array([[9.0, 8.1]]),
-                        "gain_crossings": np.array([[3.0, 68.0]]), "delay_s": 0.0},
+                        "gain_crossings": np.array([[3.0, 68.0]]), "delay_s": 0.0,
+                        "unstable_poles": 0, "max_real_pole": -2.0,
+                        "max_real_pole_freq": 1.0},
             "frequency": {"omega": w, "L": 2.0 / (1j * w + 1.0)}}},
+        divergence_bound=1e3,
         estimates={"smith/rls": {
             "theta_final": np.array([0.0, 0.25, 0.75]), "theta_t": np.array([0.0, 25.0]),
             "theta_history": np.array([[0.0, 0.0, 0.0], [0.0, 0.25, 0.75]]),
@@ -68,13 +72,20 @@ def synthetic_result(scenario: str = "synthetic") -> SimResult:
         status="diverged", diverged_at=T_DIV,
         margins={"gm_db": -4.2, "pm_deg": -35.0, "wgc": 0.41, "wpc": 0.2, "dm_s": 3.24,
                  "stable": False, "phase_crossings": np.zeros((0, 2)),
-                 "gain_crossings": np.array([[0.41, -35.0]]), "delay_s": 10.0},
+                 "gain_crossings": np.array([[0.41, -35.0]]), "delay_s": 10.0,
+                 "unstable_poles": 2, "max_real_pole": 0.3, "max_real_pole_freq": 2.0},
         frequency={"omega": w, "L": L * np.exp(-10j * w)},
-        metrics={"iae": float("inf")}, warnings=("dt is coarse for tau", "second warning"),
-        timing={"run_s": 0.02},
+        metrics={"iae": float("inf"), "growth_rate": 0.3}, warnings=("dt is coarse for tau",
+                                                                     "second warning"),
+        timing={"run_s": 0.02}, divergence_bound=1e3, diverged_signal="y",
+        diverged_value=1.2e3,
     )
+    broken = CaseResult(
+        name="broken", t=np.zeros(0), signals={}, units={"t": "s"}, status="failed",
+        reason="configs/synthetic.yaml: case 'broken': dob: Pm has relative degree 2",
+        timing={"wall_s": 0.1}, attrs={"dt": 0.01}, divergence_bound=1e3)
     return SimResult(scenario=scenario, resolved_yaml="name: synthetic\ncases: {}\n", seed=42,
-                     cases={"no_delay": no_delay, "tau10": tau10},
+                     cases={"no_delay": no_delay, "tau10": tau10, "broken": broken},
                      figure={"kind": "time", "signals": ["y", "dob/d_hat"], "title": "synthetic",
                              "colors": {"tau10": "red", "no_delay": "green"}},
                      source="configs/synthetic.yaml")
@@ -108,8 +119,8 @@ def test_round_trip_equal_to_1e_15(written, result):
     assert tf.resolved_yaml == result.resolved_yaml
     assert tf.seed == 42
     assert tf.source == "configs/synthetic.yaml"
-    assert tf.case_order == ["no_delay", "tau10"]
-    assert list(tf.cases) == ["no_delay", "tau10"]
+    assert tf.case_order == ["no_delay", "tau10", "broken"]
+    assert list(tf.cases) == ["no_delay", "tau10", "broken"]
     assert tf.figure == result.figure
     assert tf.git_commit == "0123456789abcdef0123456789abcdef01234567"
     assert set(tf.versions) == set(trace_file.DEPENDENCIES)
@@ -123,13 +134,20 @@ def test_round_trip_equal_to_1e_15(written, result):
             _close(got.signals[sig], values)
         assert got.units == case.units
         assert got.status == case.status
+        assert got.reason == case.reason
         assert got.diverged_at == case.diverged_at
+        assert got.diverged_signal == case.diverged_signal
+        assert got.diverged_value == case.diverged_value or math.isnan(case.diverged_value)
+        assert got.divergence_bound == case.divergence_bound
         assert got.warnings == case.warnings
         assert got.timing == case.timing
         assert got.attrs == case.attrs
         assert got.metrics.keys() == case.metrics.keys()
         for k, v in case.metrics.items():
             assert got.metrics[k] == v or (math.isnan(v) and math.isnan(got.metrics[k]))
+        if case.margins is None:  # the failed case: nothing beyond its status and reason
+            assert got.margins is None and got.frequency is None and not got.loops
+            continue
         back = got.margins.to_dict()  # a Margins, read; its trace form is what was written
         assert back.keys() == case.margins.keys()
         for k, v in case.margins.items():
@@ -150,6 +168,7 @@ def test_round_trip_equal_to_1e_15(written, result):
         for loop_name, loop in case.loops.items():
             g = got.loops[loop_name]
             assert g["description"] == loop["description"]
+            assert g["exact"] is loop["exact"]
             assert g["margins"].gm_db == loop["margins"]["gm_db"]
             _close(np.array(g["margins"].phase_crossings), loop["margins"]["phase_crossings"])
             _close(g["frequency"]["L"].real, loop["frequency"]["L"].real)
@@ -165,7 +184,7 @@ def test_pinned_layout_with_h5py(written, result):
         assert a["format_version"] == 1
         assert a["scenario"] == "synthetic"
         assert a["seed"] == 42
-        assert json.loads(a["case_order"]) == ["no_delay", "tau10"]
+        assert json.loads(a["case_order"]) == ["no_delay", "tau10", "broken"]
         assert json.loads(a["figure_json"])["kind"] == "time"
         assert a["created_by"].startswith("delaycomp ")
         g = f["cases/no_delay"]
@@ -198,6 +217,17 @@ def test_pinned_layout_with_h5py(written, result):
         assert d.attrs["diverged_at"] == T_DIV
         assert json.loads(d.attrs["warnings"]) == ["dt is coarse for tau", "second warning"]
         assert d["margins/phase_crossings"].shape == (0, 2)  # none, but still (n, 2)
+        assert d.attrs["divergence_bound"] == 1e3
+        assert d.attrs["diverged_signal"] == "y"
+        assert d["margins"].attrs["unstable_poles"] == 2
+        assert g.attrs["diverged_signal"] == "" and g.attrs["reason"] == ""
+        # a failed case: its status and reason, an empty t, nothing else
+        b = f["cases/broken"]
+        assert b.attrs["status"] == "failed"
+        assert b.attrs["reason"].startswith("configs/synthetic.yaml: case 'broken': ")
+        assert b["t"].shape == (0,)
+        assert sorted(b) == ["metrics", "t"]
+        assert json.loads(b.attrs["signal_order"]) == []
 
 
 def test_writing_twice_gives_identical_bytes(tmp_path, result, monkeypatch):
@@ -400,14 +430,19 @@ def test_inspect_mentions_statuses_margins_signals_and_versions(written, result)
     assert "scenario: synthetic" in text
     assert "numpy " + np.__version__ in text
     assert "case no_delay: ok" in text
-    assert "case tau10: diverged at 12.5 s" in text
+    assert "case tau10: diverged at 12.5 s (|y| > 1000)" in text
     assert f"{N} samples" in text
     assert "duration 50 s" in text
     assert "GM 38.53 dB at 12.2 rad/s" in text
     assert "PM 76.08 deg at 0.41 rad/s" in text
     assert "DM 3.24 s" in text
     assert "closed loop stable: yes" in text
-    assert "closed loop stable: no" in text
+    # the unstable loop's crossings are no margins: Z in their place, and its growth rate
+    assert "unstable (Z = 2): no margins" in text
+    assert "GM -4.2 dB" not in text
+    assert "envelope fit σ = 0.3 1/s" in text
+    assert "rightmost closed-loop pole 0.3 ± 2j rad/s" in text
+    assert "case broken: failed: configs/synthetic.yaml: case 'broken': dob: Pm has" in text
     assert "settling_time 11.7" in text
     assert "dt is coarse for tau" in text
     d_hat = result.cases["no_delay"].signals["dob/d_hat"]
