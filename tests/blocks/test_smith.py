@@ -142,7 +142,8 @@ def test_classical_sp_records_design_and_loops():
     assert abs(L) == pytest.approx(1.0, rel=1e-9)
     assert res.margins.pm_deg == pytest.approx(np.degrees(np.angle(L)) + 180.0, abs=1e-6)
     assert res.margins.pm_deg < 60.0  # not the ideal loop's 90°
-    assert res.margins.stable and res.status == "ok"
+    assert res.margins.stable
+    assert res.status == "ok"
 
 
 # --------------------------------------------------------------------------------------------

@@ -146,7 +146,9 @@ def test_round_trip_equal_to_1e_15(written, result):
         for k, v in case.metrics.items():
             assert got.metrics[k] == v or (math.isnan(v) and math.isnan(got.metrics[k]))
         if case.margins is None:  # the failed case: nothing beyond its status and reason
-            assert got.margins is None and got.frequency is None and not got.loops
+            assert got.margins is None
+            assert got.frequency is None
+            assert not got.loops
             continue
         back = got.margins.to_dict()  # a Margins, read; its trace form is what was written
         assert back.keys() == case.margins.keys()
@@ -220,7 +222,8 @@ def test_pinned_layout_with_h5py(written, result):
         assert d.attrs["divergence_bound"] == 1e3
         assert d.attrs["diverged_signal"] == "y"
         assert d["margins"].attrs["unstable_poles"] == 2
-        assert g.attrs["diverged_signal"] == "" and g.attrs["reason"] == ""
+        assert g.attrs["diverged_signal"] == ""
+        assert g.attrs["reason"] == ""
         # a failed case: its status and reason, an empty t, nothing else
         b = f["cases/broken"]
         assert b.attrs["status"] == "failed"
