@@ -83,6 +83,15 @@ def case_table(result) -> str:
         else:
             stable = ("-" if g.stable is None else "yes" if g.stable else "no") + mark
             margins = ("" if loop == "main" else f"{loop}: ") + g.margins_text() + mark
+            # a part of the simulated loop that is unstable on its own (a DOB's inner loop):
+            # the whole is then unstable, whatever the analysed loop says
+            parts = [name for name, other in c.loops.items()
+                     if name != loop and other.get("exact", True)
+                     and other.get("margins") is not None and other["margins"].unstable_text()]
+            for name in parts:
+                margins += f"; {name}: {c.loops[name]['margins'].unstable_text()}"
+            if parts:
+                stable = f"no ({', '.join(parts)})"
         rows.append([c.name, c.status, div[len("diverged at "):] if div else "-",
                      _fmt(m.get("growth_rate")), _pole_text(g), _fmt(m.get("peak")),
                      _fmt(m.get("max_y")), _fmt(m.get("min_y")),

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+import re
 from pathlib import Path
 
 import h5py
@@ -198,3 +200,69 @@ def test_design_mp_approx_states_the_dc_error_as_a_magnitude_ratio(runner):
     assert dc_ratio_text(-10.431, -12.449) == ("A(0)/N_P(0) = 0.8379: |A(0)| 16.21 % smaller, "
                                                "same sign")
     assert dc_ratio_text(1.0, -2.0).endswith("|A(0)| 50.00 % smaller, opposite sign")
+
+
+UNSTABLE = """
+name: routh
+time: {dt: 0.01, t_end: 100.0}
+plant: {type: tf, num: [1], den: [1, 2, 1, 0]}
+controller: {type: tf, num: [10], den: [1, 10]}
+reference: {type: step}
+delay: {type: constant, tau: 0.0}
+divergence: {bound: 1000.0}
+cases:
+  k1: {}
+  k3: {controller: {num: [30]}}
+"""
+
+
+def _row(output: str, case: str) -> str:
+    return next(line for line in output.splitlines() if line.startswith(case + " "))
+
+
+def test_run_table_prints_no_margins_for_an_unstable_loop(runner, tmp_path):
+    """k·10/((s + 10)·s(s + 1)²): s⁴ + 12s³ + 21s² + 10s + 10k is stable for k < 1.68
+    (Routh); k = 3 has a right half-plane pair. Checked against python-control."""
+    import control
+
+    cfg = tmp_path / "routh.yaml"
+    cfg.write_text(UNSTABLE)
+    res = runner.invoke(app, ["run", str(cfg), "--out", str(tmp_path / "o"), "--no-plot"])
+    assert res.exit_code == 0, res.output
+    head = next(line for line in res.output.splitlines() if line.startswith("case "))
+    cols = [h.strip() for h in head.split("  ") if h.strip()]
+    for col in ("stable", "margins", "diverged at", "growth 1/s", "pole 1/s", "peak |y|",
+                "max y", "min y"):
+        assert col in cols, col
+    ok, bad = _row(res.output, "k1"), _row(res.output, "k3")
+    plant = control.tf([1.0], [1, 2, 1, 0])
+    gm, pm, _, _ = control.margin(control.tf([10.0], [1, 10]) * plant)
+    assert f"GM {20 * np.log10(gm):.2f} dB, PM {pm:.2f}°" in ok
+    assert "unstable" not in ok
+    assert " yes " in ok
+    assert "unstable (Z = 2)" in bad
+    assert " no " in bad
+    assert "GM" not in bad  # no margin numbers beside it
+    # the divergence time with its bound, and the loop's growth rate two ways
+    assert re.search(r"\d+(\.\d+)? s \(\|[a-z_]+\| > 1000\)", bad)
+    poles = control.feedback(control.tf([30.0], [1, 10]) * plant, 1).poles()
+    assert int(np.sum(poles.real > 0)) == 2
+    sigma = max(poles.real)
+    assert f"{sigma:.3g}±" in bad
+    # the trace says the same
+    with h5py.File(tmp_path / "o" / "traces.h5") as f:
+        m = f["cases/k3/margins"].attrs
+        assert m["unstable_poles"] == 2
+        assert not m["stable"]
+        assert m["max_real_pole"] == pytest.approx(sigma, abs=1e-9)
+        assert f["cases/k3"].attrs["divergence_bound"] == 1000.0
+        metrics = json.loads(f["cases/k3"].attrs["metrics_json"])
+    # the run is the sampled loop (both blocks ZOH at 10 ms): it grows at ln|z|/dt of that
+    # loop's poles, within 4 % of the continuous σ
+    dt = 0.01
+    sampled = control.feedback(control.c2d(control.tf([30.0], [1, 10]), dt, "zoh")
+                               * control.c2d(plant, dt, "zoh"), 1).poles()
+    rate = float(np.max(np.log(np.abs(sampled)))) / dt
+    assert rate == pytest.approx(sigma, rel=0.04)
+    assert metrics["growth_rate"] == pytest.approx(rate, rel=2e-3)
+    assert metrics["peak"] == max(metrics["max_y"], -metrics["min_y"])

@@ -362,10 +362,10 @@ def growth_rate(t, y, r=0.0) -> GrowthFit:
     dominant mode dominates. The fit keeps the longest run of final rates within 5 % of the
     last one ("after the transient"; at least three peaks) and puts a least-squares line
     through ln p_k at the last four peaks of it at most (each peak refined by a parabola
-    through ln|x| at its three samples). Without such an oscillation (a real pole: |x| rises
-    monotonically to the end) the line goes through ln|x| on the last part of the final rise
-    where the local slope d ln|x|/dt is within 1 % of the final one, if that spans at least
-    one e-folding.
+    through ln|x| at its three samples). Without such an oscillation (a real pole: y runs away
+    monotonically) the line goes through ln|dy/dt| (which no offset bends) on the last part
+    of its final rise where the local slope is within 1 % of the final one, if that spans at
+    least one e-folding.
 
     Parameters
     ----------
@@ -399,7 +399,12 @@ def growth_rate(t, y, r=0.0) -> GrowthFit:
     fit = _fit_peaks(tt, x, peaks)
     if fit is not None:
         return fit
-    return _fit_tail(tt, x, peaks) or _NO_FIT
+    # no oscillation: |dy/dt| = |a·A|·e^(at) has no offset (a step's level, a constant
+    # disturbance's) to bend ln|·| at the start of the rise
+    v = np.abs(np.diff(p.y) / np.diff(tt))  # at the mid-points
+    tm = 0.5 * (tt[1:] + tt[:-1])
+    inner = (v[1:-1] > v[:-2]) & (v[1:-1] >= v[2:]) & (v[1:-1] > 0.0)
+    return _fit_tail(tm, v, np.flatnonzero(inner) + 1) or _NO_FIT
 
 
 def _fit_peaks(t: np.ndarray, x: np.ndarray, peaks: np.ndarray) -> GrowthFit | None:

@@ -685,10 +685,9 @@ class DelaySum:
     def __init__(self, terms):
         kept: list[tuple[ct.TransferFunction, float]] = []
         for k, item in enumerate(terms):
-            try:
-                sys, tau = item
-            except (TypeError, ValueError):
-                raise TypeError(f"term {k}: expected (system, delay), got {item!r}") from None
+            if not (isinstance(item, tuple | list) and len(item) == 2):
+                raise TypeError(f"term {k}: expected (system, delay), got {item!r}")
+            sys, tau = item
             loop = OpenLoop(sys, tau)  # validates: SISO, proper, delay >= 0
             if loop.discrete:
                 raise ValueError(f"term {k}: a sum of delayed terms must be continuous")

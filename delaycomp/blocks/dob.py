@@ -225,7 +225,7 @@ class DisturbanceObserver(Compensator):
                                                               "nominal model and Q (eq. 5-10)")
         loop.loops["dob_inner_nominal"] = LoopSpec(inner_nom.tf, 0.0,
                                                    "L_inner with the nominal model as the plant "
-                                                   "(P = Pm): Q/(1−Q)")
+                                                   "(P = Pm): Q/(1−Q)", exact=False)
         if p.inverse == "mp_approx":
             # Fig 5.5: N_P, its MP approximation and the mirrored polynomial (−s − z), as
             # frequency responses (improper: nothing to close, no margins)

@@ -105,7 +105,8 @@ class SmithPredictor(Compensator):
         loop.keep_uncompensated()
         loop.loops["ideal"] = LoopSpec(
             ideal, 0.0, "L_ideal = K·P_m, no delay: the SP loop the controller sees when model "
-                        "and delay are exact (eq. 3-2, 1 + P_m K)")
+                        "and delay are exact (eq. 3-2, 1 + P_m K); a reference, `main` is the "
+                        "loop simulated", exact=False)
         loop.loops["main"] = _real_loop(before, ideal, tau, exact_model and exact_delay)
         loop.design["smith"] = {"kind": "classical",
                                 "tau_model": (float(tau) if np.isscalar(tau)

@@ -20,6 +20,7 @@ junctions, never the simulator:
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import control
@@ -212,9 +213,9 @@ class LoopBuilder:
 
     def keep_uncompensated(self) -> None:
         """Keep the default loop L = P K e^(−sτ) as ``uncompensated`` before a compensator
-        replaces ``main``."""
+        replaces ``main`` (a reference, not the loop simulated: ``exact`` False)."""
         if "main" in self.loops:
-            self.loops["uncompensated"] = self.loops["main"]
+            self.loops["uncompensated"] = dataclasses.replace(self.loops["main"], exact=False)
 
     # -- the standard loop ----------------------------------------------------------------------
     def prepare(self) -> None:

@@ -8,6 +8,8 @@ Every *ours* value is read from the trace file (the DOB stores its design under 
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from ..traces import TraceFile
@@ -19,6 +21,7 @@ from .rows import (
     WHY,
     Row,
     compare_number,
+    margin_text,
     maybe_float,
     num_text,
     register_rows,
@@ -109,16 +112,17 @@ def _fig5_7_rows(tf) -> list[Row]:
         nominal = (loops.get("dob_inner_nominal") or {}).get("margins")
         real = (loops.get("dob_inner") or {}).get("margins")
         if c.attrs.get("analysed_loop") == "dob_inner_nominal" and nominal is not None:
-            rows.append(compare_number("fig5_7.gm", "inner-loop GM, P = Pm (thesis's case)",
-                                       gm, float(nominal.gm_db), case=c.name))
-            rows.append(compare_number("fig5_7.pm", "inner-loop PM, P = Pm (thesis's case)",
-                                       pm, float(nominal.pm_deg), case=c.name))
+            for row in (compare_number("fig5_7.gm", "inner-loop GM, P = Pm (thesis's case)",
+                                       gm, float(nominal.gm_db), case=c.name),
+                        compare_number("fig5_7.pm", "inner-loop PM, P = Pm (thesis's case)",
+                                       pm, float(nominal.pm_deg), case=c.name)):
+                rows.append(dataclasses.replace(row, ours=margin_text(nominal, row.ours)))
         if c.attrs.get("analysed_loop") == "dob_inner" and real is not None:
             d = _design(c)
+            text = (f"{num_text(real.gm_db)} dB / {num_text(real.pm_deg)} deg, "
+                    f"{'stable' if real.stable else 'UNSTABLE'}")
             rows.append(Row("fig5_7.real", "inner-loop GM / PM with the real NMP plant",
-                            "— (not examined)", f"{num_text(real.gm_db)} dB / "
-                            f"{num_text(real.pm_deg)} deg, "
-                            f"{'stable' if real.stable else 'UNSTABLE'}; "
+                            "— (not examined)", f"{margin_text(real, text)}; "
                             f"{d.get('description', '')}", case=c.name))
     if not rows:
         rows.append(Row("fig5_7.gm", "inner-loop margins", "GM ∞, PM 90°", "not recorded",
@@ -147,7 +151,8 @@ def _fig5_10_rows(tf) -> list[Row]:
         inner = ((dob.loops or {}).get("dob_inner") or {}).get("margins")
         if inner is not None:
             rows.append(Row("fig5_10.inner", "inner-loop GM with the real plant (dob)",
-                            "— (ours: ≥ 6 dB by the choice of τ_Q)", f"{num_text(inner.gm_db)} dB",
+                            "— (ours: ≥ 6 dB by the choice of τ_Q)",
+                            margin_text(inner, f"{num_text(inner.gm_db)} dB"),
                             NO_COMPARISON, MATCH if inner.gm_db >= 6.0 - 1e-3 else DIFFERS,
                             "dob"))
             rows.append(Row("fig5_10.design", "NMP-DOB design (dob)", NO_COMPARISON,
@@ -246,8 +251,9 @@ def _fig5_3_rows(tf: TraceFile) -> list[Row]:
     rows = []
     for c in cases:
         tag = f" ({c.name})" if len(cases) > 1 else ""
-        rows.append(compare_number("fig5_3.gm", f"gain margin{tag}", gm,
-                                   maybe_float(c.margins.gm_db), case=c.name))
-        rows.append(compare_number("fig5_3.pm", f"phase margin{tag}", pm,
-                                   maybe_float(c.margins.pm_deg), case=c.name))
+        for row in (compare_number("fig5_3.gm", f"gain margin{tag}", gm,
+                                   maybe_float(c.margins.gm_db), case=c.name),
+                    compare_number("fig5_3.pm", f"phase margin{tag}", pm,
+                                   maybe_float(c.margins.pm_deg), case=c.name)):
+            rows.append(dataclasses.replace(row, ours=margin_text(c.margins, row.ours)))
     return rows

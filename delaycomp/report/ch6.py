@@ -30,6 +30,7 @@ from .rows import (
     WHY,
     Row,
     compare_number,
+    margin_text,
     max_delay_of,
     maybe_float,
     num_text,
@@ -175,7 +176,8 @@ def _delay_figure_rows(tf: TraceFile) -> list[Row]:
             want = f"{'>' if delayed_stable else '<'} {tau_tv.stated} s (implied)"
             ok = dm > tau_tv.value if delayed_stable else dm < tau_tv.value
             rows.append(Row(f"{name}.delay_margin", f"delay margin of the undelayed loop "
-                            f"({c.name})", want, f"{num_text(dm)} s", NO_COMPARISON,
+                            f"({c.name})", want, margin_text(c.margins, f"{num_text(dm)} s"),
+                            NO_COMPARISON,
                             MATCH if ok else DIFFERS, c.name))
     peaks = {c.name: peak_of(c) for c in tf.cases.values()}
     for c in tf.cases.values():

@@ -28,6 +28,7 @@ __all__ = [
     "RowBuilder",
     "WhyRule",
     "compare_number",
+    "margin_text",
     "max_delay_of",
     "maybe_float",
     "num_text",
@@ -159,6 +160,13 @@ def compare_number(rule: str, quantity: str, tv: ThesisValue, ours: float | None
             rel = diff / tv.value * 100.0
             diff_s += f" ({rel:+.0f} %)" if abs(rel) >= 100 else f" ({rel:+.2g} %)"
     return Row(rule, quantity, thesis, ours_s, diff_s, verdict, case)
+
+
+def margin_text(margins, text: str) -> str:
+    """``text`` (a printed margin value), or "unstable (Z = …)" in its place when the loop is
+    unstable: the crossings of an unstable loop are no margins."""
+    bad = None if margins is None else margins.unstable_text()
+    return bad if bad is not None else text
 
 
 def ratio_claim(close: bool, stable: bool) -> str:

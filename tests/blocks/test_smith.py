@@ -146,6 +146,48 @@ def test_classical_sp_records_design_and_loops():
     assert res.status == "ok"
 
 
+@pytest.mark.parametrize(("tau_m", "stable"), [(1.0, True), (2.0, True), (2.5, False),
+                                              (3.0, False)])
+def test_the_real_sp_loop_decides_stability_as_the_simulation_does(tau_m, stable):
+    """L = K·[P·e^(−1.5s) + P·(1 − e^(−sτ_m))]: its Nyquist count against the simulated loop
+    (dt = 10 ms, Tustin PI); the ideal loop K·P_m = 2/s is stable whatever τ_m (PM 90°)."""
+    res = simulate(_scenario(f"compensators: [{{type: smith, tau: {tau_m}}}]", t_end=150.0,
+                             margins=True)).cases["main"]
+    assert res.loops["ideal"]["margins"].stable is True
+    assert res.loops["ideal"]["margins"].pm_deg == pytest.approx(90.0, abs=0.5)
+    m = res.margins
+    assert m.stable is stable
+    assert res.status == ("ok" if stable else "diverged")
+    if stable:
+        assert m.margins_text().startswith("GM ")
+        assert "growth_rate" not in res.metrics
+    else:
+        assert m.margins_text() == "unstable (Z = 2)"
+        # the simulation grows at the loop's rightmost pole (sampling moves it by ~2 %)
+        assert res.metrics["growth_rate"] == pytest.approx(m.max_real_pole, rel=0.05)
+        assert res.divergence_text().endswith("> 1000)")
+
+
+def test_a_dob_before_the_sp_enters_the_real_loop():
+    # the loop before the SP is the DOB's eq. 5-11 (exact): main builds on it, not on K·P
+    res = simulate(_scenario("compensators: [{type: dob, inverse: exact, model: {type: tf, "
+                             "num: [1.0], den: [1.0, 1.0]}, q_tau: 0.1}, {type: smith}]",
+                             plant="{type: tf, num: [1.3], den: [1.0, 1.0]}",
+                             margins=True)).cases["main"]
+    desc = res.loops["main"]["description"]
+    assert "the real SP loop" in desc
+    assert "eq. 5-11" in desc
+    assert res.margins.stable is (res.status == "ok")
+
+
+def test_an_sp_after_an_idealised_loop_says_its_main_is_not_the_real_one():
+    res = simulate(_scenario("compensators: [{type: cdob, inverse: exact, q_tau: 0.1}, "
+                             "{type: smith, tau: 1.0}]", margins=True)).cases["main"]
+    assert res.loops["main"]["exact"] is False
+    assert res.attrs["analysed_loop_exact"] is False
+    assert "NOT the real loop" in res.loops["main"]["description"]
+
+
 # --------------------------------------------------------------------------------------------
 # adaptive SP
 # --------------------------------------------------------------------------------------------
@@ -405,3 +447,75 @@ compensators: [{type: smith}]
                               "discretization: tustin}")
     y = cases["main"].signals["y"]
     assert y[-1] == pytest.approx(1.0 + 1.0 * 0.1 * 1.0, abs=2e-3)
+
+
+# --------------------------------------------------------------------------------------------
+# tau_max below the delay
+# --------------------------------------------------------------------------------------------
+
+_SQUARE = "{type: square, amplitude: 1.0, period: 10.0}"
+
+
+def _adaptive(tau_max: float):
+    sc = parse_scenario(f"""
+name: tau_max
+time: {{dt: 0.01, t_end: 40}}
+plant: {PLANT}
+controller: {CONTROLLER}
+reference: {_SQUARE}
+delay: {{type: constant, tau: 1.5}}
+divergence: {{bound: 1.0e3}}
+compensators: [{{type: adaptive_smith, tau_max: {tau_max}}}]
+record: {{signals: [smith/tau_hat]}}
+""")
+    return simulate(sc).cases["main"]
+
+
+def test_a_tau_max_below_the_delay_warns_and_twice_the_delay_does_not():
+    short = _adaptive(1.0)      # τ = 1.5 s: the FIR ends at 1.05 s
+    assert short.status == "ok"
+    assert short.signals["smith/tau_hat"][-1] == pytest.approx(1.05)  # pinned to the last tap
+    warned = [w for w in short.warnings if "tau_max" in w]
+    assert len(warned) == 1
+    assert "within 2 taps (0.1 s) of tau_max = 1 s or beyond it" in warned[0]
+    ok = _adaptive(3.0)
+    assert ok.signals["smith/tau_hat"][-1] == pytest.approx(1.5, abs=0.05)
+    assert not [w for w in ok.warnings if "tau_max" in w]
+
+
+def test_the_tau_max_warning_reaches_the_trace_file(tmp_path):
+    cfg = tmp_path / "short.yaml"
+    cfg.write_text(f"""
+name: short
+time: {{dt: 0.01, t_end: 40}}
+plant: {PLANT}
+controller: {CONTROLLER}
+reference: {_SQUARE}
+delay: {{type: constant, tau: 1.5}}
+compensators: [{{type: adaptive_smith, tau_max: 1.0}}]
+""")
+    _, trace, _ = run_scenario(cfg, out_dir=tmp_path / "o", plot=False)
+    assert any("raise tau_max" in w for w in read_traces(trace).cases["main"].warnings)
+
+
+def test_the_delay_estimate_is_not_held_to_the_divergence_bound():
+    """τ = 6 s and a bound of 5: smith/tau_hat (s) passes 5 while every loop signal stays
+    near the unit square wave; the run is ok (it used to stop as "diverged" at τ̂ = 5 s)."""
+    sc = parse_scenario(f"""
+name: long_delay
+time: {{dt: 0.01, t_end: 60}}
+plant: {PLANT}
+controller: {CONTROLLER}
+reference: {_SQUARE}
+delay: {{type: constant, tau: 6.0}}
+divergence: {{bound: 5.0}}
+compensators: [{{type: adaptive_smith, tau_max: 8.0}}]
+record: {{signals: [smith/tau_hat, smith/y_hat]}}
+""")
+    c = simulate(sc).cases["main"]
+    assert c.status == "ok"
+    th = c.signals["smith/tau_hat"]
+    assert np.max(th) > 5.0
+    assert th[-1] == pytest.approx(6.0, abs=0.05)
+    for sig in ("y", "u", "smith/y_hat"):
+        assert np.max(np.abs(c.signals[sig])) < 5.0

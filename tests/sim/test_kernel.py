@@ -485,3 +485,64 @@ def test_warm_runs_the_kernel_and_the_batched_frequency_kernels():
     assert warm_kernels() > 0.0
     assert kernel.step_loop.signatures  # compiled (or loaded) for the loop's argument types
     assert all(k.signatures for k in BATCH_KERNELS)  # both, continuous and discrete
+
+
+# ------------------------------------------------------------------------------------------------
+# The divergence bound watches loop signals, not an estimator's delay estimate in seconds
+# ------------------------------------------------------------------------------------------------
+
+
+def _delay_estimator(bound: float, tau: float = 3.0, n: int = 2000) -> Diagram:
+    """y = x(t − τ) with x a square wave of amplitude 0.5; an FIR of x (80 taps at 50 ms)
+    identifies y: its delay estimate tau_hat → τ = 3 s, above the bound of 1 on the signals."""
+    from delaycomp.loop import RLSElement
+
+    t = np.arange(n) * 0.01
+    x = 0.5 * np.sign(np.sin(2 * np.pi * t / 4.0) + 1e-9)
+    return Diagram(
+        dt=0.01, n_steps=n, exogenous={"x": x},
+        elements=[DelayElement("plant", signal_sum("x"), "y", tau),
+                  RLSElement("rls", ((signal_sum("x"), 80),), signal_sum("y"), "y_hat",
+                             error="e", tau_hat="tau_hat", every=5, forgetting=0.99,
+                             p0=100.0)],
+        record={"y": "y", "y_hat": "y_hat", "tau_hat": "tau_hat"}, divergence_bound=bound)
+
+
+def test_a_delay_estimate_above_the_bound_is_no_divergence():
+    compiled = compile_diagram(_delay_estimator(bound=1.0))
+    assert compiled.unbounded == ("tau_hat",)
+    # the signal table: exogenous, the loop signals (bounded), then the delay estimate
+    assert compiled.signal_names[-1] == "tau_hat"
+    assert compiled.n_bounded == len(compiled.signal_names) - 1
+    result = run_compiled(compiled)
+    assert result.status == "ok"
+    assert result.signals["tau_hat"][-1] == pytest.approx(3.0, abs=0.05)
+    assert np.max(np.abs(result.signals["y_hat"])) <= 1.0   # the loop signals obey the bound
+    # the estimator's prediction is a loop signal (the target's units): still bounded
+    tight = run_compiled(compile_diagram(_delay_estimator(bound=0.4)))
+    assert tight.status == "diverged"
+    assert tight.diverged_signal in ("y", "y_hat", "e")
+    assert abs(tight.diverged_value) > 0.4
+
+
+def test_a_non_finite_unbounded_signal_still_stops_the_run():
+    # an output moved to the unbounded group (as tau_hat is): it passes the bound of 1 and
+    # runs on until it overflows; inf stops the run there, named, with its value
+    import dataclasses
+
+    n = 200
+    diagram = Diagram(
+        dt=0.1, n_steps=n, exogenous={"r": np.ones(n)},
+        elements=[LTIElement("g", control.tf([1.0], [1.0, -500.0]), (signal_sum("r"),), ("y",))],
+        record={"y": "y"}, divergence_bound=1.0)
+    bounded = run_compiled(compile_diagram(diagram))
+    assert bounded.status == "diverged"
+    assert bounded.diverged_signal == "y"
+    assert bounded.diverged_value > 1.0
+    assert bounded.n_steps < 3
+    compiled = compile_diagram(diagram)
+    unbounded = run_compiled(dataclasses.replace(compiled, n_bounded=compiled.exo.shape[1]))
+    assert unbounded.status == "diverged"
+    assert bounded.n_steps < unbounded.n_steps < 30
+    assert np.isinf(unbounded.diverged_value)
+    assert np.all(np.isfinite(unbounded.signals["y"]))
