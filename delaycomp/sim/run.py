@@ -112,15 +112,22 @@ def run_compiled(compiled: CompiledLoop) -> KernelResult:
 
 
 def _tripped(c: CompiledLoop, sig: np.ndarray) -> dict:
-    """``diverged_signal`` and ``diverged_value``: the first signal of the diverging step that
-    failed the kernel's test (the one it stopped on)."""
+    """``diverged_signal`` and ``diverged_value``: a signal of the diverging step that failed
+    the kernel's test — the first recorded one (by its trace name, e.g. ``y`` rather than the
+    internal ``y_plant`` it equals), else the first in signal order (the one it stopped on)."""
     n_exo = c.exo.shape[1]
     n_bounded = c.n_bounded if c.n_bounded >= 0 else sig.size
-    for i in range(n_exo, sig.size):
-        limit = c.divergence_bound if i < n_bounded else np.inf
-        if not abs(sig[i]) <= limit or not np.isfinite(sig[i]):
-            return {"diverged_signal": c.signal_names[i], "diverged_value": float(sig[i])}
-    return {}
+    failed = [i for i in range(n_exo, sig.size)
+              if not abs(sig[i]) <= (c.divergence_bound if i < n_bounded else np.inf)
+              or not np.isfinite(sig[i])]
+    if not failed:
+        return {}
+    names = {c.signal_names[i]: i for i in failed}
+    for trace, signal in c.record.items():
+        if signal in names:
+            return {"diverged_signal": trace, "diverged_value": float(sig[names[signal]])}
+    i = failed[0]
+    return {"diverged_signal": c.signal_names[i], "diverged_value": float(sig[i])}
 
 
 def _aligned_zeros(n: int) -> np.ndarray:
