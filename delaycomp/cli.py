@@ -103,9 +103,12 @@ def case_table(result) -> str:
     lines = ["  ".join(cell.ljust(w) for cell, w in zip(r, widths, strict=True)).rstrip()
              for r in rows]
     lines.insert(1, "  ".join("-" * w for w in widths))
-    notes = ["growth: the fitted exponent of the envelope of y − r of a diverged run (a line "
-             "through ln|y − r| at its last peaks); pole: the analysed loop's rightmost "
-             "closed-loop pole σ ± jω"]
+    notes = []
+    if any(c.status == "diverged" for c in result.cases.values()):
+        notes.append("growth: the fitted exponent of the envelope of y − r of a diverged run (a "
+                     "line through ln|y − r| at its last peaks after the transient); pole: the "
+                     "analysed loop's rightmost closed-loop pole σ ± jω; the time of a "
+                     "divergence depends on the bound, these do not")
     if idealised:
         notes.append("* the analysed loop is an idealisation, not the loop simulated (its "
                      "description in the trace says which): " + ", ".join(idealised))
