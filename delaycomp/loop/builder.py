@@ -20,6 +20,7 @@ junctions, never the simulator:
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import control
@@ -105,6 +106,10 @@ class LoopSpec:
     #: The loop's delay is the case's τ_i + τ_o, so a swept delay moves it (a DOB's inner loop
     #: sits inside the delay and keeps 0).
     case_delay: bool = False
+    #: The loop as simulated, broken at the controller output. False: an idealisation (a CDOB's
+    #: Q = 1 limit, the adaptive SP once converged) that the description names; a compensator
+    #: that extends ``main`` (a Smith predictor) cannot form the real loop on top of it.
+    exact: bool = True
 
 
 @dataclass(frozen=True)
@@ -208,9 +213,9 @@ class LoopBuilder:
 
     def keep_uncompensated(self) -> None:
         """Keep the default loop L = P K e^(−sτ) as ``uncompensated`` before a compensator
-        replaces ``main``."""
+        replaces ``main`` (a reference, not the loop simulated: ``exact`` False)."""
         if "main" in self.loops:
-            self.loops["uncompensated"] = self.loops["main"]
+            self.loops["uncompensated"] = dataclasses.replace(self.loops["main"], exact=False)
 
     # -- the standard loop ----------------------------------------------------------------------
     def prepare(self) -> None:

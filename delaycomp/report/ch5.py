@@ -35,6 +35,7 @@ from .rows import (
     WHY,
     Row,
     compare_number,
+    margin_text,
     maybe_float,
     num_text,
     register_rows,
@@ -135,15 +136,16 @@ def _fig5_7_rows(tf) -> list[Row]:
                     criterion=f"with P = Pm, eq. 5-10 is Q/(1 − Q) = 1/((τs + 1)^{k} − 1): no "
                               f"−180° crossing for a binomial Q of order {k} (≤ 2), so GM is ∞ "
                               "whatever τ_Q")
-            rows.append(row)
-            rows.append(compare_number("fig5_7.pm", "inner-loop PM, P = Pm (thesis's case)",
-                                       pm, float(nominal.pm_deg), case=c.name))
+            pm_row = compare_number("fig5_7.pm", "inner-loop PM, P = Pm (thesis's case)",
+                                    pm, float(nominal.pm_deg), case=c.name)
+            for r in (row, pm_row):
+                rows.append(dataclasses.replace(r, ours=margin_text(nominal, r.ours)))
         if c.attrs.get("analysed_loop") == "dob_inner" and real is not None:
             d = dob_design(c)
+            text = (f"{num_text(real.gm_db)} dB / {num_text(real.pm_deg)} deg, "
+                    f"{'stable' if real.stable else 'UNSTABLE'}")
             rows.append(Row("fig5_7.real", "inner-loop GM / PM with the real NMP plant",
-                            "— (not examined)", f"{num_text(real.gm_db)} dB / "
-                            f"{num_text(real.pm_deg)} deg, "
-                            f"{'stable' if real.stable else 'UNSTABLE'}; "
+                            "— (not examined)", f"{margin_text(real, text)}; "
                             f"{d.get('description', '')}", case=c.name))
     if not rows:
         rows.append(Row("fig5_7.gm", "inner-loop margins", "GM ∞, PM 90°", "not recorded",
@@ -217,7 +219,7 @@ def _close_row(dob, res: float, res_without: float | None, ratio: float, step: f
 def _inner_row(tf: TraceFile, dob, inner) -> Row:
     spec = next((c for c in (resolved_cases(tf).get("dob") or {}).get("compensators", [])
                  if c.get("type") == "dob"), {})
-    ours = f"{num_text(inner.gm_db)} dB" + ("" if inner.stable else ", UNSTABLE")
+    ours = margin_text(inner, f"{num_text(inner.gm_db)} dB")
     if spec.get("q_tau") == "auto":
         floor = float(spec.get("min_gm_db", 6.0))
         return Row("fig5_10.inner", "inner-loop GM with the real plant (dob)", "— (not stated)",
@@ -448,8 +450,9 @@ def _fig5_3_rows(tf: TraceFile) -> list[Row]:
     rows = []
     for c in cases:
         tag = f" ({c.name})" if len(cases) > 1 else ""
-        rows.append(compare_number("fig5_3.gm", f"gain margin{tag}", gm,
-                                   maybe_float(c.margins.gm_db), case=c.name))
-        rows.append(compare_number("fig5_3.pm", f"phase margin{tag}", pm,
-                                   maybe_float(c.margins.pm_deg), case=c.name))
+        for row in (compare_number("fig5_3.gm", f"gain margin{tag}", gm,
+                                   maybe_float(c.margins.gm_db), case=c.name),
+                    compare_number("fig5_3.pm", f"phase margin{tag}", pm,
+                                   maybe_float(c.margins.pm_deg), case=c.name)):
+            rows.append(dataclasses.replace(row, ours=margin_text(c.margins, row.ours)))
     return rows
