@@ -23,8 +23,8 @@
 #       disturbance moved, is thrown off.
 #
 # Divergence bound 20 (20× the step): a case that passes it is stopped, status `diverged`. The
-# bound applies to every loop signal, the adaptive SP's delay estimate smith/tau_hat (in s, up to
-# tau_max = 12) included, so it must stay above tau_max.
+# bound applies to every loop signal; estimator outputs in their own units (smith/tau_hat, in s)
+# are only checked for being finite.
 name: sp_baselines
 description: classical SP (exact, ±10 %, ±50 % delay), CDOB and the adaptive SP at τ = 10 s; gain error and input disturbance
 time: {dt: 0.05, t_end: 300}

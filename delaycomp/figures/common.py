@@ -243,7 +243,11 @@ def margin_number(v: Any) -> str:
 
 
 def format_margins(margins: Margins | None) -> str:
-    """``"GM 38.5 dB, PM 76.1°"`` from stored margins (``∞`` for an infinite margin)."""
+    """``"GM 38.5 dB, PM 76.1°"`` from stored margins (``∞`` for an infinite margin), or
+    ``"unstable (Z = …)"`` for an unstable closed loop, whose crossings are no margins."""
     if margins is None:
         return "no margins recorded"
+    bad = margins.unstable_text()
+    if bad is not None:
+        return bad
     return f"GM {margin_number(margins.gm_db)} dB, PM {margin_number(margins.pm_deg)}°"

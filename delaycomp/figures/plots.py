@@ -517,7 +517,11 @@ def _time_axis(tf: TraceFile, panel: _Panel, sig: str, ax_id: str, *, first: boo
             x, y = _series(case, sig, panel)
             label = who[case.name] if first else None
             if label is not None and case.status == "diverged" and case.diverged_at is not None:
-                label += f" — diverged at {case.diverged_at:.4g} s"
+                # the crossing time depends on the bound: the growth rate is the loop's
+                rate = case.metrics.get("growth_rate")
+                grows = (f"grows like e^({float(rate):.3g}·t), " if rate is not None
+                         and np.isfinite(rate) else "")
+                label += f" — {grows}diverged at {case.diverged_at:.4g} s"
             out.append(line(ax_id, case.name, "trace", label, x, y, colors[case.name],
                             styles[case.name]))
     ref = _references(sig)

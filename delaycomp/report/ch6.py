@@ -39,6 +39,7 @@ from .rows import (
     settling_time_of,
     split_by_delay,
     status_row,
+    status_text,
 )
 from .thesis_values import THESIS_VALUES
 
@@ -60,17 +61,11 @@ def _final(c: CaseTrace) -> float | None:
     return float(y[-1])
 
 
-def _status_text(c: CaseTrace) -> str:
-    if c.status == "diverged":
-        return "diverged" + (f" at {num_text(c.diverged_at)} s" if c.diverged_at is not None else "")
-    return f"{c.status} (no divergence within {num_text(c.t[-1])} s)" if c.t.size else c.status
-
-
 def _peak_row(rule: str, c: CaseTrace) -> Row:
     peak = peak_of(c)
     ours = "not recorded" if peak is None else num_text(peak)
     if peak is not None and c.status == "diverged":
-        ours += f" (up to divergence at {num_text(c.diverged_at)} s)"
+        ours += f" (up to the divergence: {c.divergence_text()})"
     return Row(rule, f"peak of y ({c.name})", NO_COMPARISON, ours, case=c.name)
 
 
@@ -182,7 +177,7 @@ def _delay_figure_rows(tf: TraceFile) -> list[Row]:
         peak = peaks[c.name]
         ours = "not recorded" if peak is None else f"{num_text(peak)}{' ' + unit if unit else ''}"
         if peak is not None and c.status == "diverged" and c.diverged_at is not None:
-            ours += f" (up to divergence at {num_text(c.diverged_at)} s)"
+            ours += f" (up to the divergence: {c.divergence_text()})"
         rows.append(Row(f"{name}.peak", f"peak of y ({c.name})", NO_COMPARISON, ours,
                         case=c.name))
         ts = settling_time_of(c)
@@ -307,7 +302,7 @@ def _fig6_10_rows(tf: TraceFile) -> list[Row]:
                             row.verdict, row.case,
                             "" if row.verdict == MATCH else
                             (_TAPS_WHY if d.get("delay_estimate") == "taps" else _TRACK_WHY)))
-        rows.append(Row("fig6_10.status", f"status ({c.name})", NO_COMPARISON, _status_text(c),
+        rows.append(Row("fig6_10.status", f"status ({c.name})", NO_COMPARISON, status_text(c),
                         case=c.name))
     return rows
 
@@ -431,7 +426,7 @@ BASELINE_CLAIMS = {
 def _classify(c: CaseTrace, expect: float) -> tuple[str, bool]:
     """``(text, holds)``: diverged, settled at ``expect`` (±2 %), or not."""
     if c.status == "diverged":
-        return f"breaks: diverged at {num_text(c.diverged_at)} s", False
+        return f"breaks: {status_text(c)}", False
     final = _final(c)
     if final is None:
         return "not recorded", False

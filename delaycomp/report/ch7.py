@@ -29,6 +29,7 @@ from .rows import (
     max_delay_of,
     num_text,
     register_rows,
+    status_text,
 )
 from .thesis_values import THESIS_VALUES
 
@@ -132,9 +133,7 @@ def _growing(c: CaseTrace) -> bool:
 
 
 def _status(c: CaseTrace) -> str:
-    if c.status == "diverged":
-        return "diverged" + (f" at {num_text(c.diverged_at)} s" if c.diverged_at is not None else "")
-    text = f"{c.status} (no divergence within {num_text(c.t[-1])} s)" if c.t.size else c.status
+    text = status_text(c)
     if _growing(c):
         text += (f", but growing: max |y| ∝ e^(σt), σ ≈ {envelope_growth(c):.3g} 1/s over its "
                  f"last {num_text(GROWTH_WINDOWS * GROWTH_WINDOW)} s")

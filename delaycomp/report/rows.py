@@ -41,6 +41,7 @@ __all__ = [
     "settling_time_of",
     "split_by_delay",
     "status_row",
+    "status_text",
 ]
 
 #: Our reading of "close to the undelayed response" (the thesis gives no number): the peak of y
@@ -206,12 +207,32 @@ def ratio_claim(close: bool, stable: bool) -> str:
     return "— (stable, no number)" if stable else "— (grows without bound)"
 
 
-def status_row(rule: str, c: CaseTrace, claim: str, expect_stable: bool) -> Row:
-    if c.status == "diverged":
-        ours = "diverged" + (f" at {num_text(c.diverged_at)} s" if c.diverged_at is not None else "")
-    else:
+def status_text(c: CaseTrace) -> str:
+    """A case's status in words. A diverged case is described by how fast it grows — the
+    envelope's fitted rate and the loop analysis's rightmost closed-loop pole, properties of the
+    loop — with the bound-dependent crossing time after them."""
+    if c.status == "failed":
+        reason = str(getattr(c, "reason", "") or "").strip()
+        return "failed" + (f": {reason}" if reason else "")
+    if c.status != "diverged":
         span = f" within {num_text(c.t[-1])} s" if c.t.size else ""
-        ours = f"{c.status} (no divergence{span})"
+        return f"{c.status} (no divergence{span})"
+    parts = []
+    rate = maybe_float(c.metrics.get("growth_rate"))
+    if rate is not None:
+        parts.append(f"|y| grows like e^({num_text(rate)}·t) (fitted envelope)")
+    m = c.margins
+    pole = maybe_float(getattr(m, "max_real_pole", None)) if m is not None else None
+    if pole is not None and pole > 0:
+        freq = maybe_float(getattr(m, "max_real_pole_freq", None)) or 0.0
+        parts.append(f"closed-loop pole {num_text(pole)}" + (f" ± {num_text(freq)}j"
+                                                             if freq else ""))
+    crossed = c.divergence_text() or "diverged"
+    return ("diverging: " + "; ".join(parts) + f" — {crossed}") if parts else crossed
+
+
+def status_row(rule: str, c: CaseTrace, claim: str, expect_stable: bool) -> Row:
+    ours = status_text(c)
     ours_stable = c.status != "diverged"
     horizon = f"{num_text(c.t[-1])} s" if c.t.size else "the run"
     criterion = (f"no divergence within the simulated {horizon} (stability beyond it is the "
@@ -240,11 +261,12 @@ def max_delay_of(c: CaseTrace) -> float | None:
 
 
 def peak_of(c: CaseTrace) -> float | None:
+    """The peak of y: max |y| (one definition everywhere, as the ``peak`` metric)."""
     y = c.signals.get("y")
     if y is None:
         return None
     finite = y[np.isfinite(y)]
-    return float(finite.max()) if finite.size else None
+    return float(np.max(np.abs(finite))) if finite.size else None
 
 
 def settling_time_of(c: CaseTrace) -> float | None:

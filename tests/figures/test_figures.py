@@ -156,7 +156,8 @@ def test_nyquist_lines_and_margin_text_come_from_the_h5(nyquist_trace):
     texts = {t["case"]: t["text"] for t in data["texts"]}
     assert texts["no_delay"] == f"no_delay: GM {gm:.1f} dB, PM {pm:.1f}°"
     assert texts["no_delay"] == "no_delay: GM 38.5 dB, PM 76.1°"
-    assert texts["tau1"] == "tau1: GM ∞ dB, PM -12.0°"
+    # an unstable loop's crossings are no margins: its text says so instead (issue 10 §2)
+    assert texts["tau1"] == "tau1: unstable"
     # the view keeps the −1 point and the unit circle in sight
     (ax,) = data["axes"]
     assert ax["xlim"][0] < -1.0 < ax["xlim"][1]

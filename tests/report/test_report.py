@@ -156,9 +156,10 @@ def test_delay_figures_status_peak_settling_and_ratio(tmp_path):
     s68 = sections["fig6_8"]
     row = _table_row(s68, "status (tau10)")
     assert row[1] == "unstable (“loses its stability”)"
-    assert row[2] == "diverged at 20 s"
+    # a synthetic trace without growth fit or bound: the crossing time, with the bound missing
+    assert row[2] == "diverged at 20 s (bound not recorded)"
     assert row[4] == "match"
-    assert "(up to divergence at 20 s)" in _table_row(s68, "peak of y (tau10)")[2]
+    assert "(up to the divergence: diverged at 20 s" in _table_row(s68, "peak of y (tau10)")[2]
     assert _table_row(s68, "settling time (tau10)")[2] == "not recorded"
     assert _table_row(s68, "delay margin of the undelayed loop (no_delay)")[4] == "match"
 
