@@ -11,7 +11,7 @@
 #   nominal one, so `classical SP, τ_m = τ` is written per delay with its own `tau` (the oracle
 #   SP), and `τ_m = 1.2 τ` is the SP with a 20 % too long model delay (identical to the exact one
 #   at τ = 0). The adaptive SP needs no delay: tau_max = 16 s ≥ the largest τ.
-# Status per sample: `diverged` when any loop signal leaves ±20 (20× the step; tau_max = 16 < 20);
+# Status per sample: `diverged` when any loop signal leaves ±20 (20× the step; τ̂ must be finite);
 #   a bounded run is `ok` even when it does not track. The map's performance number is the IAE of
 #   e = r − y beyond the dead time, (IAE − τ)/IAE₀, IAE₀ the delay-free H∞ loop's IAE (the ideal
 #   SP gives 1); its cells say how many samples stayed bounded.
