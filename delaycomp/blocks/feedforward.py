@@ -8,6 +8,8 @@ Method: docs/methods/nmp_dob.md
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from pydantic import Field
 
@@ -16,7 +18,7 @@ from ..loop import Term
 from ..registry import register
 from .base import Compensator, LTIBlock, Params
 from .lti import tf_to_ss
-from .parameters import Approximation, LTIModel, approximation_of
+from .parameters import ApproximationOrOptimise, LTIModel, approximation_of
 
 __all__ = ["MPInverse", "OpenLoop"]
 
@@ -29,8 +31,14 @@ class MPInverse(LTIBlock):
 
     class Params(Params):
         plant: LTIModel = Field(..., description="the NMP plant to invert (an lti block)")
-        approximation: Approximation = Field(..., description="a thesis equation (\"5-9\", \"5-13\", "
-                                                    "\"5-14\") or {num, den}")
+        approximation: ApproximationOrOptimise = Field(
+            ..., description="a thesis equation (\"5-9\", \"5-13\", \"5-14\"), {num, den}, or "
+                             "\"optimise\" (our constrained optimum for the plant's RHP-zero "
+                             "factor, see `optimise`)")
+        optimise: dict[str, Any] = Field(
+            default_factory=dict, description="options of `mp_approximation` (cost, x_amp, "
+                                              "x_phase, num_degree, min_leading, …) when "
+                                              "approximation: optimise")
         q_tau: float = Field(0.05, gt=0, description="binomial Q time constant",
                              json_schema_extra={"unit": "s"})
         q_order: int = Field(2, ge=1, le=8, description="binomial Q order")
@@ -42,7 +50,20 @@ class MPInverse(LTIBlock):
 
         p = self.params
         num, den = p.plant.coefficients(ctx)
-        approx = approximation_of(p.approximation)
+        if p.approximation == "optimise":
+            from ..design import mp_approx as mpa
+
+            fac = mpa.rhp_factor(num)
+            approx = mpa.mp_approximation(fac.n_p, cache_dir=ctx.cache_dir, **p.optimise)
+            # the optimum is a result: the trace keeps it (and its cost) for the report
+            ctx.design["mp_inverse"] = {
+                "approximation": "optimise", "n_p": list(approx.n_p),
+                "approx_num": list(approx.num), "approx_den": list(approx.den),
+                "cost": float(approx.cost), "cost_name": approx.cost_name,
+                "options": {k: (v if isinstance(v, (int, float, str, bool)) or v is None
+                                else str(v)) for k, v in p.optimise.items()}}
+        else:
+            approx = approximation_of(p.approximation)
         try:
             nm = qfilter.modified_nominal_model(num, den, approx)
             q = qfilter.binomial_q(p.q_tau, p.q_order)

@@ -69,6 +69,9 @@ class BuildContext:
         Where design steps cache their results.
     warn : callable
         ``warn(message)`` records a build warning shown by ``run`` and stored in the trace.
+    design : dict
+        Design records (JSON-able) a plant or controller block reports, stored with the case's
+        trace under ``design`` beside the compensators' (e.g. an optimised MP approximation).
     """
 
     def __init__(self, dt: float, *, plant=None, plant_block=None, cache_dir: str | None = None,
@@ -78,6 +81,7 @@ class BuildContext:
         self.plant_block = plant_block
         self.cache_dir = cache_dir
         self.warnings: list[str] = []
+        self.design: dict = {}
         self._warn = warn
 
     def warn(self, message: str) -> None:
@@ -152,8 +156,9 @@ class LoopBuilder:
         self._used_names: set[str] = set()
         #: loops to analyse (see :class:`LoopSpec`); compensators may add or replace ``main``
         self.loops: dict[str, LoopSpec] = {}
-        #: design results compensators report (JSON-able), stored with the case's trace
-        self.design: dict = {}
+        #: design results compensators report (JSON-able), stored with the case's trace; the
+        #: same dict as the context's, so LTI blocks' records land there too
+        self.design: dict = self.ctx.design
 
     # -- what compensators use ------------------------------------------------------------------
     def add(self, element) -> None:

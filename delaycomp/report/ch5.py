@@ -388,12 +388,41 @@ def _fig5_11_rows(tf) -> list[Row]:
                         criterion="RMS(y − r) over the run lower with (5-14) than with (5-13)"))
         a, b = THESIS_APPROXIMATIONS["5-13"], THESIS_APPROXIMATIONS["5-14"]
         s13, s14 = score(a.n_p, a.num, a.den), score(b.n_p, b.num, b.den)
+        rows += _optimum_rows(tf, b, s14)
         rows.append(Row("fig5_11.better", "modified cost (5-7) of (5-13) vs (5-14)",
                         "(5-14) better (implied)", f"{s13:.4g} vs {s14:.4g}", NO_COMPARISON,
                         MATCH if s14 < s13 else DIFFERS,
                         criterion="mean modified cost (5-7), our default reading, lower for "
                                   "(5-14)"))
     return rows
+
+
+def _optimum_rows(tf: TraceFile, eq514, s14: float) -> list[Row]:
+    """Our optimiser run in the setting of (5-12) (the ``optimised`` case's recorded design)
+    against (5-14)."""
+    c = tf.cases.get("optimised")
+    d = (((c.attrs or {}).get("design") or {}).get("mp_inverse") or {}) if c is not None else {}
+    if "approx_num" not in d:
+        return []
+    num, den = np.asarray(d["approx_num"], float), np.asarray(d["approx_den"], float)
+    same = (num.size == len(eq514.num) and den.size == len(eq514.den)
+            and bool(np.all(np.abs(num - eq514.num) <= 0.5e-3 * np.maximum(1, np.abs(eq514.num))))
+            and bool(np.all(np.abs(den - eq514.den) <= 0.5e-3 * np.maximum(1,
+                                                                             np.abs(eq514.den)))))
+    text = (f"({', '.join(num_text(x) for x in num)}) / ({', '.join(num_text(x) for x in den)}), "
+            f"cost {d['cost']:.4g} ({d.get('cost_name', '')})")
+    options = ", ".join(f"{k} = {v}" for k, v in (d.get("options") or {}).items())
+    return [Row("fig5_11.optimum", "our optimiser in the setting of (5-12): N_approx / D_approx "
+                f"of s − 25 ({options or 'defaults'})", "(−2.764, −24.98, −0.4944) / (1, 0.01978) "
+                f"(5-14); its cost {s14:.4g}", text, NO_COMPARISON, MATCH if same else DIFFERS,
+                "optimised",
+                criterion="every coefficient within 0.05 % of (5-14)'s" if same else "",
+                why="" if same else
+                (f"(5-14) is not the optimum of the modified cost under our reading: it scores "
+                 f"{s14:.4g} against our optimum's {d['cost']:.4g}; the thesis gives neither the "
+                 "weights it used for this system nor its solver, and the cost is degenerate "
+                 "(its unconstrained optimum is causal, docs/methods/mp_approximation.md), so "
+                 "(5-14) is not reproduced"))]
 
 
 WHY.update({
