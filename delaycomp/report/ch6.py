@@ -14,6 +14,7 @@ thesis's qualitative claims about SP and CDOB (ch. 2.2.3, 3.2), quoted here.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -117,10 +118,14 @@ def _tau_hat_rows(rule: str, c: CaseTrace, *, claim: str) -> list[Row]:
             f"{num_text(TRACK_FROM)} s; "
             f"median |τ̂ − τ|/τ = {np.median(rel):.3f}; final τ̂ = {num_text(th[-1])} s (τ = "
             f"{num_text(tau[-1])} s)")
-    return [Row(rule, f"delay estimate τ̂ against τ(t) ({c.name})", claim, ours,
-                NO_COMPARISON, MATCH if frac == 1.0 else DIFFERS, c.name,
-                criterion=f"τ̂ within {TAU_HAT_TOL * 100:g} % of τ(t) the whole time after "
-                          f"{num_text(TRACK_FROM)} s")]
+    # the thesis shows no estimate: our target (within 10 %) is reported, not a verdict; where
+    # it is missed the row says why
+    why = ""
+    if frac < 1.0:
+        rule_why = WHY.get(rule, "")
+        why = rule_why(None, None) if callable(rule_why) else rule_why
+    return [Row(rule, f"delay estimate τ̂ against τ(t) ({c.name})", claim, ours, case=c.name,
+                why=why)]
 
 
 # --------------------------------------------------------------------------------------------
@@ -298,10 +303,10 @@ def _fig6_10_rows(tf: TraceFile) -> list[Row]:
         claim = ("— (the thesis shows no estimate; ours: within 10 % of τ(t) after 60 s, "
                  f"estimate from {d.get('delay_estimate', '?')})")
         for row in _tau_hat_rows("fig6_10.tau_hat", c, claim=claim):
-            rows.append(Row(row.rule, row.quantity, row.thesis, row.ours, row.difference,
-                            row.verdict, row.case,
-                            "" if row.verdict == MATCH else
-                            (_TAPS_WHY if d.get("delay_estimate") == "taps" else _TRACK_WHY)))
+            missed = bool(row.why) or row.verdict == MISSING  # our 10 % target not met
+            rows.append(dataclasses.replace(row, why=(
+                (_TAPS_WHY if d.get("delay_estimate") == "taps" else _TRACK_WHY)
+                if missed and row.verdict != MISSING else row.why)))
         rows.append(Row("fig6_10.status", f"status ({c.name})", NO_COMPARISON, status_text(c),
                         case=c.name))
     return rows
