@@ -225,8 +225,12 @@ def status_text(c: CaseTrace) -> str:
     pole = maybe_float(getattr(m, "max_real_pole", None)) if m is not None else None
     if pole is not None and pole > 0:
         freq = maybe_float(getattr(m, "max_real_pole_freq", None)) or 0.0
-        parts.append(f"closed-loop pole {num_text(pole)}" + (f" ± {num_text(freq)}j"
-                                                             if freq else ""))
+        text = f"closed-loop pole {num_text(pole)}" + (f" ± {num_text(freq)}j" if freq else "")
+        tau = c.signals.get("tau")
+        if tau is not None and tau.size and np.ptp(tau[np.isfinite(tau)]) > 0:
+            # a varying delay has no closed-loop pole: the analysis froze it at one value
+            text += f" (the loop with τ frozen at {num_text(m.delay_s)} s)"
+        parts.append(text)
     crossed = c.divergence_text() or "diverged"
     return ("diverging: " + "; ".join(parts) + f" — {crossed}") if parts else crossed
 
