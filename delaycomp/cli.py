@@ -554,16 +554,19 @@ def inspect(trace: Annotated[Path, typer.Argument(help="traces.h5 written by `ru
                                                    metavar="TRACES")],
             json: JsonOpt = False, quiet: QuietOpt = False):
     """Summarise a trace file: cases, status, signals, margins, metrics."""
+    from .figures import check_figure_options
     from .traces import inspect_traces, read_traces
 
     output = _output(json, quiet)
     try:
+        tf = read_traces(trace)
+        check_figure_options(tf)  # a file every reader refuses or none (docs/traces.md)
         if json:
             from .cli_output import trace_document
 
-            output.document(trace_document(read_traces(trace)))
+            output.document(trace_document(tf))
         else:
-            output.result(inspect_traces(trace))
+            output.result(inspect_traces(tf))
     except DelaycompError as err:
         _fail(err, output, "inspect")
 
@@ -608,13 +611,18 @@ def report(traces: Annotated[list[Path] | None, typer.Argument(
                              "it); a path ending in .md is that file", )] = Path("docs"),
            quiet: QuietOpt = False):
     """Write docs/reproduction.md: every thesis number beside ours, with the reason for gaps."""
+    from .figures import check_figure_options
     from .report import write_report
+    from .traces import read_traces
 
     files = traces or sorted([*Path("results").glob("*/traces.h5"),
                               *Path("results").glob("*/sweep.h5")])
     target = out if out.suffix == ".md" else out / "reproduction.md"
     try:
-        path = write_report(files, target)
+        read = [read_traces(f) for f in files]
+        for tf in read:  # a file every reader refuses or none (docs/traces.md)
+            check_figure_options(tf)
+        path = write_report(read, target)
     except DelaycompError as err:
         _fail(err)
     _output(quiet=quiet).result(f"report: {path}")

@@ -433,15 +433,12 @@ def test_found_an_extreme_q_filter_time_constant_is_a_result_not_a_warning(fuzz_
         assert res.status in {"ok", "diverged"}
 
 
-@pytest.mark.xfail(strict=True, raises=Warning, reason="open: python-control's poles() of the "
-                   "DOB inner loop (analysis/open_loop.py, margins.py _closed_loop) go through "
-                   "scipy's normalize, which warns BadCoefficients when num/den[0] < 1e-14")
 def test_found_a_q_filter_time_constant_of_1e8_s_validates_without_a_warning(tmp_path, fuzz_dirs):
     # fig5_5 with compensators.0.q_tau = 99999999.99999999 (a bound's neighbour): the DOB's
     # inner-loop margins took python-control's tf poles(), whose scipy normalize warned
-    # BadCoefficients (an error here)
+    # BadCoefficients about the numerator (an error here); analysis.loop_poles now keeps it out
     doc = _mutated("fig5_5", ("compensators", 0, "q_tau"), 99999999.99999999)
     path = tmp_path / "fig5_5.yaml"
     path.write_text(yaml.dump(doc, Dumper=strict_yaml.Dumper, allow_unicode=True,
                               sort_keys=False), encoding="utf-8")
-    assert _validate(CliRunner(), path, fuzz_dirs[1], build=True, fast=False) in (0, 2)
+    assert _validate(CliRunner(), path, fuzz_dirs[1], build=True, fast=False) == 0

@@ -21,6 +21,7 @@ from .open_loop import (
     SumLoop,
     as_loop,
     check_omega,
+    loop_poles,
     open_loop_unstable_poles,
     phase_grid,
     winding_number,
@@ -272,7 +273,7 @@ def _closed_loop(loop: OpenLoop | SumLoop) -> tuple[bool, int, complex]:
             if _count_with_conjugates(roots) == z:
                 pole = complex(roots[int(np.argmax(roots.real))])
         return z == 0 and not marginal, int(z), pole
-    poles = np.atleast_1d(ct.feedback(loop.rational_with_delay(), 1).poles())
+    poles = loop_poles(ct.feedback(loop.rational_with_delay(), 1))
     if poles.size == 0:
         return True, 0, _NO_POLE
     mag = np.maximum(1.0, np.abs(poles))
@@ -324,7 +325,7 @@ def _rhp_roots(loop: OpenLoop | SumLoop) -> np.ndarray:
             if tau > 0.0:
                 sys = ct.series(ct.ss(ct.tf(*ct.pade(tau, n))), sys)
             total = sys if total is None else ct.parallel(total, sys)
-        seeds.extend(np.atleast_1d(ct.feedback(total, 1).poles()))
+        seeds.extend(loop_poles(ct.feedback(total, 1)))
     except (ValueError, np.linalg.LinAlgError, ArithmeticError):
         pass  # the grid starting points remain
     re = np.linspace(0.02, 1.5, 8) * rho

@@ -9,9 +9,11 @@ Method: docs/methods/loop_analysis.md
 from __future__ import annotations
 
 import math
+import warnings
 
 import control as ct
 import numpy as np
+from scipy.signal import BadCoefficients
 
 __all__ = [
     "BOUNDARY_RTOL",
@@ -21,6 +23,7 @@ __all__ = [
     "as_loop",
     "check_omega",
     "default_grid",
+    "loop_poles",
     "open_loop_unstable_poles",
     "phase_grid",
     "read_only",
@@ -28,6 +31,20 @@ __all__ = [
     "winding_number",
     "wrap_phase",
 ]
+
+
+def loop_poles(sys: ct.LTI) -> np.ndarray:
+    """The poles of a python-control system, as a complex array.
+
+    The same numbers as ``sys.poles()``, without the warning python-control's transfer-function
+    path lets through: it reaches scipy's ``tf2zpk``, whose ``normalize`` warns
+    ``BadCoefficients`` when the *numerator*'s leading coefficients are below 1e-14 of the
+    largest (a Q-filter time constant of 1e8 s gives one); the poles are the roots of the
+    denominator and do not depend on the numerator.
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", BadCoefficients)
+        return np.atleast_1d(np.asarray(sys.poles(), complex))
 
 
 #: Poles/zeros closer than this (relative to max(1, |p|)) to the stability boundary (the jω axis,
@@ -95,7 +112,7 @@ class OpenLoop:
         else:
             self._d = float(np.asarray(sys.D, float).ravel()[0])
             gain = None
-        self.poles = np.atleast_1d(np.asarray(sys.poles(), complex))
+        self.poles = loop_poles(sys)
         self.zeros = np.atleast_1d(np.asarray(sys.zeros(), complex))
         # L is evaluated in factored form k·Π(x - z_i)/Π(x - p_i), from the same roots that
         # give P and the boundary poles. polyval on TF coefficients cancels catastrophically

@@ -19,7 +19,7 @@ if TYPE_CHECKING:  # python-control is imported where a system is made, not to r
 from pydantic import Field, field_validator, model_validator
 
 from ..design.plants import TOWER_TRAINER_60_DEN, TOWER_TRAINER_60_NUM
-from ..design.polynomials import as_polynomial
+from ..design.polynomials import as_polynomial, companion_form
 from ..errors import DesignInputError, ScenarioError
 from ..loop import DISCRETISATION_METHODS
 from ..registry import register
@@ -84,28 +84,8 @@ def tf_to_ss(num, den) -> control.StateSpace:
     import control
 
     given = f"num {list(num)} / den {list(den)}"
-    num = np.trim_zeros(np.asarray(num, float), "f")
-    den = np.trim_zeros(np.asarray(den, float), "f")
-    n = den.size - 1
-    if num.size == 0:
-        num = np.zeros(1)
-    if n < 0 or num.size > den.size:
-        raise DesignInputError(f"{given}: expected a proper transfer function with a nonzero "
-                               "denominator")
-    # scipy.signal.tf2ss's companion form, without its heuristic: it drops leading numerator
-    # coefficients |c| <= 1e-14·|den[0]| (5e-324, or a whole numerator under a huge den[0])
-    # with a BadCoefficients warning
-    with np.errstate(over="ignore", invalid="ignore"):
-        num = np.concatenate([np.zeros(den.size - num.size), num]) / den[0]
-        den = den / den[0]
-        D = num[:1].reshape(1, 1)
-        C = (num[1:] - num[0] * den[1:]).reshape(1, n)
-    if n:
-        A = np.zeros((n, n))
-        A[0, :] = -den[1:]
-        A[1:, :-1] = np.eye(n - 1)
-        B = np.eye(n, 1)
-    else:  # a static gain: one state that nothing drives or reads, as scipy gives
+    A, B, C, D = companion_form(num, den)
+    if A.shape[0] == 0:  # a static gain: one state that nothing drives or reads, as scipy gives
         A, B, C = np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1))
     if not (np.all(np.isfinite(A)) and np.all(np.isfinite(C)) and np.all(np.isfinite(D))):
         raise DesignInputError(f"{given}: the leading "

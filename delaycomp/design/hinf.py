@@ -32,7 +32,7 @@ from slycot.exceptions import SlycotError
 
 from delaycomp.atomic_files import atomic_path, atomic_write_text
 from delaycomp.design.plants import TOWER_TRAINER_60_DEN, TOWER_TRAINER_60_NUM
-from delaycomp.design.polynomials import as_polynomial
+from delaycomp.design.polynomials import as_polynomial, companion_form
 from delaycomp.errors import DesignError, DesignInputError
 
 __all__ = [
@@ -614,32 +614,12 @@ def _shift_integrators(den: np.ndarray, shift: float) -> np.ndarray:
     return core
 
 
-def _companion(num: np.ndarray, den: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Controllable canonical realisation of a proper SISO ``num/den``."""
-    den = np.asarray(den, dtype=float)
-    num = np.asarray(num, dtype=float)
-    num, den = num / den[0], den / den[0]
-    n = den.size - 1
-    num = np.concatenate([np.zeros(n + 1 - num.size), num])
-    d = num[0]
-    rest = num[1:] - d * den[1:]  # strictly proper remainder, descending powers s^{n-1} … 1
-    if n == 0:
-        return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[d]])
-    A = np.zeros((n, n))
-    A[0, :] = -den[1:]
-    A[1:, :-1] = np.eye(n - 1)
-    B = np.zeros((n, 1))
-    B[0, 0] = 1.0
-    C = rest.reshape(1, n)
-    return A, B, C, np.array([[d]])
-
-
 def _augmented_plant(num: np.ndarray, den_design: np.ndarray, ws_num: np.ndarray,
                      ws_den: np.ndarray, wt_gain: float, wt_pole: float, eps_u: float,
                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Generalised plant, inputs ``[r; u]``, outputs ``[z1; z2; z3; e]`` (docs/methods/hinf.md)."""
-    Ap, Bp, Cp, _ = _companion(num, den_design)
-    As, Bs, Cs, Ds = _companion(ws_num, ws_den)
+    Ap, Bp, Cp, _ = companion_form(num, den_design)
+    As, Bs, Cs, Ds = companion_form(ws_num, ws_den)
     a = -wt_pole
     n_p, n_s = Ap.shape[0], As.shape[0]
     n = n_p + n_s + 1
@@ -683,8 +663,8 @@ def _synthesise(*, plant_num: tuple[float, ...], plant_den: tuple[float, ...],
                 ) -> dict[str, Any]:
     num, den = np.asarray(plant_num), np.asarray(plant_den)
     den_design = _shift_integrators(den, shift)  # s → s + shift (rank condition A3 at ω = 0)
-    real_plant = _companion(num, den)
-    design_plant = _companion(num, den_design)
+    real_plant = companion_form(num, den)
+    design_plant = companion_form(num, den_design)
     A, B, C, D = _augmented_plant(num, den_design, np.asarray(ws_num), np.asarray(ws_den),
                                   wt_gain, wt_pole, eps_u)
     n = A.shape[0]

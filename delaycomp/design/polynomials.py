@@ -8,7 +8,7 @@ import numpy as np
 
 from delaycomp.errors import DesignInputError
 
-__all__ = ["as_polynomial"]
+__all__ = ["as_polynomial", "companion_form"]
 
 _NUMBER = (int, float, np.integer, np.floating)
 
@@ -59,3 +59,54 @@ def as_polynomial(values: Any, name: str) -> np.ndarray:
     if arr.size == 0:
         raise DesignInputError(f"{name} is all zeros, found {list(values)!r}")
     return arr
+
+
+def companion_form(num, den) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Controller-canonical realisation ``(A, B, C, D)`` of a proper SISO ``num/den``.
+
+    scipy's ``tf2ss`` companion form without its heuristic (it drops leading numerator
+    coefficients ``|c| <= 1e-14·|den[0]|`` with a ``BadCoefficients`` warning): the
+    coefficients are used as given. A static gain has no state (``A`` is 0 × 0). Overflow is
+    not checked here (the callers say what a non-finite realisation means for them).
+
+    Parameters
+    ----------
+    num, den : sequence of float
+        Descending powers of s, leading zeros allowed; ``len(num) <= len(den)`` after
+        trimming them, ``den`` not all zero.
+
+    Returns
+    -------
+    A, B, C, D : ndarray
+        ``(n, n)``, ``(n, 1)``, ``(1, n)``, ``(1, 1)`` with ``n`` the degree of ``den``.
+
+    Raises
+    ------
+    DesignInputError
+        Improper, or a zero denominator.
+
+    Examples
+    --------
+    >>> A, B, C, D = companion_form([1.0], [1.0, 3.0, 2.0])      # 1/(s² + 3s + 2)
+    >>> A.tolist(), B.tolist(), C.tolist(), D.tolist()
+    ([[-3.0, -2.0], [1.0, 0.0]], [[1.0], [0.0]], [[0.0, 1.0]], [[0.0]])
+    """
+    given = f"num {list(num)} / den {list(den)}"
+    num = np.trim_zeros(np.asarray(num, float), "f")
+    den = np.trim_zeros(np.asarray(den, float), "f")
+    n = den.size - 1
+    if num.size == 0:
+        num = np.zeros(1)
+    if n < 0 or num.size > den.size:
+        raise DesignInputError(f"{given}: expected a proper transfer function with a nonzero "
+                               "denominator")
+    with np.errstate(over="ignore", invalid="ignore"):
+        num = np.concatenate([np.zeros(den.size - num.size), num]) / den[0]
+        den = den / den[0]
+        D = num[:1].reshape(1, 1)
+        C = (num[1:] - num[0] * den[1:]).reshape(1, n)
+    A = np.zeros((n, n))
+    if n:
+        A[0, :] = -den[1:]
+        A[1:, :-1] = np.eye(n - 1)
+    return A, np.eye(n, 1), C, D

@@ -14,13 +14,14 @@ from . import (
     sweep_plots,  # noqa: F401 - declares the sweep figure kinds
 )
 from .common import FIGURE_KINDS, figure_kind, format_margins
-from .plots import FORMATS, figure_data, plot_traces, render_figure
+from .plots import FORMATS, check_figure_options, figure_data, plot_traces, render_figure
 from .style import STYLE, project_style
 
 __all__ = [
     "FIGURE_KINDS",
     "FORMATS",
     "STYLE",
+    "check_figure_options",
     "figure_data",
     "figure_kind",
     "format_margins",

@@ -52,7 +52,7 @@ from .style import DPI, REFERENCE_COLOR, SAVE_METADATA, figure_size, project_sty
 if TYPE_CHECKING:  # matplotlib is imported when a figure is drawn, not to read figure data
     from matplotlib.figure import Figure
 
-__all__ = ["FORMATS", "figure_data", "plot_traces", "render_figure"]
+__all__ = ["FORMATS", "check_figure_options", "figure_data", "plot_traces", "render_figure"]
 
 #: Output formats :func:`plot_traces` can write.
 FORMATS = tuple(SAVE_METADATA)
@@ -111,9 +111,9 @@ def figure_data(path: str | os.PathLike | TraceFile) -> dict[str, Any]:
     except TraceError:
         raise  # the builder's own words (a signal no case recorded, …)
     except (TypeError, ValueError, AttributeError, KeyError, IndexError):
-        _check_options(tf, kind)  # an option of the wrong type: say which
+        check_figure_options(tf)  # an option of the wrong type: say which
         raise
-    _check_options(tf, kind)  # before anything is drawn from it
+    check_figure_options(tf)  # before anything is drawn from it
     finish_legends(data)
     data.setdefault("scenario", tf.scenario)
     data.setdefault("kind", kind)
@@ -122,14 +122,27 @@ def figure_data(path: str | os.PathLike | TraceFile) -> dict[str, Any]:
     return data
 
 
-def _check_options(tf: TraceFile, kind: str) -> None:
+def check_figure_options(tf: TraceFile) -> None:
     """The figure section's options have the types their kinds' models declare (a crafted
     ``figure_json`` would otherwise fail deep inside a builder): the drawn kind's model first,
-    then any other kind's for the keys it declares (a sweep file holds its sweep kind's too)."""
+    then any other kind's for the keys it declares (a sweep file holds its sweep kind's too).
+
+    ``plot`` checks before drawing; ``inspect`` and ``report`` check too, so that a file is
+    refused by every reader or by none.
+
+    Raises
+    ------
+    TraceError
+        ``<file>: /@figure_json: <key>: <what was expected>``.
+    """
     from pydantic import ValidationError
 
-    models = figure_kinds()
-    ordered = [models[kind]] if kind in models else []
+    kind = str(tf.figure.get("kind", "time"))
+    models = figure_kinds()  # loads the plugins' kinds
+    if kind not in models:
+        raise TraceError(f"{tf.path}: unknown figure kind {kind!r} in figure_json "
+                         f"(known: {', '.join(models)})")
+    ordered = [models[kind]]
     ordered += [m for k, m in models.items() if k != kind]
     seen: set[str] = set()
     for model in ordered:

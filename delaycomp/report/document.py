@@ -42,15 +42,15 @@ from .thesis_values import THESIS_VALUES
 
 __all__ = ["render_report", "rows_of", "verdict_counts", "write_report"]
 
-def write_report(trace_files: Iterable[str | os.PathLike],
+def write_report(trace_files: Iterable[str | os.PathLike | TraceFile],
                  out: str | os.PathLike = Path("docs/reproduction.md")) -> Path:
     """Write the reproduction report for some trace files.
 
     Parameters
     ----------
-    trace_files : iterable of path-like
-        Trace files (``results/<scenario>/traces.h5``); order does not matter (scenarios are
-        sorted by name).
+    trace_files : iterable of path-like or TraceFile
+        Trace files (``results/<scenario>/traces.h5``), or their :func:`read_traces` results;
+        order does not matter (scenarios are sorted by name).
     out : path-like
         The Markdown file (parent folders are created; replaced atomically).
 
@@ -65,7 +65,8 @@ def write_report(trace_files: Iterable[str | os.PathLike],
         A trace file is missing or unreadable.
     """
     out = Path(out)
-    text = render_report([read_traces(p) for p in trace_files], base=out.parent)
+    text = render_report([p if isinstance(p, TraceFile) else read_traces(p)
+                          for p in trace_files], base=out.parent)
     out.parent.mkdir(parents=True, exist_ok=True)
     return atomic_write_text(out, text)
 

@@ -522,6 +522,23 @@ def numbers(v: Any) -> str | None:
     return f"{bad[0]!r}: expected a number, found {_describe(v[bad[0]])}" if bad else None
 
 
+def polynomial_pair(v: Any) -> str | None:
+    """``{"num": [...], "den": [...]}``: finite real coefficients, a nonzero denominator (a
+    transfer function as every run records its plant's)."""
+    if not isinstance(v, dict):
+        return object_(v)
+    for key in ("num", "den"):
+        c = v.get(key)
+        if not isinstance(c, list) or not c:
+            return f"{key}: expected a non-empty list of coefficients, found {_describe(c)}"
+        if not all(isinstance(x, (int, float)) and not isinstance(x, bool)
+                   and math.isfinite(x) for x in c):
+            return f"{key}: expected finite numbers, found {_describe(c)}"
+    if not any(v["den"]):
+        return "den: all coefficients are zero"
+    return None
+
+
 def versions(v: Any) -> str | None:
     """A JSON object of version strings (null: not installed)."""
     if not isinstance(v, dict):

@@ -715,6 +715,10 @@ def _case_attrs_problem(v: Any) -> str | None:
     design = v.get("design")
     if isinstance(design, dict) and not all(isinstance(d, dict) for d in design.values()):
         return "design: expected a mapping of element names to their design (mappings)"
+    if isinstance(design, dict) and "plant" in design:  # every run records it (the report's DC ratios)
+        problem = layout.polynomial_pair(design["plant"])
+        if problem:
+            return f"design.plant: {problem}"
     for key, types in _CASE_ATTR_TYPES.items():
         if key in v and (not isinstance(v[key], types)
                          or (bool not in types and isinstance(v[key], bool))):
@@ -895,7 +899,7 @@ def attr_value(v: Any) -> Any:
 # Human summary
 # --------------------------------------------------------------------------------------------
 
-def inspect_traces(path: str | os.PathLike) -> str:
+def inspect_traces(path: str | os.PathLike | TraceFile) -> str:
     """A human-readable summary of a trace file, for ``delaycomp inspect FILE``.
 
     Lists the scenario, the versions it was written with, the figure section, and per case:
@@ -904,7 +908,8 @@ def inspect_traces(path: str | os.PathLike) -> str:
 
     Parameters
     ----------
-    path : str or path-like
+    path : str, path-like or TraceFile
+        The file, or its :func:`read_traces` result.
 
     Returns
     -------
@@ -916,7 +921,7 @@ def inspect_traces(path: str | os.PathLike) -> str:
     TraceError
         As :func:`read_traces`.
     """
-    tf = read_traces(path)
+    tf = path if isinstance(path, TraceFile) else read_traces(path)
     sweep = _sweep_lines(tf.path)
     lines = [f"{'sweep' if sweep else 'trace'} file: {tf.path}",
              f"scenario: {tf.scenario}    "

@@ -635,3 +635,17 @@ def test_analysis_does_not_import_simulation_or_plotting():
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=120)
     assert res.returncode == 0, res.stdout + res.stderr
+
+
+def test_loop_poles_are_python_controls_without_the_numerator_warning():
+    from delaycomp.analysis.open_loop import loop_poles
+
+    regular = ct.tf([2.0, 1.0], [1.0, 3.0, 2.0, 0.5])
+    np.testing.assert_array_equal(loop_poles(regular), regular.poles())
+    # a leading numerator coefficient 1e-16 of the largest: scipy's normalize warns
+    # BadCoefficients inside tf.poles() (an error under the suite's filterwarnings)
+    bad = ct.tf([1e-16, 1.0, 1.0], [1e8, 1.0, 2.0])
+    with pytest.warns(Warning, match="Badly conditioned"):
+        bad.poles()
+    got = np.sort_complex(loop_poles(bad))
+    np.testing.assert_allclose(got, np.sort_complex(np.roots([1e8, 1.0, 2.0])), rtol=1e-12)

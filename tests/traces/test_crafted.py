@@ -21,6 +21,7 @@ from typer.testing import CliRunner
 from delaycomp.api import run_scenario, run_sweep
 from delaycomp.cli import app
 from delaycomp.errors import TraceError
+from delaycomp.report import rows_of
 from delaycomp.traces import inspect_traces, layout, read_sweep, read_traces
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs"
@@ -203,6 +204,12 @@ TRACE: dict[str, Mutation] = {
     "attrs_json_list": _attr(CASE, "attrs_json", "[]"),
     "attrs_json_loop_number": _attr(CASE, "attrs_json", '{"analysed_loop": 3}'),
     "attrs_json_design_list": _attr(CASE, "attrs_json", '{"design": [1]}'),
+    # every run records its plant's coefficients (the report's DC ratios and eq. 5-1 rows)
+    "design_plant_text": _attr(CASE, "attrs_json", '{"design": {"plant": {"num": "x", '
+                               '"den": [1, 2]}}}'),
+    "design_plant_missing_den": _attr(CASE, "attrs_json", '{"design": {"plant": {"num": [1]}}}'),
+    "design_plant_den_zero": _attr(CASE, "attrs_json", '{"design": {"plant": {"num": [1], '
+                                   '"den": [0, 0]}}}'),
     "signal_order_numbers": _attr(CASE, "signal_order", "[1]"),
     "signal_order_reserved": _attr(CASE, "signal_order", '["metrics"]'),
     "signal_order_missing_signal": _attr(CASE, "signal_order", '["y", "ghost"]'),
@@ -308,20 +315,14 @@ SWEEP: dict[str, Mutation] = {
     "sweep_external_storage": _external_done,
 }
 
-# figure options only plot reads (inspect and report print no figure but its title)
-PLOT_ONLY: dict[str, Mutation] = {
+# figure options of the wrong type: read_traces gives the data (the options are the figure's),
+# every command refuses the file (plot before drawing, inspect and report after reading)
+FIGURE_OPTIONS: dict[str, Mutation] = {
     "figure_xlim_text": _attr("/", "figure_json", '{"kind": "nyquist", "xlim": "wide"}'),
     "figure_view_radius_negative": _attr("/", "figure_json",
                                          '{"kind": "nyquist", "view_radius": -1}'),
     "figure_marks_list": _attr("/", "figure_json", '{"kind": "bode", "marks": [1]}'),
-}
-
-
-# a design's values only the report's rows read (below the pinned layout: the writer's)
-REPORT_ONLY: dict[str, Mutation] = {
-    "design_plant_text": _attr(CASE, "attrs_json", '{"design": {"plant": {"num": "x", '
-                               '"den": [1, 2]}}}'),
-    "design_plant_missing_den": _attr(CASE, "attrs_json", '{"design": {"plant": {"num": [1]}}}'),
+    "figure_kind_unknown": _attr("/", "figure_json", '{"kind": "pie"}'),
 }
 
 
@@ -392,29 +393,27 @@ def test_a_crafted_sweep_file_is_refused_by_every_reader(bases, tmp_path, name):
         _refused(runner.invoke(app, cmd), path)
 
 
-@pytest.mark.parametrize("name", list(PLOT_ONLY))
-def test_figure_options_of_the_wrong_type_are_refused_by_plot(bases, tmp_path, name):
-    path = _craft(tmp_path, bases["trace"], name, PLOT_ONLY[name])
+@pytest.mark.parametrize("name", list(FIGURE_OPTIONS))
+def test_figure_options_of_the_wrong_type_are_refused_by_every_command(bases, tmp_path, name):
+    path = _craft(tmp_path, bases["trace"], name, FIGURE_OPTIONS[name])
+    assert read_traces(path).cases  # the data reads: the options are the figure's to check
     runner = CliRunner()
-    cmds = _commands(path, tmp_path)
-    _refused(runner.invoke(app, cmds["plot"]), path)
-    assert "figure_json" in runner.invoke(app, cmds["plot"]).output
-    for what in ("inspect", "report"):  # they draw nothing: the options are not theirs
-        result = runner.invoke(app, cmds[what])
-        assert result.exit_code == 0, result.output
+    for what, cmd in _commands(path, tmp_path).items():
+        result = runner.invoke(app, cmd)
+        _refused(result, path)
+        assert "figure_json" in result.output, what
+    assert not (tmp_path / "report").exists()  # refused before anything was written
 
 
-@pytest.mark.parametrize("name", list(REPORT_ONLY))
-def test_design_values_the_rows_cannot_use_are_refused_by_report(bases, tmp_path, name):
-    path = _craft(tmp_path, bases["trace"], name, REPORT_ONLY[name])
-    runner = CliRunner()
-    cmds = _commands(path, tmp_path)
-    result = runner.invoke(app, cmds["report"])
-    _refused(result, path)
-    assert "rows cannot use" in result.output
-    for what in ("inspect", "plot"):  # they read no design
-        result = runner.invoke(app, cmds[what])
-        assert result.exit_code == 0, result.output
+def test_design_values_the_rows_cannot_use_are_a_trace_error(bases):
+    # below the pinned layout (which covers the plant's coefficients) the values are the
+    # writer's: a row builder that cannot use one says so as a TraceError, not a traceback
+    tf = read_traces(bases["trace"])
+    c = next(iter(tf.cases.values()))
+    c.attrs = {**c.attrs, "design": {**c.attrs["design"],
+                                     "plant": {"num": [[1.0]], "den": [1.0, 2.0]}}}
+    with pytest.raises(TraceError, match="rows cannot use"):
+        rows_of(tf)
 
 
 def test_the_real_files_pass(bases, tmp_path):
