@@ -106,6 +106,8 @@ __all__ = [
     "STATUS_DIVERGED",
     "STATUS_NONFINITE",
     "STATUS_OK",
+    "STEP_FULL",
+    "STEP_OUTPUTS",
     "ftf_init",
     "rls_flush",
     "step_loop",
@@ -187,6 +189,14 @@ STATUS_DIVERGED = 1  # a loop signal left the bound or was not finite (an output
 # update of step k (fault = the RLS row), or the ẑ of a model selection at step k (fault =
 # n_rls + the schedule row). run.py names it and tells overflow (diverged) from NaN (failed).
 STATUS_NONFINITE = 2
+
+# What step_loop runs of its window: whole steps, or (a plant side that must report y(k) before
+# it knows u(k)) the output phase of step k0 alone — exogenous signals, outputs, divergence
+# test, records; no update, so running step k0 again (STEP_FULL) with its inputs complete gives
+# the same step as one full run (the LTI, delay and static outputs are pure functions of the
+# state and the inputs; an RLS element's or a model selection's are not: docs/methods/online.md)
+STEP_FULL = 0
+STEP_OUTPUTS = 1
 
 # Offsets and sizes are turned into unsigned integers before indexing: numba's wraparound of
 # negative indices is then dropped (an index built from a table value cannot be proven >= 0),
@@ -603,7 +613,7 @@ def _select_model(s, k, sch_tab, sch_mat, sch_idx, rls_theta, lti_mat, sig, xu, 
 
 
 @numba.njit(cache=True)
-def step_loop(exo, order_kind, order_idx, port_ptr, term_sig, term_gain,
+def step_loop(k0, k1, phase, exo, order_kind, order_idx, port_ptr, term_sig, term_gain,
               lti_tab, lti_mat, lti_out, xu,
               dl_tab, dl_samples, dl_buf, dl_head,
               st_tab, st_par,
@@ -611,12 +621,22 @@ def step_loop(exo, order_kind, order_idx, port_ptr, term_sig, term_gain,
               rg_tab, rg_buf, rg_head, rls_hist, rls_hist_tr, rls_hist_k,
               sch_tab, sch_mat, sch_idx,
               sig, rec, out, bound, n_bounded):  # pragma: no cover - compiled
-    """Run all steps of a compiled loop; mutates the state arrays, ``sig`` and ``out``.
+    """Run steps ``k0 .. k1-1`` of a compiled loop; mutates the state arrays, ``sig`` and ``out``.
+
+    The state arrays carry everything between calls, so consecutive windows (``0 .. k1``, then
+    ``k1 .. k2``) run the same steps as one call ``0 .. k2`` (the step objects of
+    :mod:`delaycomp.online` call it one step at a time).
 
     Parameters
     ----------
-    exo : float64[n_steps, n_exo]
-        Exogenous signals per step (signal indices ``0 .. n_exo-1``).
+    k0, k1 : int
+        The window: steps ``k0 <= k < k1`` (a whole run: ``0, n_steps``).
+    phase : int
+        ``STEP_FULL``; or ``STEP_OUTPUTS``: step ``k0``'s output phase only (up to and with its
+        records), no update, returns ``k0``.
+    exo : float64[k1 - k0, n_exo]
+        Exogenous signals of the window's steps, row ``k − k0`` (signal indices
+        ``0 .. n_exo-1``).
     order_kind, order_idx : int64[n_el]
         Evaluation order: kind code and row in that kind's table.
     port_ptr, term_sig, term_gain : uint64[n_ports+1], uint64[n_terms], float64[n_terms]
@@ -657,8 +677,8 @@ def step_loop(exo, order_kind, order_idx, port_ptr, term_sig, term_gain,
         Signal vector (zeros in).
     rec : uint64[n_rec]
         Signal index per recorded trace.
-    out : float64[n_rec, n_steps]
-        Recorded traces.
+    out : float64[n_rec, k1 - k0]
+        Recorded traces, column ``k − k0``.
     bound : float
         Divergence bound on ``|signal|`` of the loop signals ``n_exo … n_bounded − 1``.
     n_bounded : int
@@ -670,7 +690,7 @@ def step_loop(exo, order_kind, order_idx, port_ptr, term_sig, term_gain,
     status : int
         ``STATUS_OK``, ``STATUS_DIVERGED`` or ``STATUS_NONFINITE``.
     k : int
-        ``n_steps`` when ok; otherwise the step at which the run stopped. Recorded: steps
+        ``k1`` when ok (``k0`` for ``STEP_OUTPUTS``); otherwise the step at which the run stopped. Recorded: steps
         ``0 … k−1``, and step ``k`` too when an estimator's update faulted (its outputs were
         finite and recorded before the update).
     fault : int
@@ -678,7 +698,6 @@ def step_loop(exo, order_kind, order_idx, port_ptr, term_sig, term_gain,
         ``STATUS_NONFINITE`` the RLS row whose update faulted, or ``n_rls`` + the schedule row
         whose ẑ was not finite.
     """
-    n_steps = exo.shape[0]
     n_exo = exo.shape[1]
     n_el = order_kind.shape[0]
     n_lti = lti_tab.shape[0]
@@ -688,7 +707,8 @@ def step_loop(exo, order_kind, order_idx, port_ptr, term_sig, term_gain,
     n_rec = rec.shape[0]
     n_sch = sch_tab.shape[0]
     half = _u(xu.shape[0] // 2)
-    for k in range(n_steps):
+    for k in range(k0, k1):
+        w = k - k0  # the step's row of exo and column of out
         # a scheduled LTI element takes the model of step k (its state is carried as it is:
         # same realisation, docs/methods/time_varying_plant.md); lti_mat holds step 0's already
         for s in range(n_sch):
@@ -707,7 +727,7 @@ def step_loop(exo, order_kind, order_idx, port_ptr, term_sig, term_gain,
         cb = _u(k & 1) * half
         nb = half - cb
         for i in range(n_exo):
-            sig[i] = exo[k, i]
+            sig[i] = exo[w, i]
         for s in range(n_sch):
             if sch_tab[s, SCHED_MODE] != 0 and not _select_model(
                     s, k, sch_tab, sch_mat, sch_idx, rls_theta, lti_mat, sig, xu, cb, nb):
@@ -786,7 +806,9 @@ def step_loop(exo, order_kind, order_idx, port_ptr, term_sig, term_gain,
             if not math.isfinite(sig[i]):
                 return STATUS_DIVERGED, k, -1
         for i in range(n_rec):
-            out[i, k] = sig[rec[i]]
+            out[i, w] = sig[rec[i]]
+        if phase == STEP_OUTPUTS:
+            return STATUS_OK, k, -1
 
         # ---- updates: every signal of step k is final now --------------------------------------
         for j in range(n_dl):
@@ -824,4 +846,4 @@ def step_loop(exo, order_kind, order_idx, port_ptr, term_sig, term_gain,
                                    rls_theta, rls_P, rls_phi, rls_g, rls_h, rls_state, rls_cnt,
                                    rg_tab, rg_buf, rg_head, rls_hist, rls_hist_tr, rls_hist_k):
                 return STATUS_NONFINITE, k, j  # step k's outputs are recorded and finite
-    return STATUS_OK, n_steps, -1
+    return STATUS_OK, k1, -1

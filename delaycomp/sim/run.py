@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import inspect
 import math
 import time
 
@@ -35,12 +36,17 @@ from .kernel import (
     STATUS_DIVERGED,
     STATUS_NONFINITE,
     STATUS_OK,
+    STEP_FULL,
     ftf_init,
     rls_flush,
     step_loop,
 )
 
-__all__ = ["run_compiled"]
+__all__ = ["KERNEL_STATE", "allocate_state", "run_compiled"]
+
+#: The parameters of :func:`~delaycomp.sim.kernel.step_loop` after ``k0, k1, phase``: the keys
+#: of :func:`allocate_state`, in order.
+KERNEL_STATE = tuple(inspect.signature(step_loop.py_func).parameters)[3:]
 
 
 def run_compiled(compiled: CompiledLoop) -> KernelResult:
@@ -57,49 +63,13 @@ def run_compiled(compiled: CompiledLoop) -> KernelResult:
         Divergence is a result (``status="diverged"``), not an exception.
     """
     c = compiled
-    n_rec = c.record_idx.shape[0]
-    out = np.zeros((n_rec, c.n_steps))
+    state = allocate_state(c)
+    args = (np.int64(0), np.int64(c.n_steps), np.int64(STEP_FULL), *state.values())
+    # the RLS arrays by short name ("theta", "P", …) for the readers below
+    rls = {name[4:]: v for name, v in state.items() if name.startswith("rls_")}
     r = c.rls
     n_rls = r.tab.shape[0]
-    rls = {
-        "theta": _aligned_zeros(r.w_size),
-        "P": _aligned_zeros(r.p_size),
-        "phi": _aligned_zeros(r.w_size),
-        "g": _aligned_zeros(r.w_size),
-        "h": _aligned_zeros(r.w_size),  # pending downdate vectors
-        "state": np.zeros((n_rls, RLS_S_NCOL)),
-        "cnt": np.zeros((n_rls, RLS_CNT_NCOL), np.int64),
-        "hist": np.zeros(r.hist_size),
-        "hist_tr": np.zeros(r.hist_rows),
-        "hist_k": np.zeros(r.hist_rows, np.int64),
-    }
-    rls["theta"][:] = r.theta0
-    for j in range(n_rls):
-        n, pb, ld = int(r.tab[j, RLS_N]), int(r.tab[j, RLS_P]), int(r.tab[j, RLS_LD])
-        if r.tab[j, RLS_ALG] == RLS_FAST:  # P(0) = p0·diag(λ^i), held as predictors
-            ftf_init(rls["P"], np.uint64(pb), np.uint64(ld), np.int64(n),
-                     float(r.par[r.tab[j, RLS_PAR] + RLS_PAR_LAMBDA]), float(r.p0[j]),
-                     rls["state"], np.int64(j))
-            continue
-        rls["P"][pb:pb + n * ld:ld + 1] = r.p0[j]  # P(0) = p0 · I
-        rls["state"][j, RLS_S_TR] = n * r.p0[j]
-    sig = np.zeros(len(c.signal_names))  # the signals of the last step run
-    xu = np.zeros(2 * c.lti.n_xu)  # the LTI states: x(k) in block k % 2
-    args = (c.exo, c.order_kind, c.order_idx, c.port_ptr, c.term_sig, c.term_gain,
-            c.lti.tab, c.lti.mat.copy() if c.schedules.tab.shape[0] else c.lti.mat,
-            c.lti.out, xu,
-            c.delay.tab, c.delay.samples, np.zeros(c.delay.buffer_size),
-            np.zeros(c.delay.tab.shape[0], np.int64),
-            c.static.tab, c.static.par,
-            r.tab, r.par, rls["theta"], rls["P"], rls["phi"], rls["g"], rls["h"],
-            rls["state"], rls["cnt"],
-            r.reg, np.zeros(r.buf_size), np.zeros(r.reg.shape[0], np.int64),
-            rls["hist"], rls["hist_tr"], rls["hist_k"],
-            # a schedule rewrites its element's matrices: the run's own copy
-            c.schedules.tab, c.schedules.mat,
-            c.schedules.index.copy() if c.schedules.tab.shape[0] else c.schedules.index,
-            sig, c.record_idx, out, c.divergence_bound,
-            np.int64(c.n_bounded if c.n_bounded >= 0 else len(c.signal_names)))
+    sig, xu, out = state["sig"], state["xu"], state["out"]
     t0 = time.perf_counter()
     if not step_loop.signatures:
         # compile (or load from cache) explicitly so run_s is the stepping alone
@@ -140,6 +110,77 @@ def run_compiled(compiled: CompiledLoop) -> KernelResult:
         **fault_info,
         divergence_bound=c.divergence_bound,
     )
+
+
+def allocate_state(compiled: CompiledLoop, steps: int | None = None) -> dict:
+    """The arguments of :func:`~delaycomp.sim.kernel.step_loop` after its window
+    (``k0, k1, phase``), by its parameter names: the loop's tables and its state from zero
+    (initial θ, ``P(0)``, empty delay lines and θ records).
+
+    The one place a compiled loop's state is allocated: :func:`run_compiled` and the step
+    objects of :mod:`delaycomp.online` both take it from here.
+
+    Parameters
+    ----------
+    compiled : CompiledLoop
+        Not modified: the arrays a run writes are its own (``lti_mat`` and ``sch_idx`` copied
+        when a schedule rewrites them).
+    steps : int, optional
+        ``None``: a whole run, ``exo`` the compiled exogenous signals and ``out`` one column
+        per step. Otherwise a window of ``steps`` steps: ``exo`` and ``out`` zeros of that many
+        rows and columns, for the caller to fill and read.
+
+    Returns
+    -------
+    dict
+        Parameter name → value, in :func:`step_loop`'s order.
+    """
+    c = compiled
+    n_rec = c.record_idx.shape[0]
+    out = np.zeros((n_rec, c.n_steps if steps is None else steps))
+    exo = c.exo if steps is None else np.zeros((steps, c.exo.shape[1]))
+    r = c.rls
+    n_rls = r.tab.shape[0]
+    rls = {
+        "theta": _aligned_zeros(r.w_size),
+        "P": _aligned_zeros(r.p_size),
+        "phi": _aligned_zeros(r.w_size),
+        "g": _aligned_zeros(r.w_size),
+        "h": _aligned_zeros(r.w_size),  # pending downdate vectors
+        "state": np.zeros((n_rls, RLS_S_NCOL)),
+        "cnt": np.zeros((n_rls, RLS_CNT_NCOL), np.int64),
+        "hist": np.zeros(r.hist_size),
+        "hist_tr": np.zeros(r.hist_rows),
+        "hist_k": np.zeros(r.hist_rows, np.int64),
+    }
+    rls["theta"][:] = r.theta0
+    for j in range(n_rls):
+        n, pb, ld = int(r.tab[j, RLS_N]), int(r.tab[j, RLS_P]), int(r.tab[j, RLS_LD])
+        if r.tab[j, RLS_ALG] == RLS_FAST:  # P(0) = p0·diag(λ^i), held as predictors
+            ftf_init(rls["P"], np.uint64(pb), np.uint64(ld), np.int64(n),
+                     float(r.par[r.tab[j, RLS_PAR] + RLS_PAR_LAMBDA]), float(r.p0[j]),
+                     rls["state"], np.int64(j))
+            continue
+        rls["P"][pb:pb + n * ld:ld + 1] = r.p0[j]  # P(0) = p0 · I
+        rls["state"][j, RLS_S_TR] = n * r.p0[j]
+    sig = np.zeros(len(c.signal_names))  # the signals of the last step run
+    xu = np.zeros(2 * c.lti.n_xu)  # the LTI states: x(k) in block k % 2
+    args = (exo, c.order_kind, c.order_idx, c.port_ptr, c.term_sig, c.term_gain,
+            c.lti.tab, c.lti.mat.copy() if c.schedules.tab.shape[0] else c.lti.mat,
+            c.lti.out, xu,
+            c.delay.tab, c.delay.samples, np.zeros(c.delay.buffer_size),
+            np.zeros(c.delay.tab.shape[0], np.int64),
+            c.static.tab, c.static.par,
+            r.tab, r.par, rls["theta"], rls["P"], rls["phi"], rls["g"], rls["h"],
+            rls["state"], rls["cnt"],
+            r.reg, np.zeros(r.buf_size), np.zeros(r.reg.shape[0], np.int64),
+            rls["hist"], rls["hist_tr"], rls["hist_k"],
+            # a schedule rewrites its element's matrices: the run's own copy
+            c.schedules.tab, c.schedules.mat,
+            c.schedules.index.copy() if c.schedules.tab.shape[0] else c.schedules.index,
+            sig, c.record_idx, out, c.divergence_bound,
+            np.int64(c.n_bounded if c.n_bounded >= 0 else len(c.signal_names)))
+    return dict(zip(KERNEL_STATE, args, strict=True))
 
 
 #: Above this magnitude a product of two values overflows (√ of the largest float): a NaN that
