@@ -10,6 +10,7 @@ __all__ = [
     "DelaycompError",
     "DesignError",
     "DesignInputError",
+    "OnlineError",
     "RegistryError",
     "ResourceError",
     "ScenarioError",
@@ -129,6 +130,11 @@ class DesignInputError(DesignError, ValueError):
 
 class SimulationError(DelaycompError, RuntimeError):
     """The simulation could not run (not a divergence: divergence is a result)."""
+
+
+class OnlineError(DelaycompError, RuntimeError):
+    """A step object (:mod:`delaycomp.online`) cannot run this step: beyond its scenario's
+    horizon, stopped by a divergence, or a saved state that is not one."""
 
 
 class TraceError(DelaycompError, OSError):

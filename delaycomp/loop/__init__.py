@@ -9,6 +9,8 @@ exports.
 from __future__ import annotations
 
 from .builder import (
+    PLANT_EXOGENOUS,
+    PLANT_SIDE,
     SLOTS,
     STANDARD_RECORD,
     BuildContext,
@@ -17,6 +19,7 @@ from .builder import (
     LoopSpec,
     build_case,
 )
+from .cut import ACTUATOR_COMMAND, LoopCut, OnlineCutError, cut_loop
 from .diagram import (
     DISCRETISATION_METHODS,
     DelayElement,
@@ -32,7 +35,10 @@ from .diagram import (
 from .scheduled import ScheduledLTIElement, ZeroSelection
 
 __all__ = [
+    "ACTUATOR_COMMAND",
     "DISCRETISATION_METHODS",
+    "PLANT_EXOGENOUS",
+    "PLANT_SIDE",
     "SLOTS",
     "STANDARD_RECORD",
     "BuildContext",
@@ -42,13 +48,16 @@ __all__ = [
     "Element",
     "LTIElement",
     "LoopBuilder",
+    "LoopCut",
     "LoopSpec",
+    "OnlineCutError",
     "RLSElement",
     "ScheduledLTIElement",
     "StaticElement",
     "Term",
     "ZeroSelection",
     "build_case",
+    "cut_loop",
     "signal_sum",
     "summing_element",
 ]

@@ -36,6 +36,8 @@ from ..registry import suggest
 from .diagram import DelayElement, Diagram, LTIElement, Term, signal_sum, summing_element
 
 __all__ = [
+    "PLANT_EXOGENOUS",
+    "PLANT_SIDE",
     "SLOTS",
     "STANDARD_RECORD",
     "BuildContext",
@@ -47,6 +49,14 @@ __all__ = [
 
 #: Slots a compensator can fill, see the module docstring.
 SLOTS = ("plant_input", "feedback")
+
+#: The elements :meth:`LoopBuilder.build` adds on the plant's side of the loop (after the
+#: controller and the saturation): what a real loop's plant is (:mod:`delaycomp.loop.cut`).
+PLANT_SIDE = ("input_delay", "plant", "output_delay", "y", "y_meas")
+
+#: The exogenous signals that act on the plant's side (and the true delay τ_i(t), recorded):
+#: no controller can read them.
+PLANT_EXOGENOUS = ("d", "d_out", "noise", "tau")
 
 #: Trace name → (diagram signal, unit) of the standard signals every case records.
 STANDARD_RECORD = {

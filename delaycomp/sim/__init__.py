@@ -14,11 +14,12 @@ from __future__ import annotations
 from ..loop import Diagram
 from ..results import KernelResult
 from .compile import CompiledLoop, compile_diagram
-from .run import KERNEL_STATE, allocate_state, run_compiled
+from .run import KERNEL_STATE, aligned_zeros, allocate_state, run_compiled
 
 __all__ = [
     "KERNEL_STATE",
     "CompiledLoop",
+    "aligned_zeros",
     "allocate_state",
     "compile_diagram",
     "run_compiled",

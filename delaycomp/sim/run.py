@@ -42,7 +42,7 @@ from .kernel import (
     step_loop,
 )
 
-__all__ = ["KERNEL_STATE", "allocate_state", "run_compiled"]
+__all__ = ["KERNEL_STATE", "aligned_zeros", "allocate_state", "run_compiled"]
 
 #: The parameters of :func:`~delaycomp.sim.kernel.step_loop` after ``k0, k1, phase``: the keys
 #: of :func:`allocate_state`, in order.
@@ -142,11 +142,11 @@ def allocate_state(compiled: CompiledLoop, steps: int | None = None) -> dict:
     r = c.rls
     n_rls = r.tab.shape[0]
     rls = {
-        "theta": _aligned_zeros(r.w_size),
-        "P": _aligned_zeros(r.p_size),
-        "phi": _aligned_zeros(r.w_size),
-        "g": _aligned_zeros(r.w_size),
-        "h": _aligned_zeros(r.w_size),  # pending downdate vectors
+        "theta": aligned_zeros(r.w_size),
+        "P": aligned_zeros(r.p_size),
+        "phi": aligned_zeros(r.w_size),
+        "g": aligned_zeros(r.w_size),
+        "h": aligned_zeros(r.w_size),  # pending downdate vectors
         "state": np.zeros((n_rls, RLS_S_NCOL)),
         "cnt": np.zeros((n_rls, RLS_CNT_NCOL), np.int64),
         "hist": np.zeros(r.hist_size),
@@ -253,7 +253,7 @@ def _tripped(c: CompiledLoop, sig: np.ndarray) -> dict:
     return {"diverged_signal": c.signal_names[i], "diverged_value": float(sig[i])}
 
 
-def _aligned_zeros(n: int) -> np.ndarray:
+def aligned_zeros(n: int) -> np.ndarray:
     """``np.zeros(n)`` starting on a 64-byte boundary (the RLS sweeps' rows stay aligned: a
     misaligned covariance measured ≈ 25 % slower)."""
     buf = np.zeros(n + 8)
