@@ -48,13 +48,15 @@ fuzz: setup  ## property-based tests: FUZZ_EXAMPLES (1000) mutated configs, no t
 	DELAYCOMP_FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) $(BIN)/python -m pytest -m fuzz -s \
 	    tests/test_properties.py
 
-bench: setup  ## kernel, RLS, sweep, MP-design and CLI start-up speed against references measured in the same run
+bench: setup  ## kernel, RLS, step objects, sweep, MP-design and CLI start-up speed against references measured in the same run
 	@echo "== kernel on the fig 6.8 loop, diagram built by hand =="
 	$(BIN)/python bench/bench_kernel.py
 	@echo "== kernel on configs/fig6_8.yaml (case tau10), built through the scenario path =="
 	$(BIN)/python bench/bench_kernel.py --builder scenario_builder:fig6_8
 	@echo "== RLS with forgetting factor, n = 200 parameters, inside the kernel =="
 	$(BIN)/python bench/bench_rls.py
+	@echo "== step objects (delaycomp.online): µs per step; the adaptive SP (n = 242) against its 50 ms period =="
+	$(BIN)/python bench/bench_online.py
 	@echo "== batched Nyquist + margins of 10 000 perturbed plants (figs 5.4/5.8) =="
 	$(BIN)/python bench/bench_sweep.py
 	@echo "== MP approximation: one cold design (target <= 1 s) and a warm re-design (<= 10 ms) =="
