@@ -6,7 +6,8 @@ The data flow, one stage per package::
         -> simulate(scenario) -> SimResult -> write_traces(...) -> traces.h5 -> figures, report
 
 Public API: :func:`load_scenario`, :func:`simulate`, :func:`write_traces`, :func:`read_traces`,
-:func:`plot_traces`, :func:`run_scenario`, :func:`run_sweep`, :func:`write_report`.
+:func:`plot_traces`, :func:`run_scenario`, :func:`run_sweep`, :func:`write_report`; the step
+objects :class:`Controller` and :class:`Plant` (:mod:`delaycomp.online`).
 """
 
 from __future__ import annotations
@@ -14,6 +15,8 @@ from __future__ import annotations
 from ._version import __version__
 
 __all__ = [
+    "Controller",
+    "Plant",
     "__version__",
     "load_scenario",
     "plot_traces",
@@ -46,6 +49,10 @@ def __getattr__(name):
         from . import api
 
         return getattr(api, name)
+    if name in ("Controller", "Plant"):
+        from . import online
+
+        return getattr(online, name)
     if name == "write_report":
         from .report import write_report
 

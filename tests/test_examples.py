@@ -21,6 +21,8 @@ EXPECTED = {
     "nmp_dob_design.py": ["RHP zeros: [2.0]", "inner loop: GM 6.01 dB", "stable",
                           "nmp_dob  after the disturbance"],
     "plot_traces_pandas.py": ["units: {'t': 's'", "dataset: {'case': 2, 't': 501}"],
+    "online_loop.py": ["steps: 1201, dt = 0.05 s, delay estimate at t = 60 s: 10.00 s",
+                       "max |u - u_sim| = 0.00e+00, max |y - y_sim| = 0.00e+00"],
 }
 
 
