@@ -29,6 +29,8 @@ from ..sim.kernel import (
     KIND_STATIC,
     LTI_FT,
     RLS_HEVERY,
+    RLS_N,
+    RLS_W,
     SCHED_MODE,
     STATUS_DIVERGED,
     STATUS_OK,
@@ -129,6 +131,9 @@ class _Stepped:
             "actuator_side": actuator_side, "stopped": None, "last_command": 0.0,
             "exo": c.exo.tolist() if (others or cls is Controller) else None,
             "order": list(c.order),
+            # estimator name → (offset, n) of its θ in rls_theta
+            "estimators": {name: [int(c.rls.tab[j, RLS_W]), int(c.rls.tab[j, RLS_N])]
+                           for j, name in enumerate(c.rls.names)},
         }
         return cls(meta, state)
 
@@ -170,6 +175,12 @@ class _Stepped:
         """The signals of the last step run, by their trace names (``u``, ``smith/y_hat``,
         ``smith/tau_hat``, ``dob/d_hat`` …; what the case records on this side)."""
         return {tr: float(self._sig[i]) for tr, i in self._record.items()}
+
+    @property
+    def theta(self) -> dict[str, np.ndarray]:
+        """Each estimator's current θ by element name (``smith/rls``, ``dob/rls``), a copy."""
+        th = self._state["rls_theta"]
+        return {name: th[o:o + n].copy() for name, (o, n) in self._meta["estimators"].items()}
 
     @property
     def name(self) -> str:

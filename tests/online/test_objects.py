@@ -145,3 +145,30 @@ def test_a_saved_text_of_something_else_is_refused(cache_dir):
         Controller.from_json('{"a": 1}')
     with pytest.raises(OnlineError, match="is a Controller, not a Plant"):
         Plant.from_json(c.to_json())
+
+
+def test_a_saturated_noisy_case_sends_the_saturated_command():
+    """With a saturation the command is u_sat (the clipped u); the plant's seeded disturbance
+    and noise are the simulator's."""
+    text = ONE_CASE + """delay: {type: constant, tau: 0.1}
+saturation: {type: saturation, lower: -0.5, upper: 0.5}
+disturbance: {type: step, amplitude: 2.0, t0: 1.0}
+noise: {type: uniform, amplitude: 0.01, hold: 0.1}
+"""
+    from delaycomp.api import simulate
+
+    run = simulate(text).cases["main"]
+    c, p = pair(text)
+    assert c.command == "u_sat"
+    n = run.t.size
+    got = np.empty((n, 3))
+    for k in range(n):
+        y = p.measure()
+        cmd = c.step(c.reference(), y)
+        p.apply(cmd)
+        got[k] = y, c.signals["u"], cmd
+    np.testing.assert_array_equal(got[:, 0], run.signals["y_meas"])
+    np.testing.assert_array_equal(got[:, 1], run.signals["u"])
+    np.testing.assert_array_equal(got[:, 2], np.clip(run.signals["u"], -0.5, 0.5))
+    assert np.abs(run.signals["u"]).max() > 0.5  # the saturation acted
+    assert np.abs(run.signals["noise"]).max() > 0.0

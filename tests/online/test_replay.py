@@ -97,6 +97,8 @@ def test_replay_reproduces_the_simulators_command(name, cache_dir):
             seen[tr].append(v)
     expected = _expected_command(name, result, c.dt)
     assert np.max(np.abs(cmd - expected)) <= 1e-12 * _scale(expected)
+    for name, theta in c.theta.items():  # the estimators end where the simulator's did
+        np.testing.assert_array_equal(theta, result.estimates[name]["theta_final"])
     shared = [tr for tr in seen if tr in result.signals]
     assert "u" in shared
     for tr in shared:  # every signal the controller side records: u, ŷ, τ̂, d̂ …
