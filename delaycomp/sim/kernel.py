@@ -690,9 +690,9 @@ def step_loop(k0, k1, phase, exo, order_kind, order_idx, port_ptr, term_sig, ter
     status : int
         ``STATUS_OK``, ``STATUS_DIVERGED`` or ``STATUS_NONFINITE``.
     k : int
-        ``k1`` when ok (``k0`` for ``STEP_OUTPUTS``); otherwise the step at which the run stopped. Recorded: steps
-        ``0 … k−1``, and step ``k`` too when an estimator's update faulted (its outputs were
-        finite and recorded before the update).
+        ``k1`` when ok (``k0`` for ``STEP_OUTPUTS``); otherwise the step at which the run
+        stopped. Recorded: steps ``k0 … k−1``, and step ``k`` too when an estimator's update
+        faulted (its outputs were finite and recorded before the update).
     fault : int
         −1 (ok, or a signal stopped the run: ``sig`` holds step ``k``'s); for
         ``STATUS_NONFINITE`` the RLS row whose update faulted, or ``n_rls`` + the schedule row
