@@ -144,6 +144,14 @@ def check_figure_options(tf: TraceFile) -> None:
                          f"(known: {', '.join(models)})")
     ordered = [models[kind]]
     ordered += [m for k, m in models.items() if k != kind]
+    colors = tf.figure.get("colors") or {}
+    if colors:
+        from matplotlib.colors import is_color_like  # the test validate applies
+
+        bad = [k for k, v in colors.items() if not is_color_like(v)]
+        if bad:
+            raise TraceError(f"{tf.path}: /@figure_json: colors.{bad[0]}: not a matplotlib "
+                             f"colour: {colors[bad[0]]!r:.60}")
     seen: set[str] = set()
     for model in ordered:
         keys = [k for k in model.model_fields if k in tf.figure and k not in seen]
@@ -158,6 +166,43 @@ def check_figure_options(tf: TraceFile) -> None:
             raise TraceError(f"{tf.path}: /@figure_json: {where}: {e['msg']}") from None
 
 
+def _literal_unless_math(text: Any) -> Any:
+    """``text`` as matplotlib will draw it: mathtext where it parses (``"$\\tau$"``), else
+    the characters as typed (``"$x^$"`` with its dollars escaped) — a title is never the reason
+    a figure cannot be drawn."""
+    if not isinstance(text, str) or "$" not in text:
+        return text
+    from matplotlib.cbook import is_math_text
+    from matplotlib.mathtext import MathTextParser
+
+    if not is_math_text(text):  # an odd number of dollars: matplotlib draws it as typed
+        return text
+
+    try:
+        MathTextParser("path").parse(text)
+    except ValueError:
+        return text.replace("\\$", "$").replace("$", "\\$")
+    return text
+
+
+def _drawable(data: dict[str, Any]) -> dict[str, Any]:
+    """Figure data with every text matplotlib would parse as mathtext checked (a copy; the
+    arrays are shared)."""
+    safe = _literal_unless_math
+    out = dict(data, title=safe(data.get("title")))
+    out["axes"] = [dict(ax, **{k: safe(ax[k]) for k in ("title", "xlabel", "ylabel") if k in ax})
+                   for ax in data["axes"]]
+    for ax in out["axes"]:
+        for which in ("xticks", "yticks"):
+            if ax.get(which) is not None:
+                ax[which] = (ax[which][0], [safe(str(t)) for t in ax[which][1]])
+    out["lines"] = [dict(ln, label=safe(ln.get("label"))) for ln in data["lines"]]
+    out["texts"] = [dict(t, text=safe(t.get("text"))) for t in data.get("texts", ())]
+    if "patches" in data:
+        out["patches"] = [dict(p, text=safe(p.get("text"))) for p in data["patches"]]
+    return out
+
+
 def render_figure(data: dict[str, Any]) -> Figure:
     """Draw figure data (from :func:`figure_data`) on a new Agg figure; nothing else is drawn.
 
@@ -169,6 +214,7 @@ def render_figure(data: dict[str, Any]) -> Figure:
     from matplotlib.figure import Figure
     from matplotlib.patches import Patch, Rectangle
 
+    data = _drawable(data)
     axes_spec = data["axes"]
     kind = data["kind"]
     layout = data.get("layout") or {}
@@ -258,13 +304,15 @@ def _legends(fig, axes_spec, axs, extra_handles, sized: bool) -> None:
         if spec.get("legend") and handles:
             wanted.append((spec, ax, handles, [textwrap.fill(t, _LEGEND_WRAP) for t in labels]))
     outside = any(spec.get("legend_outside") for spec, *_ in wanted)
+    if not outside:
+        for spec, ax, handles, labels in wanted:  # a place the figure section sets
+            if spec.get("legend_loc"):
+                ax.legend(handles, labels, loc=spec["legend_loc"])
     if not outside and any(not spec.get("legend_loc") for spec, *_ in wanted):
         fig.draw_without_rendering()  # the constrained layout: where the axes really are
         renderer = fig.canvas.get_renderer()
         for spec, ax, handles, labels in wanted:
-            loc = spec.get("legend_loc")
-            if loc:
-                ax.legend(handles, labels, loc=loc)
+            if spec.get("legend_loc"):
                 continue
             for loc in _LEGEND_CORNERS:
                 leg = ax.legend(handles, labels, loc=loc)
@@ -417,7 +465,12 @@ def _time_data(tf: TraceFile) -> dict[str, Any]:
                 ln["label"] += _note_text(notes[ln["case"]])
         xs = [ln["x"][np.isfinite(ln["x"])] for ln in panel_lines if np.size(ln["x"])]
         xs = [x for x in xs if x.size]
-        spans.append((min(float(x.min()) for x in xs), max(float(x.max()) for x in xs)))
+        if xs:
+            spans.append((min(float(x.min()) for x in xs), max(float(x.max()) for x in xs)))
+        else:  # nothing to draw: say why on the panel instead of guessing a scale
+            span, why = _empty_panel(tf, panel)
+            spans.append(span)
+            texts.append({"axis": panel_axes[0]["id"], "text": why})
         axes.extend(panel_axes)
         lines.extend(panel_lines)
     _same_style_per_case(lines, styles)
@@ -433,6 +486,21 @@ def _time_data(tf: TraceFile) -> dict[str, Any]:
     if patches:
         out["patches"] = patches
     return out
+
+
+def _empty_panel(tf: TraceFile, panel: _Panel) -> tuple[tuple[float, float], str]:
+    """The x-range and the note of a panel none of whose cases has a sample in it (the runs
+    end before its ``t_range``, or every case stopped at its first step)."""
+    ends = [float(tf.cases[n].t[-1]) for n in panel.cases if tf.cases[n].t.size]
+    end = max(ends) if ends else None
+    if panel.t_range is not None:
+        a, b = (float(v) for v in panel.t_range)
+        ran = f"the runs end at {end:.4g} s" if end is not None else "no case has a sample"
+        return (a, b), f"no samples in t = {a:.4g} … {b:.4g} s ({ran})"
+    stopped = sorted({f"{tf.cases[n].status} at {tf.cases[n].diverged_at:.4g} s"
+                      for n in panel.cases if tf.cases[n].diverged_at is not None})
+    why = f" ({', '.join(stopped)})" if stopped else ""
+    return ((0.0, end) if end else (0.0, 1.0)), f"no samples to draw{why}"
 
 
 class _Panel:

@@ -263,3 +263,49 @@ def test_config_style_figure_section_with_null_title(tmp_path):
     p = write_traces(r, tmp_path / "cfg.h5")
     assert figure_data(p)["title"] == ""
     assert [f.name for f in plot_traces(p, formats=("png",))] == ["cfg.png"]
+
+
+def test_a_panel_with_no_samples_is_drawn_empty_with_the_reason(tmp_path):
+    # the panel's t_range lies beyond the runs (a shortened t_end): nothing to scale on
+    fig = {"kind": "time", "signals": ["y"], "title": "Late",
+           "panels": {"after the end": {"cases": ["no_delay", "third"], "signals": ["y"],
+                                        "t_range": [60.0, 200.0]}}}
+    path = write_traces(_result("late", fig), tmp_path / "late" / "traces.h5")
+    data = figure_data(path)
+    assert [ax["xlim"] for ax in data["axes"]] == [(60.0, 200.0)]
+    assert [t["text"] for t in data["texts"]] == ["no samples in t = 60 … 200 s (the runs end "
+                                                  "at 20 s)"]
+    assert all(np.size(ln["x"]) == 0 for ln in data["lines"] if ln["role"] == "trace")
+    with project_style():
+        render_figure(data)
+
+
+def test_a_text_matplotlib_cannot_parse_as_math_is_drawn_as_typed(tmp_path):
+    fig = {"kind": "time", "signals": ["y"], "title": r"$x^$ and $\undefinedmacro$",
+           "labels": {"no_delay": r"$\tau$ = 0 s", "third": "cost $5"}}
+    path = write_traces(_result("math", fig), tmp_path / "math" / "traces.h5")
+    with project_style():
+        f = render_figure(figure_data(path))
+        f.canvas.draw()  # mathtext is parsed when drawn
+    assert f.texts[0].get_text() == r"\$x^\$ and \$\undefinedmacro\$"
+    labels = [t.get_text() for t in f.axes[0].get_legend().get_texts()]
+    assert r"$\tau$ = 0 s" in labels  # valid mathtext kept
+    assert any(lbl.startswith("cost $5") for lbl in labels)  # one dollar: plain text, as typed
+
+
+def test_a_colour_matplotlib_does_not_know_is_refused_by_plot(tmp_path):
+    fig = {"kind": "time", "signals": ["y"], "colors": {"no_delay": "notacolor"}}
+    path = write_traces(_result("colour", fig), tmp_path / "colour" / "traces.h5")
+    with pytest.raises(TraceError, match=r"colors\.no_delay: not a matplotlib colour"):
+        plot_traces(path, tmp_path / "out")
+
+
+def test_a_legend_place_the_figure_section_sets_is_used(time_trace, tmp_path):
+    with h5py.File(time_trace, "a") as f:
+        f.attrs["figure_json"] = ('{"kind": "time", "signals": ["y"], "title": "Time", '
+                                  '"legend_loc": "lower right"}')
+    with project_style():
+        f = render_figure(figure_data(time_trace))
+    legends = [ax.get_legend() for ax in f.axes if ax.get_legend() is not None]
+    assert len(legends) == 1
+    assert legends[0]._loc == 4  # matplotlib's code of "lower right"
