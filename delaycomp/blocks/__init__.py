@@ -3,6 +3,7 @@
 from . import (  # noqa: F401  (registration side effects)
     cdob,
     delay,
+    delay_smith,
     dob,
     dob_delayed,
     dob_online,

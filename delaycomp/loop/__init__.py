@@ -19,6 +19,7 @@ from .builder import (
 )
 from .diagram import (
     DISCRETISATION_METHODS,
+    DelayBankElement,
     DelayElement,
     Diagram,
     Element,
@@ -37,6 +38,7 @@ __all__ = [
     "STANDARD_RECORD",
     "BuildContext",
     "BuiltLoop",
+    "DelayBankElement",
     "DelayElement",
     "Diagram",
     "Element",

@@ -10,6 +10,9 @@ blocks. There are four element families:
 * :class:`StaticElement` — a memoryless nonlinearity (saturation).
 * :class:`RLSElement` — an online recursive-least-squares estimator (thesis ch. 4.3) over tapped
   delay lines of its inputs, with its prediction, error and delay estimate as output signals.
+* :class:`DelayBankElement` — an online delay estimator (thesis Fig 3.4): a bank of one-gain
+  models over a grid of candidate delays, its delay estimate, confidence and hold flag, and its
+  input delayed by the estimate.
 
 Exogenous signals (reference, disturbances, noise) are open-loop: they are sampled into arrays
 before the kernel runs. Every element input is a weighted sum of signals (:class:`Term`), so
@@ -31,6 +34,7 @@ if TYPE_CHECKING:  # python-control is imported where a system is made, not to r
 
 __all__ = [
     "DISCRETISATION_METHODS",
+    "DelayBankElement",
     "DelayElement",
     "Diagram",
     "Element",
@@ -255,7 +259,96 @@ class RLSElement:
         return sum(int(n) for _, n in self.regressors) + int(self.ar_taps)
 
 
-Element = LTIElement | DelayElement | StaticElement | RLSElement
+@dataclass(frozen=True)
+class DelayBankElement:
+    """An online delay estimator with an explicit delay parameter (thesis Fig 3.4).
+
+    Runs every loop step (``dt``). It keeps the last samples of its input ``x`` (e.g. the
+    undelayed nominal model output ``y_n``) and, for each candidate delay ``d_j = j·grid_step``
+    samples (``j = 0 … n_grid − 1``), the exponentially weighted least-squares fit of one gain
+    on the increments, ``Δy(k) ≈ g_j·Δx(k − d_j)`` (``Δ`` over one step, so a level offset
+    does not matter; ``g_j > 0``), with its weighted residual ``J_j``. The chosen candidate
+    changes only when another one's ``J`` is below ``(1 − hysteresis)·J_current``; the delay
+    is refined between it and its better neighbour by the two-tap fit ``Δy ≈ a·Δx(k − d_c)
+    + b·Δx(k − d_nb)`` (``f = b/(a + b)``: exact for a delay read by linear interpolation).
+
+    The confidence is ``(1 − J_current/J_runner_up)·E/(E + E0)``: the contrast with the best
+    candidate more than ``separation`` grid steps away, times the excitation, ``E`` the
+    weighted energy of ``Δx`` at the chosen lag and ``E0 = (excitation_rate·dt)²/(1 − λ)``
+    (an RMS rate of change of ``x`` of ``excitation_rate`` per second gives 1/2). Below
+    ``hold_below`` the estimate holds its last confident value (``tau_initial`` before the
+    first one) and ``held`` is 1.
+
+    Order: in the output phase the element pushes ``x(k)`` and writes ``y_delayed = x(k −
+    τ̂/dt)`` (linear interpolation, never the future) with the estimate of the previous update,
+    and ``tau_hat``, ``confidence``, ``held``; after every output of step ``k`` it reads the
+    target ``y(k)`` and updates. Same-step dependency: on ``x`` only.
+
+    Parameters
+    ----------
+    name : str
+        Unique element name.
+    input : tuple of Term
+        ``x``, the undelayed signal.
+    target : tuple of Term
+        ``y``, the delayed measurement.
+    y_delayed, tau_hat, confidence, held : str
+        Output signals: ``x`` delayed by the estimate (a loop signal, bounded), the estimate
+        τ̂ (s), its confidence (0 … 1) and the hold flag (0 or 1) — these three are no loop
+        signals: only a non-finite value stops the run.
+    n_grid : int
+        Number of candidate delays (at least 2).
+    grid_step : int
+        Spacing of the candidates, loop steps.
+    forgetting : float
+        λ of the weighted fits, in (0, 1).
+    hysteresis : float
+        ``h`` in [0, 1).
+    separation : int
+        Runner-up: the best candidate more than this many grid steps from the chosen one.
+    excitation_rate : float
+        ``x`` units per second (> 0).
+    hold_below : float
+        Confidence threshold in [0, 1].
+    tau_initial : float
+        Delay before the first confident estimate, s.
+    gain : {"fitted", "nominal"}
+        ``fitted``: each candidate fits its gain ``g_j > 0`` (robust to a model gain error);
+        ``nominal``: ``g = 1``, the nominal model's gain (``J_j = Σλ (Δy − Δx(k − d_j))²``;
+        then a decaying exponential tail of ``x`` still tells the delays apart, where a fitted
+        gain would absorb any shift of it). The two-tap refinement is then constrained to
+        ``a + b = 1``.
+    """
+
+    name: str
+    input: tuple[Term, ...]
+    target: tuple[Term, ...]
+    y_delayed: str
+    tau_hat: str
+    confidence: str
+    held: str
+    n_grid: int
+    grid_step: int = 1
+    forgetting: float = 0.98
+    hysteresis: float = 0.1
+    separation: int = 10
+    excitation_rate: float = 1e-3
+    hold_below: float = 0.5
+    tau_initial: float = 0.0
+    gain: str = "fitted"
+
+    @property
+    def outputs(self) -> tuple[str, ...]:
+        """Output signal names: ``y_delayed``, ``tau_hat``, ``confidence``, ``held``."""
+        return (self.y_delayed, self.tau_hat, self.confidence, self.held)
+
+    @property
+    def unbounded(self) -> tuple[str, ...]:
+        """The outputs the divergence bound does not apply to (seconds, 0 … 1, a flag)."""
+        return (self.tau_hat, self.confidence, self.held)
+
+
+Element = LTIElement | DelayElement | StaticElement | RLSElement | DelayBankElement
 
 
 @dataclass
@@ -299,6 +392,7 @@ class Diagram:
         """All signal names: exogenous first, then element outputs in element order."""
         names = list(self.exogenous)
         for el in self.elements:
-            names.extend(el.outputs if isinstance(el, (LTIElement, RLSElement))
+            names.extend(el.outputs if isinstance(el, (LTIElement, RLSElement,
+                                                       DelayBankElement))
                          else (el.output,))
         return names

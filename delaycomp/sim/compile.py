@@ -34,6 +34,7 @@ from delaycomp.estimation.rls import (
 )
 from delaycomp.loop.diagram import (
     DISCRETISATION_METHODS,
+    DelayBankElement,
     DelayElement,
     Diagram,
     LTIElement,
@@ -48,6 +49,7 @@ from . import kernel
 __all__ = [
     "RLS_HISTORY_LIMIT",
     "STATIC_KINDS",
+    "BankTables",
     "CompiledLoop",
     "DelayTables",
     "LTITables",
@@ -194,6 +196,31 @@ class ScheduleTables:
     index: np.ndarray
 
 
+@dataclass(frozen=True, eq=False)
+class BankTables:
+    """Flat storage of the delay banks (:class:`~delaycomp.loop.DelayBankElement`).
+
+    Attributes
+    ----------
+    tab : ndarray of int64, shape (n_bank, kernel.BANK_NCOL)
+        Per bank its ports, outputs, grid and offsets; columns ``kernel.BANK_*``.
+    par : ndarray of float64, shape (n_bank * kernel.BANK_PAR_NCOL,)
+        λ, hysteresis, excitation scale E0, hold threshold, initial delay (samples), dt.
+    names : tuple of str
+        Element names, in table order.
+    buf_size, acc_size : int
+        Lengths of the ring buffers (Σ len) and of the accumulators (Σ 4·n_grid).
+    """
+
+    tab: np.ndarray
+    par: np.ndarray
+    names: tuple[str, ...]
+    buf_size: int
+    acc_size: int
+
+
+_NO_BANKS = BankTables(np.zeros((0, kernel.BANK_NCOL), np.int64), np.zeros(0), (), 0, 0)
+
 _NO_SCHEDULES = ScheduleTables(np.zeros((0, kernel.SCHED_NCOL), np.int64), np.zeros(0),
                                np.zeros(0, np.int64))
 
@@ -265,6 +292,8 @@ class CompiledLoop:
     n_bounded: int = -1
     #: time-varying LTI elements (none: empty tables)
     schedules: ScheduleTables = _NO_SCHEDULES
+    #: online delay estimators (none: empty tables)
+    banks: BankTables = _NO_BANKS
 
     @property
     def unbounded(self) -> tuple[str, ...]:
@@ -363,6 +392,22 @@ class _Rls:
         return self.first_lag == 0
 
 
+@dataclass(kw_only=True)
+class _Bank:
+    """A delay bank's node: reads its input ``x`` at the same step (``y_delayed`` may read
+    sample k), the target only in the update phase."""
+
+    name: str
+    port: _Port
+    target: _Port
+    outputs: list[int]  # y_delayed, tau_hat, confidence, held
+    n_grid: int
+    grid_step: int
+    separation: int
+    par: tuple[float, ...]
+    gain: int
+
+
 @dataclass
 class _RlsError:
     """The ``error`` output of an RLS element: ``target − y_hat`` (one port, ends in y_hat)."""
@@ -407,7 +452,7 @@ def compile_diagram(diagram: Diagram) -> CompiledLoop:
     index = {n: i for i, n in enumerate(names)}
     exo = _exogenous(diagram, n_steps)
 
-    elements: list[_Lti | _Delay | _Static | _Rls | _RlsError] = []
+    elements: list[_Lti | _Delay | _Static | _Rls | _RlsError | _Bank] = []
     seen: set[str] = set()
     for el in diagram.elements:
         if el.name in seen:
@@ -421,9 +466,12 @@ def compile_diagram(diagram: Diagram) -> CompiledLoop:
             elements.append(_static_element(el, index))
         elif isinstance(el, RLSElement):
             elements.extend(_rls_element(el, index, dt, n_steps))
+        elif isinstance(el, DelayBankElement):
+            elements.append(_bank_element(el, index, dt))
         else:
             raise TopologyError(f"unknown element type {type(el).__name__} (expected "
-                                f"LTIElement, DelayElement, StaticElement or RLSElement)")
+                                f"LTIElement, DelayElement, StaticElement, RLSElement or "
+                                f"DelayBankElement)")
 
     _loop_stability_warning(elements, dt, warnings)
     ordered = _order(elements, exo.shape[1])
@@ -477,7 +525,8 @@ def _signal_table(diagram: Diagram) -> tuple[list[str], int]:
                     raise TopologyError(f"RLS element {el.name!r}: {field_name} must be a "
                                         f"signal name{'' if field_name == 'y_hat' else ' or None'}"
                                         f", got {value!r}")
-        outs = el.outputs if isinstance(el, (LTIElement, RLSElement)) else (el.output,)
+        outs = (el.outputs if isinstance(el, (LTIElement, RLSElement, DelayBankElement))
+                else (el.output,))
         if isinstance(outs, str):
             raise TopologyError(f"element {el.name!r}: outputs must be a tuple of signal names, "
                                 f"got the string {outs!r}")
@@ -486,7 +535,8 @@ def _signal_table(diagram: Diagram) -> tuple[list[str], int]:
                 raise TopologyError(f"element {el.name!r}: output signal {sig!r} is already "
                                     f"produced by {owner[sig]}")
             owner[sig] = f"element {el.name!r}"
-            if isinstance(el, RLSElement) and sig == el.tau_hat:
+            if (isinstance(el, RLSElement) and sig == el.tau_hat) or (
+                    isinstance(el, DelayBankElement) and sig in el.unbounded):
                 unbounded.append(sig)
             else:
                 names.append(sig)
@@ -833,6 +883,39 @@ def _rls_element(el: RLSElement, index: dict[str, int], dt: float,
                             index[el.error])]
 
 
+def _bank_element(el: DelayBankElement, index: dict[str, int], dt: float) -> _Bank:
+    where = f"delay bank {el.name!r}"
+    n_grid = _whole(el.n_grid, f"{where}: n_grid", 2)
+    step = _whole(el.grid_step, f"{where}: grid_step", 1)
+    sep = _whole(el.separation, f"{where}: separation", 0)
+    checks = [("forgetting", el.forgetting, 0.0 < el.forgetting < 1.0, "in (0, 1)"),
+              ("hysteresis", el.hysteresis, 0.0 <= el.hysteresis < 1.0, "in [0, 1)"),
+              ("excitation_rate", el.excitation_rate,
+               0.0 < el.excitation_rate < math.inf, "finite > 0"),
+              ("hold_below", el.hold_below, 0.0 <= el.hold_below <= 1.0, "in [0, 1]"),
+              ("tau_initial", el.tau_initial,
+               0.0 <= el.tau_initial <= (n_grid - 1) * step * dt * (1 + 1e-12),
+               f"in [0, {(n_grid - 1) * step * dt:g}] s (the grid)")]
+    for what, value, ok, expected in checks:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not ok:
+            raise TopologyError(f"{where}: {what} = {value!r}, expected {expected}")
+    gains = {"fitted": kernel.BANK_GAIN_FITTED, "nominal": kernel.BANK_GAIN_NOMINAL}
+    if el.gain not in gains:
+        raise TopologyError(f"{where}: gain = {el.gain!r}, expected one of {', '.join(gains)}")
+    lam = float(el.forgetting)
+    e0 = (float(el.excitation_rate) * dt) ** 2 / (1.0 - lam)
+    s0 = float(el.tau_initial) / dt
+    if abs(s0 - round(s0)) <= _SNAP_RTOL * max(1.0, round(s0)):
+        s0 = float(round(s0))
+    x = _port(el.input, index, f"{where} input")
+    y = _port(el.target, index, f"{where} target")
+    if not y:
+        raise TopologyError(f"{where}: the target is an empty signal sum")
+    return _Bank(name=el.name, port=x, target=y, outputs=[index[s] for s in el.outputs],
+                 n_grid=n_grid, grid_step=step, separation=sep, gain=gains[el.gain],
+                 par=(lam, float(el.hysteresis), e0, float(el.hold_below), s0, dt))
+
+
 # ------------------------------------------------------------------------------------------------
 # Algebraic loops
 # ------------------------------------------------------------------------------------------------
@@ -928,7 +1011,7 @@ def _block_diag(blocks: list[np.ndarray]) -> np.ndarray:
 def _dependencies(elements: list, n_exo: int) -> list[set[int]]:
     producer: dict[int, int] = {}
     for i, el in enumerate(elements):
-        for sig in (el.outputs if isinstance(el, (_Lti, _Rls)) else [el.output]):
+        for sig in (el.outputs if isinstance(el, (_Lti, _Rls, _Bank)) else [el.output]):
             producer[sig] = i
     deps: list[set[int]] = []
     for el in elements:
@@ -940,7 +1023,7 @@ def _dependencies(elements: list, n_exo: int) -> list[set[int]]:
             # the prediction reads tap 0 (the current sample) iff first_lag == 0; never the
             # target (the update reads it after all outputs)
             ports = el.ports if el.feedthrough else []
-        else:
+        else:  # static, RLS error, delay bank (y_delayed may read sample k of its input)
             ports = [el.port]
         deps.append({producer[sig] for port in ports for sig, _ in port if sig >= n_exo})
     return deps
@@ -968,7 +1051,7 @@ def _cycle_path(start: int, members: set[int], deps: list[set[int]]) -> list[int
     return [start, start]  # unreachable for a true SCC member
 
 
-def _describe(el: _Lti | _Delay | _Static | _Rls | _RlsError) -> str:
+def _describe(el: _Lti | _Delay | _Static | _Rls | _RlsError | _Bank) -> str:
     if isinstance(el, _Delay):
         return f"delay {el.name!r} (tau < dt)"
     if isinstance(el, _Static):
@@ -978,6 +1061,8 @@ def _describe(el: _Lti | _Delay | _Static | _Rls | _RlsError) -> str:
                 f"sample; first_lag = 1 removes that)")
     if isinstance(el, _RlsError):
         return f"the error output of RLS estimator {el.owner!r} (target − y_hat)"
+    if isinstance(el, _Bank):
+        return f"delay bank {el.name!r} (its delayed output may read the current sample)"
     return f"LTI {el.name!r}"
 
 
@@ -1057,7 +1142,7 @@ def _loop_stability_warning(elements: list, dt: float, warnings: list[str]) -> N
     delays and static elements enter as unit gains (small-signal: a saturation inside its
     limits).
     """
-    if any(isinstance(el, (_Rls, _RlsError)) for el in elements):
+    if any(isinstance(el, (_Rls, _RlsError, _Bank)) for el in elements):
         return  # an adaptive element has no fixed linearisation to compare
     lti = [el for el in elements if isinstance(el, _Lti)]
     if not lti or any(el.cont is None or el.every != 1 for el in lti):
@@ -1141,6 +1226,8 @@ def _flatten(ordered: list, diagram: Diagram, names: list[str], exo: np.ndarray,
     sc_rows, sc_mat, sc_idx = [], [], []
     n_sc_mat = 0
     selections = []  # (schedule row, ZeroSelection): filled in once the RLS rows exist
+    bk_rows, bk_par, bk_names = [], [], []
+    n_bbuf = n_bacc = 0
 
     for el in _fold_stateless(ordered):
         if isinstance(el, _Lti):
@@ -1256,6 +1343,27 @@ def _flatten(ordered: list, diagram: Diagram, names: list[str], exo: np.ndarray,
             order_kind.append(kernel.KIND_RLS)
             order_idx.append(len(rl_rows))
             rl_rows.append(row)
+        elif isinstance(el, _Bank):
+            row = np.zeros(kernel.BANK_NCOL, np.int64)
+            row[kernel.BANK_X] = add_port(el.port)
+            row[kernel.BANK_TARGET] = add_port(el.target)
+            (row[kernel.BANK_YD], row[kernel.BANK_TAU], row[kernel.BANK_CONF],
+             row[kernel.BANK_HELD]) = el.outputs
+            row[kernel.BANK_N], row[kernel.BANK_STEP] = el.n_grid, el.grid_step
+            row[kernel.BANK_SEP] = el.separation
+            row[kernel.BANK_GAIN] = el.gain
+            # x(k − d_max − 1) is read for the last candidate's increment
+            length = (el.n_grid - 1) * el.grid_step + 2
+            row[kernel.BANK_BUF], row[kernel.BANK_LEN] = n_bbuf, length
+            row[kernel.BANK_ACC] = n_bacc
+            row[kernel.BANK_PAR] = len(bk_par)
+            bk_par.extend(el.par)
+            n_bbuf += length
+            n_bacc += kernel.BANK_ACC_STRIDE * el.n_grid
+            bk_names.append(el.name)
+            order_kind.append(kernel.KIND_DELAY_BANK)
+            order_idx.append(len(bk_rows))
+            bk_rows.append(row)
         elif isinstance(el, _RlsError):
             j = rl_row_of[el.owner]  # ordered after its estimator (it reads y_hat)
             rl_rows[j][kernel.RLS_ERR_PORT] = add_port(el.port)
@@ -1335,4 +1443,6 @@ def _flatten(ordered: list, diagram: Diagram, names: list[str], exo: np.ndarray,
         schedules=ScheduleTables(table(sc_rows, kernel.SCHED_NCOL), floats(sc_mat),
                                  np.ascontiguousarray(np.concatenate(sc_idx) if sc_idx
                                                       else np.zeros(0, np.int64), np.int64)),
+        banks=BankTables(table(bk_rows, kernel.BANK_NCOL), np.asarray(bk_par, np.float64),
+                         tuple(bk_names), n_bbuf, n_bacc),
     )

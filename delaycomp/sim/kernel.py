@@ -15,6 +15,40 @@ import numba
 import numpy as np
 
 __all__ = [
+    "BANK_ACC",
+    "BANK_ACC_STRIDE",
+    "BANK_BUF",
+    "BANK_CNT_CUR",
+    "BANK_CNT_HEAD",
+    "BANK_CNT_NCOL",
+    "BANK_CONF",
+    "BANK_GAIN",
+    "BANK_GAIN_FITTED",
+    "BANK_GAIN_NOMINAL",
+    "BANK_HELD",
+    "BANK_LEN",
+    "BANK_N",
+    "BANK_NCOL",
+    "BANK_PAR",
+    "BANK_PAR_DT",
+    "BANK_PAR_E0",
+    "BANK_PAR_HOLD",
+    "BANK_PAR_HYST",
+    "BANK_PAR_LAMBDA",
+    "BANK_PAR_NCOL",
+    "BANK_PAR_S0",
+    "BANK_SEP",
+    "BANK_STEP",
+    "BANK_S_CONF",
+    "BANK_S_HELD",
+    "BANK_S_NCOL",
+    "BANK_S_S",
+    "BANK_S_YPREV",
+    "BANK_S_YY",
+    "BANK_TARGET",
+    "BANK_TAU",
+    "BANK_X",
+    "BANK_YD",
     "DELAY_BUF",
     "DELAY_FT",
     "DELAY_LEN",
@@ -24,6 +58,7 @@ __all__ = [
     "DELAY_S",
     "DELAY_STRIDE",
     "KIND_DELAY",
+    "KIND_DELAY_BANK",
     "KIND_LTI",
     "KIND_RLS",
     "KIND_RLS_ERROR",
@@ -117,6 +152,7 @@ KIND_DELAY = 1
 KIND_STATIC = 2
 KIND_RLS = 3        # an RLS estimator: delay lines, prediction y_hat, tau_hat (row of rls_tab)
 KIND_RLS_ERROR = 4  # its error output, ordered after the target's producers (same row)
+KIND_DELAY_BANK = 5  # an online delay estimator over a grid of candidate delays (bank_tab row)
 
 # Columns of the LTI table: rate, sizes, offsets into xu / mat / ports / outputs, flags.
 # Each element owns ``xu[LTI_XU : LTI_XU + nx + nu]`` = its state followed by its input, and
@@ -181,11 +217,34 @@ REG_PORT, REG_N, REG_LEN, REG_BUF, REG_READ, REG_LATE, REG_PHI, REG_NCOL = range
  SCHED_START, SCHED_ZSIG, SCHED_PAR, SCHED_GAIN, SCHED_CD, SCHED_BUMPLESS, SCHED_XU, SCHED_NX,
  SCHED_NCOL) = range(17)
 
+# Columns of the delay-bank table (DelayBankElement, thesis Fig 3.4): ports of the input x and
+# the target y; output signals (x delayed by the estimate, τ̂ in s, confidence, hold flag);
+# number of candidates, their spacing (steps) and the runner-up separation (grid steps); ring
+# buffer of x (offset, length); offset of the candidates' accumulators in bank_acc
+# (BANK_ACC_STRIDE values each: Σλ Δx², Σλ Δx·Δy, Σλ Δx·Δx_next — the next candidate's
+# regressor — and the residual J); offset of the parameters in bank_par.
+# BANK_GAIN: the candidates' gain, BANK_GAIN_FITTED (g_i > 0 fitted) or BANK_GAIN_NOMINAL
+# (g = 1: the nominal model's own gain, so an exponential tail still tells the delays apart).
+(BANK_X, BANK_TARGET, BANK_YD, BANK_TAU, BANK_CONF, BANK_HELD, BANK_N, BANK_STEP, BANK_SEP,
+ BANK_BUF, BANK_LEN, BANK_ACC, BANK_PAR, BANK_GAIN, BANK_NCOL) = range(15)
+BANK_GAIN_FITTED = 0
+BANK_GAIN_NOMINAL = 1
+BANK_ACC_STRIDE = 4
+# Parameters: λ, hysteresis h, excitation scale E0, hold threshold, initial delay (samples),
+# the loop step dt (s).
+(BANK_PAR_LAMBDA, BANK_PAR_HYST, BANK_PAR_E0, BANK_PAR_HOLD, BANK_PAR_S0, BANK_PAR_DT,
+ BANK_PAR_NCOL) = range(7)
+# Float state: Σλ Δy², the previous target sample, the estimate in samples, confidence, held.
+BANK_S_YY, BANK_S_YPREV, BANK_S_S, BANK_S_CONF, BANK_S_HELD, BANK_S_NCOL = range(6)
+# Integer state: ring slot of the current sample, the chosen candidate (−1: none yet).
+BANK_CNT_HEAD, BANK_CNT_CUR, BANK_CNT_NCOL = range(3)
+
 STATUS_OK = 0
 STATUS_DIVERGED = 1  # a loop signal left the bound or was not finite (an output of step k)
 # a value outside the loop signals was not finite: an estimator's θ or covariance after its
 # update of step k (fault = the RLS row), or the ẑ of a model selection at step k (fault =
-# n_rls + the schedule row). run.py names it and tells overflow (diverged) from NaN (failed).
+# n_rls + the schedule row), or a delay bank's accumulators (fault = n_rls + n_sch + its row).
+# run.py names it and tells overflow (diverged) from NaN (failed).
 STATUS_NONFINITE = 2
 
 # Offsets and sizes are turned into unsigned integers before indexing: numba's wraparound of
@@ -538,6 +597,179 @@ def _rls_after_step(j, k, port_ptr, term_sig, term_gain, sig, rls_tab, rls_par, 
 
 
 @numba.njit(cache=True)
+def _bank_output(j, k, port_ptr, term_sig, term_gain, sig, bank_tab, bank_par, bank_buf,
+                 bank_state, bank_cnt):  # pragma: no cover - compiled
+    """Output phase of delay bank ``j`` at step ``k``: push ``x(k)``, then ``x(k − s)`` with
+    the estimate ``s`` (samples) of the previous update, linear between neighbouring samples
+    as a delay element reads (never the future), and ``τ̂ = s·dt``, confidence, held."""
+    bo = bank_tab[j, BANK_BUF]
+    length = bank_tab[j, BANK_LEN]
+    head = bank_cnt[j, BANK_CNT_HEAD]  # ring slot of sample k
+    bank_buf[bo + head] = _gather(bank_tab[j, BANK_X], port_ptr, term_sig, term_gain, sig)
+    s = bank_state[j, BANK_S_S]
+    pos = k - s
+    if pos < 0.0:
+        v = 0.0  # before t = τ̂: the input's initial value
+    else:
+        i0 = int(pos)
+        frac = pos - i0
+        slot = head - (k - i0)
+        if slot < 0:
+            slot += length
+        v = bank_buf[bo + slot]
+        if frac > 0.0:  # then i0 + 1 <= k
+            slot += 1
+            if slot == length:
+                slot = 0
+            v += frac * (bank_buf[bo + slot] - v)
+    sig[bank_tab[j, BANK_YD]] = v
+    sig[bank_tab[j, BANK_TAU]] = s * bank_par[bank_tab[j, BANK_PAR] + BANK_PAR_DT]
+    sig[bank_tab[j, BANK_CONF]] = bank_state[j, BANK_S_CONF]
+    sig[bank_tab[j, BANK_HELD]] = bank_state[j, BANK_S_HELD]
+
+
+@numba.njit(cache=True)
+def _bank_pair(acc, ca, na, upper, syy, nominal):  # pragma: no cover - compiled
+    """The two-tap fit ``Δy ≈ a·Δx_c + b·Δx_nb`` of a bank's chosen candidate (accumulators at
+    ``ca``) and a neighbour (at ``na``; ``upper``: the next one, whose cross sum is held by
+    ``c``): ``(f, residual)``, ``f = b/(a + b)`` in [0, 1] — exact for a delay read by linear
+    interpolation between the two — and the fit's weighted residual. ``nominal``: ``a + b = 1``,
+    one parameter. An ill-conditioned pair gives ``f = 0`` and the one-tap residual of c."""
+    saa = acc[ca]
+    sbb = acc[na]
+    sab = acc[ca + 2] if upper else acc[na + 2]
+    say = acc[ca + 1]
+    sby = acc[na + 1]
+    if nominal:
+        # Δy − Δx_c ≈ f·(Δx_nb − Δx_c)
+        den = saa + sbb - 2.0 * sab
+        if not den > 1e-12 * (saa + sbb):
+            return 0.0, acc[ca + 3]
+        f = (sby - say - sab + saa) / den
+        f = 0.0 if f < 0.0 else (1.0 if f > 1.0 else f)
+        # Σλ (Δy − Δx_c − f (Δx_nb − Δx_c))²
+        res = (syy - 2.0 * say + saa) - 2.0 * f * (sby - say - sab + saa) + f * f * den
+        return f, res
+    det = saa * sbb - sab * sab
+    if not (det > 1e-12 * saa * sbb and det > 0.0):
+        return 0.0, acc[ca + 3]
+    ga = (sbb * say - sab * sby) / det
+    gb = (saa * sby - sab * say) / det
+    if not ga + gb > 0.0:
+        return 0.0, acc[ca + 3]
+    f = gb / (ga + gb)
+    if f < 0.0 or f > 1.0:  # the delay is not between the two: the one-tap fit of c
+        return (0.0 if f < 0.0 else 1.0), acc[ca + 3] if f < 0.0 else acc[na + 3]
+    return f, syy - ga * say - gb * sby
+
+
+@numba.njit(cache=True)
+def _bank_update(j, port_ptr, term_sig, term_gain, sig, bank_tab, bank_par, bank_buf, bank_acc,
+                 bank_state, bank_cnt):  # pragma: no cover - compiled
+    """Update phase of delay bank ``j`` (every output of the step is final), O(n_grid).
+
+    Per candidate ``d_i = i·step``: the weighted sums of ``Δx(k − d_i)²``, ``Δx(k − d_i)·Δy(k)``
+    and ``Δx(k − d_i)·Δx(k − d_{i+1})`` (λ), and the residual of the one-gain least-squares
+    fit, ``J_i = Σλ Δy² − (Σλ Δx·Δy)²/Σλ Δx²`` (``Σλ Δy²`` when the fit's gain is not
+    positive). The chosen candidate ``c`` moves to the smallest ``J`` only when it is below
+    ``(1 − h)·J_c`` (hysteresis); the confidence is ``(1 − J_c/J_runner-up)·E/(E + E0)``
+    (runner-up: the smallest ``J`` more than ``separation`` grid steps away; ``E = Σλ Δx²``
+    at ``c``); the refined delay ``d_c + f·(d_nb − d_c)``, ``f`` from the two-tap fit
+    (:func:`_bank_pair`) on ``c`` and the neighbour whose fit leaves the smaller residual, is
+    taken when the confidence reaches the threshold; otherwise the estimate holds.
+
+    Returns False when ``Σλ Δy²`` is not finite (a numerical fault: the run stops)."""
+    po = bank_tab[j, BANK_PAR]
+    lam = bank_par[po + BANK_PAR_LAMBDA]
+    y = _gather(bank_tab[j, BANK_TARGET], port_ptr, term_sig, term_gain, sig)
+    dy = y - bank_state[j, BANK_S_YPREV]
+    bank_state[j, BANK_S_YPREV] = y
+    syy = lam * bank_state[j, BANK_S_YY] + dy * dy
+    bank_state[j, BANK_S_YY] = syy
+    if not abs(syy) < math.inf:
+        return False
+    n = bank_tab[j, BANK_N]
+    step = bank_tab[j, BANK_STEP]
+    bo = bank_tab[j, BANK_BUF]
+    length = bank_tab[j, BANK_LEN]
+    head = bank_cnt[j, BANK_CNT_HEAD]
+    ao = bank_tab[j, BANK_ACC]
+    nominal = bank_tab[j, BANK_GAIN] == BANK_GAIN_NOMINAL
+    best = math.inf
+    i_best = 0
+    phi_prev = 0.0
+    for i in range(n):
+        slot = head - i * step  # sample k − d_i (a slot never written holds 0: before t = 0)
+        if slot < 0:
+            slot += length
+        prev = slot - 1
+        if prev < 0:
+            prev += length
+        phi = bank_buf[bo + slot] - bank_buf[bo + prev]
+        a = ao + i * BANK_ACC_STRIDE
+        sxx = lam * bank_acc[a] + phi * phi
+        sxy = lam * bank_acc[a + 1] + phi * dy
+        bank_acc[a] = sxx
+        bank_acc[a + 1] = sxy
+        if i > 0:  # the previous candidate's cross sum with this regressor
+            bank_acc[a - BANK_ACC_STRIDE + 2] = lam * bank_acc[a - BANK_ACC_STRIDE + 2] \
+                + phi_prev * phi
+        phi_prev = phi
+        res = syy
+        if nominal:  # g = 1: Σλ (Δy − Δx)²
+            res = syy - 2.0 * sxy + sxx
+            if res < 0.0:
+                res = 0.0
+        elif sxx > 0.0 and sxy > 0.0:  # a positive gain g = Σxy/Σxx fits
+            res = syy - sxy * sxy / sxx
+            if res < 0.0:  # round-off of a perfect fit
+                res = 0.0
+        bank_acc[a + 3] = res
+        if res < best:  # the first minimum
+            best = res
+            i_best = i
+    cur = bank_cnt[j, BANK_CNT_CUR]
+    if cur < 0 or best < (1.0 - bank_par[po + BANK_PAR_HYST]) \
+            * bank_acc[ao + cur * BANK_ACC_STRIDE + 3]:
+        cur = i_best  # hysteresis: switch only on a clear improvement
+        bank_cnt[j, BANK_CNT_CUR] = cur
+    ca = ao + cur * BANK_ACC_STRIDE
+    j_cur = bank_acc[ca + 3]
+    sep = bank_tab[j, BANK_SEP]
+    runner = math.inf
+    for i in range(n):
+        if (i - cur > sep or cur - i > sep) and bank_acc[ao + i * BANK_ACC_STRIDE + 3] < runner:
+            runner = bank_acc[ao + i * BANK_ACC_STRIDE + 3]
+    if runner > 0.0:
+        contrast = 1.0 - j_cur / runner  # 1 when no candidate is that far away (runner = inf)
+        if contrast < 0.0:
+            contrast = 0.0
+    else:
+        contrast = 0.0  # a far candidate fits perfectly too (at rest: nothing fits anything)
+    energy = bank_acc[ca]
+    conf = contrast * energy / (energy + bank_par[po + BANK_PAR_E0])
+    bank_state[j, BANK_S_CONF] = conf
+    if conf >= bank_par[po + BANK_PAR_HOLD]:
+        # refine between c and the neighbour whose two-tap fit leaves the smaller residual
+        s_best = float(cur * step)
+        r_best = math.inf
+        for nb in (cur - 1, cur + 1):
+            if 0 <= nb < n:
+                f, res = _bank_pair(bank_acc, ao + cur * BANK_ACC_STRIDE,
+                                    ao + nb * BANK_ACC_STRIDE, nb > cur, syy, nominal)
+                if res < r_best:
+                    r_best = res
+                    s_best = (cur + f * (nb - cur)) * step
+        bank_state[j, BANK_S_S] = s_best
+        bank_state[j, BANK_S_HELD] = 0.0
+    else:
+        bank_state[j, BANK_S_HELD] = 1.0  # hold the last confident estimate
+    head += 1
+    bank_cnt[j, BANK_CNT_HEAD] = 0 if head == length else head
+    return True
+
+
+@numba.njit(cache=True)
 def _select_model(s, k, sch_tab, sch_mat, sch_idx, rls_theta, lti_mat, sig, xu, cb,
                   nb):  # pragma: no cover - compiled
     """Schedule row ``s`` at step ``k``: ẑ = −θ_b/θ_a into its signal and, on a re-design
@@ -610,7 +842,9 @@ def step_loop(exo, order_kind, order_idx, port_ptr, term_sig, term_gain,
               rls_tab, rls_par, rls_theta, rls_P, rls_phi, rls_g, rls_h, rls_state, rls_cnt,
               rg_tab, rg_buf, rg_head, rls_hist, rls_hist_tr, rls_hist_k,
               sch_tab, sch_mat, sch_idx,
-              sig, rec, out, bound, n_bounded):  # pragma: no cover - compiled
+              sig, rec, out, bound, n_bounded,
+              bank_tab, bank_par, bank_buf, bank_acc, bank_state,
+              bank_cnt):  # pragma: no cover - compiled
     """Run all steps of a compiled loop; mutates the state arrays, ``sig`` and ``out``.
 
     Parameters
@@ -664,6 +898,13 @@ def step_loop(exo, order_kind, order_idx, port_ptr, term_sig, term_gain,
     n_bounded : int
         Signals from here on are estimator outputs in their own units (an RLS ``tau_hat``):
         only a non-finite value stops the run there.
+    bank_tab, bank_par, bank_buf, bank_acc : int64[n_bank, BANK_NCOL], float64[:],
+        float64[:], float64[:]
+        Delay banks (see :class:`~delaycomp.sim.compile.BankTables`): tables, parameters,
+        ring buffers and the candidates' accumulators (zeros in).
+    bank_state, bank_cnt : float64[n_bank, BANK_S_NCOL], int64[n_bank, BANK_CNT_NCOL]
+        Per bank ``Σλ Δy²``, previous target, estimate (samples; the initial delay in),
+        confidence, held; ring slot and chosen candidate (``[0, −1]`` in).
 
     Returns
     -------
@@ -676,7 +917,7 @@ def step_loop(exo, order_kind, order_idx, port_ptr, term_sig, term_gain,
     fault : int
         −1 (ok, or a signal stopped the run: ``sig`` holds step ``k``'s); for
         ``STATUS_NONFINITE`` the RLS row whose update faulted, or ``n_rls`` + the schedule row
-        whose ẑ was not finite.
+        whose ẑ was not finite, or ``n_rls + n_sch`` + the delay bank whose sums were not.
     """
     n_steps = exo.shape[0]
     n_exo = exo.shape[1]
@@ -687,6 +928,7 @@ def step_loop(exo, order_kind, order_idx, port_ptr, term_sig, term_gain,
     n_sig = sig.shape[0]
     n_rec = rec.shape[0]
     n_sch = sch_tab.shape[0]
+    n_bank = bank_tab.shape[0]
     half = _u(xu.shape[0] // 2)
     for k in range(n_steps):
         # a scheduled LTI element takes the model of step k (its state is carried as it is:
@@ -764,6 +1006,9 @@ def step_loop(exo, order_kind, order_idx, port_ptr, term_sig, term_gain,
                             slot = 0
                         v += frac * (dl_buf[bo + slot] - v)
                 sig[dl_tab[j, DELAY_OUT]] = v
+            elif kind == KIND_DELAY_BANK:
+                _bank_output(j, k, port_ptr, term_sig, term_gain, sig, bank_tab, bank_par,
+                             bank_buf, bank_state, bank_cnt)
             elif kind >= KIND_RLS:  # KIND_RLS, KIND_RLS_ERROR
                 _rls_output(kind, j, k, port_ptr, term_sig, term_gain, sig, rls_tab, rls_par,
                             rls_theta, rls_phi, rg_tab, rg_buf, rg_head)
@@ -824,4 +1069,8 @@ def step_loop(exo, order_kind, order_idx, port_ptr, term_sig, term_gain,
                                    rls_theta, rls_P, rls_phi, rls_g, rls_h, rls_state, rls_cnt,
                                    rg_tab, rg_buf, rg_head, rls_hist, rls_hist_tr, rls_hist_k):
                 return STATUS_NONFINITE, k, j  # step k's outputs are recorded and finite
+        for j in range(n_bank):
+            if not _bank_update(j, port_ptr, term_sig, term_gain, sig, bank_tab, bank_par,
+                                bank_buf, bank_acc, bank_state, bank_cnt):
+                return STATUS_NONFINITE, k, n_rls + n_sch + j
     return STATUS_OK, n_steps, -1

@@ -12,6 +12,13 @@ import numpy as np
 from ..results import KernelResult
 from .compile import CompiledLoop
 from .kernel import (
+    BANK_CNT_CUR,
+    BANK_CNT_NCOL,
+    BANK_PAR,
+    BANK_PAR_S0,
+    BANK_S_HELD,
+    BANK_S_NCOL,
+    BANK_S_S,
     RLS_ALG,
     RLS_CNT_M,
     RLS_CNT_NCOL,
@@ -99,7 +106,8 @@ def run_compiled(compiled: CompiledLoop) -> KernelResult:
             c.schedules.tab, c.schedules.mat,
             c.schedules.index.copy() if c.schedules.tab.shape[0] else c.schedules.index,
             sig, c.record_idx, out, c.divergence_bound,
-            np.int64(c.n_bounded if c.n_bounded >= 0 else len(c.signal_names)))
+            np.int64(c.n_bounded if c.n_bounded >= 0 else len(c.signal_names)),
+            *_bank_state(c))
     t0 = time.perf_counter()
     if not step_loop.signatures:
         # compile (or load from cache) explicitly so run_s is the stepping alone
@@ -123,6 +131,10 @@ def run_compiled(compiled: CompiledLoop) -> KernelResult:
         if not math.isfinite(fault_info.get("diverged_value", 0.0)) and \
                 not _overflowed(c, sig, xu, rls, k_stop):
             fault_info["status"] = "failed"
+    elif status == STATUS_NONFINITE and fault >= n_rls + c.schedules.tab.shape[0]:
+        name = c.banks.names[int(fault) - n_rls - c.schedules.tab.shape[0]]
+        fault_info = {"status": "diverged", "diverged_signal": f"{name}/sums",
+                      "diverged_value": math.inf}
     elif status == STATUS_NONFINITE:
         fault_info = _estimator_fault(c, rls, int(fault))
     # an estimator's update faulted after step k's outputs were recorded: they are kept
@@ -210,6 +222,21 @@ def _tripped(c: CompiledLoop, sig: np.ndarray) -> dict:
             return {"diverged_signal": trace, "diverged_value": float(sig[names[signal]])}
     i = failed[0]
     return {"diverged_signal": c.signal_names[i], "diverged_value": float(sig[i])}
+
+
+def _bank_state(c: CompiledLoop) -> tuple[np.ndarray, ...]:
+    """The delay banks' arguments of the kernel: tables, parameters, zeroed ring buffers and
+    accumulators, the float state (the estimate starts at the initial delay, held) and the integer
+    state (no candidate chosen yet)."""
+    b = c.banks
+    n = b.tab.shape[0]
+    state = np.zeros((n, BANK_S_NCOL))
+    cnt = np.zeros((n, BANK_CNT_NCOL), np.int64)
+    for j in range(n):
+        state[j, BANK_S_S] = b.par[b.tab[j, BANK_PAR] + BANK_PAR_S0]
+        state[j, BANK_S_HELD] = 1.0  # no confident estimate yet: the initial delay holds
+        cnt[j, BANK_CNT_CUR] = -1
+    return (b.tab, b.par, np.zeros(b.buf_size), np.zeros(b.acc_size), state, cnt)
 
 
 def _aligned_zeros(n: int) -> np.ndarray:
