@@ -21,6 +21,16 @@
 #                                integrating plant accumulates the time warp of the varying
 #                                delay, y is not an FIR of y_n, and the 242 taps fit it with
 #                                large ± values whose argmax jumps between 0 and tau_max.
+#   delay_bank        (green)  — `delay_estimating_smith` (thesis Fig 3.4, ours): the delay is
+#                                an explicit parameter, a bank of one-gain fits Δy ≈ g·Δy_n(k − d)
+#                                over a 50 ms grid 0 … 12 s, chosen with hysteresis, refined
+#                                between grid points, with a confidence (contrast × excitation);
+#                                below 0.5 it holds its last confident value
+#                                (docs/methods/delay_estimation.md). It acts on the loop: the SP's
+#                                delayed branch is y_n(t − τ̂). Same loop, settings and horizon.
+#                                Between edges nothing tells any estimator the delay: an ideal
+#                                staircase, exact at each edge's arrival and held, is within 10 %
+#                                57 % of the time after 60 s — the bound this excitation allows.
 name: fig6_10
 description: the artificial varying delay 8 + 2 sin(2πt/80) s and the adaptive SP's estimate of it (thesis Fig 6.10)
 time: {dt: 0.05, t_end: 400}
@@ -34,14 +44,16 @@ figure:
   kind: time
   signals: [smith/tau_hat]
   title: "Fig 6.10 — varying delay τ(t) = 8 + 2 sin(2πt/80) s and its online estimate τ̂"
-  colors: {adaptive_sp: blue, adaptive_sp_taps: orange}
+  colors: {adaptive_sp: blue, adaptive_sp_taps: orange, delay_bank: green}
   labels:
     adaptive_sp: "τ̂ from increments Δy_n → Δy (square-wave reference)"
     adaptive_sp_taps: "τ̂ from the SP's own taps (thesis FIR on y_n)"
-  focus: [adaptive_sp, adaptive_sp_taps]
+    delay_bank: "τ̂ from the delay bank (Fig 3.4: delay as the parameter, held when unsure)"
+  focus: [adaptive_sp, adaptive_sp_taps, delay_bank]
   panels:   # one estimate per panel, each against the true τ(t)
     "estimate from the increments Δy_n → Δy": [adaptive_sp]
     "estimate from the SP's own FIR taps (the thesis's estimator)": [adaptive_sp_taps]
+    "estimate from the delay bank (online delay estimator, Fig 3.4)": [delay_bank]
 fast:
   time: {t_end: 200}
 cases:
@@ -53,3 +65,8 @@ cases:
     compensators:
       - {type: adaptive_smith, tau_max: 12.0, sample_time: 0.05, forgetting: 0.995, p0: 100.0}
     record: {signals: [smith/y_hat, smith/tau_hat]}
+  delay_bank:
+    compensators:
+      - {type: delay_estimating_smith, tau_max: 12.0, forgetting: 0.98, hysteresis: 0.1,
+         resolution: 1.0, hold_below: 0.5, tau_initial: 8.0}
+    record: {signals: [smith/y_hat, smith/tau_hat, smith/tau_confidence, smith/tau_held]}

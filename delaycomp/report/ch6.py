@@ -44,7 +44,7 @@ from .rows import (
 )
 from .thesis_values import THESIS_VALUES
 
-__all__ = ["SETTLE_BAND", "TAU_HAT_TOL"]
+__all__ = ["SETTLE_BAND", "TAU_HAT_TOL", "held_staircase_fraction"]
 
 #: Our reading of "a stable response" at a unit step: the last value within this of 1 (2 %).
 SETTLE_BAND = 0.02
@@ -126,6 +126,47 @@ def _tau_hat_rows(rule: str, c: CaseTrace, *, claim: str) -> list[Row]:
         why = rule_why(None, None) if callable(rule_why) else rule_why
     return [Row(rule, f"delay estimate τ̂ against τ(t) ({c.name})", claim, ours, case=c.name,
                 why=why)]
+
+
+def held_staircase_fraction(t: np.ndarray, r: np.ndarray, tau: np.ndarray, *,
+                            track_from: float = TRACK_FROM, tol: float = TAU_HAT_TOL) -> float:
+    """Share of ``t >= track_from`` in which an ideal staircase is within ``tol`` of τ(t): the
+    estimate exact at each edge's arrival (the first t with t − τ(t) at or past the edge of
+    ``r``) and held until the next arrival. Between arrivals nothing tells any estimator the
+    delay, so this bounds what an estimator that holds can reach on this excitation."""
+    edges = t[1:][np.diff(r) != 0]
+    lag = t - tau
+    est = np.full(t.shape, np.nan)
+    for e in edges:
+        k = int(np.searchsorted(lag, e)) if np.all(np.diff(lag) >= 0) else \
+            int(np.argmax(lag >= e))
+        if k < t.size and lag[k] >= e:
+            est[k:] = tau[k]
+    m = (t >= track_from) & np.isfinite(est) & (tau > 0)
+    if not m.any():
+        return float("nan")
+    return float(np.mean(np.abs(est[m] - tau[m]) <= tol * tau[m]))
+
+
+def _confidence_row(rule: str, c: CaseTrace) -> Row | None:
+    conf, held = c.signals.get("smith/tau_confidence"), c.signals.get("smith/tau_held")
+    if conf is None or held is None:
+        return None
+    m = c.t >= TRACK_FROM
+    if not m.any():
+        return None
+    th, tau = c.signals.get("smith/tau_hat"), c.signals.get("tau")
+    ours = (f"held {np.mean(held[m]) * 100:.0f} % of the time after {num_text(TRACK_FROM)} s; "
+            f"median confidence {np.median(conf[m]):.2f}")
+    if th is not None and tau is not None:
+        rel = np.abs(th[m] - tau[m]) / np.where(tau[m] > 0, tau[m], np.nan)
+        sure, unsure = held[m] == 0, held[m] == 1
+        parts = [f"{what} {np.mean(rel[sel] <= TAU_HAT_TOL) * 100:.0f} %"
+                 for what, sel in (("confident: within 10 %", sure),
+                                   ("held: within 10 %", unsure)) if sel.any()]
+        ours += "; " + ", ".join(parts)
+    return Row(rule, f"confidence of τ̂ and the hold flag ({c.name})", NO_COMPARISON, ours,
+               case=c.name)
 
 
 # --------------------------------------------------------------------------------------------
@@ -276,6 +317,12 @@ _TAPS_WHY = ("the SP's own taps fail under a varying delay: the integrating plan
              "large ± values whose argmax jumps between 0 and tau_max; the increments estimator "
              "(case adaptive_sp) is the one that tracks")
 
+_BANK_WHY = ("information, not the estimator: the delay bank is within 0.2 s of τ at each edge's "
+             "arrival and holds (or keeps the estimate of the arriving transient) in between, "
+             "where the delay moves up to 2.7 s and no estimator learns anything (y_n is at "
+             "rest); the row 'what an estimate that holds … can reach' gives the bound on this "
+             "excitation, and the bank reaches it (docs/methods/delay_estimation.md)")
+
 
 @register_rows("fig6_10")
 def _fig6_10_rows(tf: TraceFile) -> list[Row]:
@@ -299,14 +346,28 @@ def _fig6_10_rows(tf: TraceFile) -> list[Row]:
                             f"period {num_text(per)} s", case=c.name))
             break
     for c in tf.cases.values():
+        r, tau = c.signals.get("r"), c.signals.get("tau")
+        if r is not None and tau is not None and r.size and tau.size:
+            bound = held_staircase_fraction(c.t, r, tau)
+            rows.append(Row("fig6_10.tau_hat_bound", "what an estimate that holds between the "
+                            "reference's edges can reach", "—",
+                            f"an ideal staircase (exact at each edge's arrival, held until the "
+                            f"next) is within {TAU_HAT_TOL * 100:g} % of τ(t) {bound * 100:.0f} % "
+                            f"of the time after {num_text(TRACK_FROM)} s", case=c.name))
+            break
+    for c in tf.cases.values():
         d = _design(c, "smith")
         claim = ("— (the thesis shows no estimate; ours: within 10 % of τ(t) after 60 s, "
                  f"estimate from {d.get('delay_estimate', '?')})")
         for row in _tau_hat_rows("fig6_10.tau_hat", c, claim=claim):
             missed = bool(row.why) or row.verdict == MISSING  # our 10 % target not met
+            why = {"taps": _TAPS_WHY, "bank": _BANK_WHY}.get(d.get("delay_estimate"),
+                                                             _TRACK_WHY)
             rows.append(dataclasses.replace(row, why=(
-                (_TAPS_WHY if d.get("delay_estimate") == "taps" else _TRACK_WHY)
-                if missed and row.verdict != MISSING else row.why)))
+                why if missed and row.verdict != MISSING else row.why)))
+        conf = _confidence_row("fig6_10.tau_confidence", c)
+        if conf is not None:
+            rows.append(conf)
         rows.append(Row("fig6_10.status", f"status ({c.name})", NO_COMPARISON, status_text(c),
                         case=c.name))
     return rows
