@@ -8,7 +8,14 @@ every number the thesis states, with its location.
 
 from __future__ import annotations
 
-from . import ch5, ch6, ch7, maps, online  # noqa: F401  (register the rows of each chapter)
+from . import (  # noqa: F401  (register the rows of each chapter)
+    ch5,
+    ch6,
+    ch7,
+    delay_tracking,
+    maps,
+    online,
+)
 from .document import render_report, rows_of, verdict_counts, write_report
 from .rows import (
     BY_CONSTRUCTION,

@@ -1,0 +1,93 @@
+"""Reproduction rows of the delay-tracking studies of issue 13 (beyond the thesis).
+
+``delay_steps``: a first-order-plus-dead-time plant whose input delay steps between 10 and 30 s;
+per step, the share of the time after a settling window in which each estimate τ̂ is within
+10 % of τ(t). ``delay_estimation_mc_sweep``: the RMS error of τ̂ over random plants, delays and
+noise levels, per estimator. Method: docs/methods/delay_estimation.md
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..traces import CaseTrace, TraceFile
+from .rows import NO_COMPARISON, Row, num_text, register_rows, status_text
+
+__all__ = ["SETTLING_WINDOW", "TRACK_TARGET", "step_fractions"]
+
+#: After a delay step, τ̂ is judged from this long after the step on (s): the next edge of the
+#: reference comes within 20 s, its response arrives τ ≤ 30 s later (configs/delay_steps.yaml).
+SETTLING_WINDOW = 60.0
+#: The issue's target: within 10 % of τ(t) for at least this share of the judged time.
+TRACK_TARGET = 0.90
+#: Relative tolerance of τ̂ against τ(t).
+_TOL = 0.10
+
+
+def step_fractions(t: np.ndarray, tau: np.ndarray, tau_hat: np.ndarray, *,
+                   window: float = SETTLING_WINDOW,
+                   tol: float = _TOL) -> list[tuple[float, float, float]]:
+    """Per constant stretch of τ(t) (from t = 0 and after each step): ``(t_step, τ, share)``,
+    the share of ``t_step + window ≤ t < next step`` with ``|τ̂ − τ| ≤ tol·τ`` (NaN when that
+    interval is empty)."""
+    starts = np.concatenate([[0], np.flatnonzero(np.diff(tau) != 0) + 1])
+    ends = np.concatenate([starts[1:], [t.size]])
+    out = []
+    for a, b in zip(starts, ends, strict=True):
+        m = np.zeros(t.size, bool)
+        m[a:b] = t[a:b] >= t[a] + window
+        m &= np.isfinite(tau_hat)
+        share = (float(np.mean(np.abs(tau_hat[m] - tau[m]) <= tol * tau[m])) if m.any()
+                 else float("nan"))
+        out.append((float(t[a]), float(tau[a]), share))
+    return out
+
+
+def _estimate_rows(c: CaseTrace) -> list[Row]:
+    th, tau = c.signals.get("smith/tau_hat"), c.signals.get("tau")
+    if th is None or tau is None:
+        return []
+    parts = step_fractions(c.t, tau, th)
+    judged = [s for _, _, s in parts if np.isfinite(s)]
+    per_step = "; ".join(f"from {num_text(t0)} s (τ = {num_text(v)} s): "
+                         + ("—" if not np.isfinite(s) else f"{s * 100:.0f} %")
+                         for t0, v, s in parts)
+    # the judged time of all stretches together
+    m = np.zeros(c.t.size, bool)
+    starts = np.concatenate([[0], np.flatnonzero(np.diff(tau) != 0) + 1])
+    for a, b in zip(starts, np.concatenate([starts[1:], [c.t.size]]), strict=True):
+        m[a:b] = c.t[a:b] >= c.t[a] + SETTLING_WINDOW
+    overall = float(np.mean(np.abs(th[m] - tau[m]) <= _TOL * tau[m])) if m.any() else np.nan
+    met = sum(s >= TRACK_TARGET for s in judged)
+    rows = [Row("delay_steps.tau_hat", f"τ̂ within 10 % of τ after each step's {num_text(SETTLING_WINDOW)} s "
+                f"window ({c.name})", f"— (ours: ≥ {TRACK_TARGET * 100:g} % after each step)",
+                f"{overall * 100:.1f} % of the judged time; target met after {met} of "
+                f"{len(judged)} steps; {per_step}", case=c.name),
+            Row("delay_steps.rms", f"RMS(τ̂ − τ) over the judged time ({c.name})", NO_COMPARISON,
+                f"{float(np.sqrt(np.mean((th[m] - tau[m]) ** 2))):.3g} s", case=c.name)]
+    held = c.signals.get("smith/tau_held")
+    if held is not None:
+        rows.append(Row("delay_steps.held", f"held by low confidence ({c.name})", NO_COMPARISON,
+                        f"{np.mean(held) * 100:.0f} % of the run, {np.mean(held[m]) * 100:.0f} % "
+                        "of the judged time", case=c.name))
+    return rows
+
+
+@register_rows("delay_steps")
+def _delay_steps_rows(tf: TraceFile) -> list[Row]:
+    rows: list[Row] = []
+    for c in tf.cases.values():
+        tau = c.signals.get("tau")
+        if tau is not None and tau.size:
+            steps = np.flatnonzero(np.diff(tau) != 0) + 1
+            rows.append(Row("delay_steps.profile", "the delay", NO_COMPARISON,
+                            f"{steps.size} steps at t = "
+                            + ", ".join(num_text(c.t[k]) for k in steps)
+                            + f" s, values {num_text(np.min(tau))} … {num_text(np.max(tau))} s; "
+                            f"settling window {num_text(SETTLING_WINDOW)} s", case=c.name))
+            break
+    for c in tf.cases.values():
+        rows.extend(_estimate_rows(c))
+        rows.append(Row("delay_steps.status", f"status ({c.name})", NO_COMPARISON,
+                        status_text(c), case=c.name))
+    return rows
