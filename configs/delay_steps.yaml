@@ -59,11 +59,11 @@ cases:
     compensators:
       - {type: adaptive_smith, tau_max: 35.0, sample_time: 0.5, forgetting: 0.995, p0: 100.0,
          delay_estimate: increments, delay_forgetting: 0.99}
-    record: {signals: [smith/tau_hat, smith/y_hat]}
+    record: {signals: [smith/tau_hat, smith/tau_confidence, smith/y_hat]}
   adaptive_sp_taps:
     compensators:
       - {type: adaptive_smith, tau_max: 35.0, sample_time: 0.5, forgetting: 0.995, p0: 100.0}
-    record: {signals: [smith/tau_hat, smith/y_hat]}
+    record: {signals: [smith/tau_hat, smith/tau_confidence, smith/y_hat]}
   oracle_sp:
     compensators:
       - type: smith

@@ -39,7 +39,7 @@ controller: {type: hinf_mixsyn}
 reference: {type: square, offset: 0.5, amplitude: 0.5, period: 34.0}
 delay: {type: sinusoidal, mean: 8.0, amplitude: 2.0, period: 80.0}
 divergence: {bound: 100.0}
-record: {signals: [smith/y_hat, smith/tau_hat, smith/tau_hat_taps]}
+record: {signals: [smith/y_hat, smith/tau_hat, smith/tau_confidence, smith/tau_hat_taps]}
 figure:
   kind: time
   signals: [smith/tau_hat]
@@ -64,7 +64,7 @@ cases:
   adaptive_sp_taps:
     compensators:
       - {type: adaptive_smith, tau_max: 12.0, sample_time: 0.05, forgetting: 0.995, p0: 100.0}
-    record: {signals: [smith/y_hat, smith/tau_hat]}
+    record: {signals: [smith/y_hat, smith/tau_hat, smith/tau_confidence]}
   delay_bank:
     compensators:
       - {type: delay_estimating_smith, tau_max: 12.0, forgetting: 0.98, hysteresis: 0.1,

@@ -410,6 +410,9 @@ class AdaptiveSmithPredictor(Compensator):
                 raise TopologyError(str(exc)) from None
         own_tau = {"taps": "smith/tau_hat", "increments": "smith/tau_hat_taps",
                    "none": None}[p.delay_estimate]
+        # every τ̂ comes with its confidence (the dominant tap against the runner-up lag)
+        own_conf = {"taps": "smith/tau_confidence", "increments": "smith/tau_confidence_taps",
+                    "none": None}[p.delay_estimate]
         # the undelayed nominal model y_n = P_n u (strictly proper: no algebraic loop through it)
         loop.add(LTIElement("smith/nominal", sys, ((Term(u_src),),), ("smith/y_n",),
                             method=method, every=m_every))
@@ -440,7 +443,8 @@ class AdaptiveSmithPredictor(Compensator):
                 if theta0 is not None and ar:
                     theta0 = theta0 + (0.0,) * ar
             loop.add(RLSElement("smith/rls", regs, target, "smith/y_hat", error="smith/error",
-                                tau_hat=own_tau, p0=p.p0, theta0=theta0, ar_taps=ar,
+                                tau_hat=own_tau, tau_confidence=own_conf, p0=p.p0,
+                                theta0=theta0, ar_taps=ar,
                                 first_lag=lag0, **common))
             # e = [r − (y_meas − ŷ)] − y_n
             slot.extend([Term("smith/y_hat", 1.0), Term("smith/y_n", -1.0)])
@@ -462,7 +466,8 @@ class AdaptiveSmithPredictor(Compensator):
             # pin the delay estimate)
             if own_tau is not None:
                 loop.add(RLSElement("smith/rls", ((signal_sum("smith/y_n"), n),), target,
-                                    "smith/y_hat_fir", tau_hat=own_tau, p0=p.p0, **common))
+                                    "smith/y_hat_fir", tau_hat=own_tau,
+                                    tau_confidence=own_conf, p0=p.p0, **common))
             loop.add(summing_element("smith/y_hat", (Term("smith/y_corr"), Term("smith/y_gain"))))
             # e = r − y_meas + ŷ_c   (ŷ_c = ĝ·(y_n delayed − y_n), zero DC gain)
             slot.append(Term("smith/y_corr", 1.0))
@@ -483,15 +488,18 @@ class AdaptiveSmithPredictor(Compensator):
             loop.add(RLSElement(
                 "smith/rls_delay", (((Term("smith/y_n"), Term("smith/y_n_prev", -1.0)), n),),
                 (Term("y_meas"), Term("smith/y_meas_prev", -1.0)), "smith/dy_hat",
-                tau_hat="smith/tau_hat", every=every, forgetting=lam_d, p0=p.p0,
+                tau_hat="smith/tau_hat", tau_confidence="smith/tau_confidence", every=every,
+                forgetting=lam_d, p0=p.p0,
                 # Δy_n is exactly 0 at rest: P/λ grows there, this only guards overflow
                 trace_cap=_OVERFLOW_GUARD * n * p.p0, theta_every=p.theta_every,
                 algorithm="exact" if p.algorithm == "fast" else p.algorithm))
             loop.record_signal("smith/tau_hat_taps", own_tau, "s")
+            loop.record_signal("smith/tau_confidence_taps", own_conf, "1")
             info["delay_forgetting"] = lam_d
         loop.record_signal("smith/y_hat", "smith/y_hat", "plant output units")
         if p.delay_estimate != "none":
             loop.record_signal("smith/tau_hat", "smith/tau_hat", "s")
+            loop.record_signal("smith/tau_confidence", "smith/tau_confidence", "1")
         loop.record_signal("smith/y_n", "smith/y_n", "plant output units")
         if p.variant == "thesis":
             loop.record_signal("smith/error", "smith/error", "plant output units")

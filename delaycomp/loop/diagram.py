@@ -228,6 +228,10 @@ class RLSElement:
         setting); its prior is ``P(0) = p0·diag(1, λ, …, λ^(n−1))`` (equal to ``p0·I`` at
         λ = 1) and it holds no P (``P_final`` and the recorded trace are NaN); ``auto``, fast
         where allowed. See :func:`~delaycomp.estimation.rls.resolve_algorithm`.
+    tau_confidence : str, optional
+        Output signal (needs ``tau_hat``): the confidence of the delay estimate, 0 … 1,
+        ``1 − |θ_r|/|θ_i*|`` — the dominant tap of regressor 0 against the runner-up lag (the
+        largest tap two or more lags from it), held. No loop signal, like ``tau_hat``.
     """
 
     name: str
@@ -247,11 +251,14 @@ class RLSElement:
     theta_every: int = 0
     first_lag: int = 0
     algorithm: str = "exact"
+    tau_confidence: str | None = None
 
     @property
     def outputs(self) -> tuple[str, ...]:
-        """Output signal names: ``y_hat``, then ``error`` and ``tau_hat`` when wired."""
-        return tuple(s for s in (self.y_hat, self.error, self.tau_hat) if s is not None)
+        """Output signal names: ``y_hat``, then ``error``, ``tau_hat`` and ``tau_confidence``
+        when wired."""
+        return tuple(s for s in (self.y_hat, self.error, self.tau_hat, self.tau_confidence)
+                     if s is not None)
 
     @property
     def n_parameters(self) -> int:

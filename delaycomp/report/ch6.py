@@ -30,6 +30,7 @@ from .rows import (
     WHY,
     Row,
     compare_number,
+    confidence_text,
     max_delay_of,
     maybe_float,
     num_text,
@@ -149,24 +150,11 @@ def held_staircase_fraction(t: np.ndarray, r: np.ndarray, tau: np.ndarray, *,
 
 
 def _confidence_row(rule: str, c: CaseTrace) -> Row | None:
-    conf, held = c.signals.get("smith/tau_confidence"), c.signals.get("smith/tau_held")
-    if conf is None or held is None:
+    text = confidence_text(c, track_from=TRACK_FROM, tol=TAU_HAT_TOL)
+    if text is None:
         return None
-    m = c.t >= TRACK_FROM
-    if not m.any():
-        return None
-    th, tau = c.signals.get("smith/tau_hat"), c.signals.get("tau")
-    ours = (f"held {np.mean(held[m]) * 100:.0f} % of the time after {num_text(TRACK_FROM)} s; "
-            f"median confidence {np.median(conf[m]):.2f}")
-    if th is not None and tau is not None:
-        rel = np.abs(th[m] - tau[m]) / np.where(tau[m] > 0, tau[m], np.nan)
-        sure, unsure = held[m] == 0, held[m] == 1
-        parts = [f"{what} {np.mean(rel[sel] <= TAU_HAT_TOL) * 100:.0f} %"
-                 for what, sel in (("confident: within 10 %", sure),
-                                   ("held: within 10 %", unsure)) if sel.any()]
-        ours += "; " + ", ".join(parts)
-    return Row(rule, f"confidence of τ̂ and the hold flag ({c.name})", NO_COMPARISON, ours,
-               case=c.name)
+    return Row(rule, f"confidence of τ̂ after {num_text(TRACK_FROM)} s ({c.name})",
+               NO_COMPARISON, text, case=c.name)
 
 
 # --------------------------------------------------------------------------------------------

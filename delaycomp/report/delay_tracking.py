@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..traces import CaseTrace, TraceFile
-from .rows import NO_COMPARISON, Row, num_text, register_rows, status_text
+from .rows import NO_COMPARISON, Row, confidence_text, num_text, register_rows, status_text
 
 __all__ = ["SETTLING_WINDOW", "TRACK_TARGET", "step_fractions"]
 
@@ -65,11 +65,10 @@ def _estimate_rows(c: CaseTrace) -> list[Row]:
                 f"{len(judged)} steps; {per_step}", case=c.name),
             Row("delay_steps.rms", f"RMS(τ̂ − τ) over the judged time ({c.name})", NO_COMPARISON,
                 f"{float(np.sqrt(np.mean((th[m] - tau[m]) ** 2))):.3g} s", case=c.name)]
-    held = c.signals.get("smith/tau_held")
-    if held is not None:
-        rows.append(Row("delay_steps.held", f"held by low confidence ({c.name})", NO_COMPARISON,
-                        f"{np.mean(held) * 100:.0f} % of the run, {np.mean(held[m]) * 100:.0f} % "
-                        "of the judged time", case=c.name))
+    text = confidence_text(c, track_from=0.0, tol=_TOL)
+    if text is not None:
+        rows.append(Row("delay_steps.confidence", f"confidence of τ̂, whole run ({c.name})",
+                        NO_COMPARISON, text, case=c.name))
     return rows
 
 

@@ -32,6 +32,7 @@ __all__ = [
     "RowBuilder",
     "WhyRule",
     "compare_number",
+    "confidence_text",
     "margin_text",
     "max_delay_of",
     "maybe_float",
@@ -339,3 +340,23 @@ def num_text(v: Any) -> str:
             return "∞" if v > 0 else "−∞"
         return f"{v:.4g}"
     return str(v)
+
+
+def confidence_text(c, *, track_from: float, tol: float) -> str | None:
+    """How a case's delay confidence sorts its estimate (from ``track_from`` on, s): the share
+    of the time held (``smith/tau_held``; else confidence below 0.5) and the share within
+    ``tol`` of τ(t) when confident and when not; None without ``smith/tau_confidence``."""
+    conf, th, tau = (c.signals.get(k) for k in ("smith/tau_confidence", "smith/tau_hat", "tau"))
+    if conf is None or th is None or tau is None:
+        return None
+    m = (c.t >= track_from) & (tau > 0)
+    if not m.any():
+        return None
+    held = c.signals.get("smith/tau_held")
+    unsure = (held[m] == 1.0) if held is not None else (conf[m] < 0.5)
+    ok = np.abs(th[m] - tau[m]) <= tol * tau[m]
+    text = (f"{'held' if held is not None else 'confidence < 0.5'} {np.mean(unsure) * 100:.0f} % "
+            f"of the time; median confidence {np.median(conf[m]):.2f}")
+    parts = [f"{what}: within {tol * 100:g} % {np.mean(ok[sel]) * 100:.0f} % of that time"
+             for what, sel in (("confident", ~unsure), ("not", unsure)) if sel.any()]
+    return text + ("; " + ", ".join(parts) if parts else "")

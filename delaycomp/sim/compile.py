@@ -366,9 +366,10 @@ class _Rls:
     ports: list[_Port]  # one per regressor
     n_taps: list[int]
     target: _Port
-    outputs: list[int]  # produced by this node: y_hat, then tau_hat if wired
+    outputs: list[int]  # produced by this node: y_hat, then tau_hat (and its confidence)
     y_hat: int
     tau_hat: int | None
+    tau_confidence: int | None
     every: int
     first_lag: int
     ar_taps: int
@@ -519,7 +520,7 @@ def _signal_table(diagram: Diagram) -> tuple[list[str], int]:
         owner[name] = "the exogenous signals"
     for el in diagram.elements:
         if isinstance(el, RLSElement):
-            for field_name in ("y_hat", "error", "tau_hat"):
+            for field_name in ("y_hat", "error", "tau_hat", "tau_confidence"):
                 value = getattr(el, field_name)
                 if not (isinstance(value, str) or (value is None and field_name != "y_hat")):
                     raise TopologyError(f"RLS element {el.name!r}: {field_name} must be a "
@@ -535,7 +536,7 @@ def _signal_table(diagram: Diagram) -> tuple[list[str], int]:
                 raise TopologyError(f"element {el.name!r}: output signal {sig!r} is already "
                                     f"produced by {owner[sig]}")
             owner[sig] = f"element {el.name!r}"
-            if (isinstance(el, RLSElement) and sig == el.tau_hat) or (
+            if (isinstance(el, RLSElement) and sig in (el.tau_hat, el.tau_confidence)) or (
                     isinstance(el, DelayBankElement) and sig in el.unbounded):
                 unbounded.append(sig)
             else:
@@ -867,10 +868,15 @@ def _rls_element(el: RLSElement, index: dict[str, int], dt: float,
               else np.array(el.theta0, dtype=float).reshape(n))
     y_hat = index[el.y_hat]
     tau_hat = index[el.tau_hat] if el.tau_hat is not None else None
+    if el.tau_confidence is not None and tau_hat is None:
+        raise TopologyError(f"{where}: tau_confidence needs tau_hat (it is the confidence of "
+                            "the delay estimate)")
+    tau_conf = index[el.tau_confidence] if el.tau_confidence is not None else None
     node = _Rls(
         name=el.name, ports=ports, n_taps=n_taps, target=target,
-        outputs=[y_hat] + ([tau_hat] if tau_hat is not None else []), y_hat=y_hat,
-        tau_hat=tau_hat, every=every, first_lag=first_lag, ar_taps=ar_taps,
+        outputs=[y_hat] + ([tau_hat] if tau_hat is not None else [])
+        + ([tau_conf] if tau_conf is not None else []), y_hat=y_hat,
+        tau_hat=tau_hat, tau_confidence=tau_conf, every=every, first_lag=first_lag, ar_taps=ar_taps,
         forgetting=float(el.forgetting), p0=float(el.p0), theta0=theta0,
         trace_cap=math.inf if el.trace_cap is None else float(el.trace_cap),
         dead_zone=float(el.dead_zone),
@@ -1297,6 +1303,7 @@ def _flatten(ordered: list, diagram: Diagram, names: list[str], exo: np.ndarray,
             row[kernel.RLS_YHAT] = el.y_hat
             if el.tau_hat is not None:
                 row[kernel.RLS_TAU], row[kernel.RLS_TAU_N] = el.tau_hat, el.n_taps[0]
+            row[kernel.RLS_TAUC] = -1 if el.tau_confidence is None else el.tau_confidence
             row[kernel.RLS_LAG0] = el.first_lag
             # blocks and the row stride padded to 8 doubles: with a 64-byte aligned store every
             # row of P starts on a cache line

@@ -120,6 +120,7 @@ __all__ = [
     "RLS_S_TR",
     "RLS_TARGET",
     "RLS_TAU",
+    "RLS_TAUC",
     "RLS_TAU_N",
     "RLS_W",
     "RLS_YHAT",
@@ -174,12 +175,13 @@ STATIC_SUM = 1  # out = the port's weighted sum (a stateless LTI element, folded
 # theta/phi/g/h; blocks and LD padded to 8 doubles, so every row starts 64-byte aligned), the
 # element's regressor rows, its parameters in rls_par, its θ-history block (values offset, first
 # row, every, rows).
+# RLS_TAUC: the signal of tau_hat's confidence (−1: none), from the same taps (_taps_confidence).
 # RLS_ALG: the covariance form, RLS_EXACT (P, eq. 4-14) or RLS_FAST (the stabilised fast
 # transversal filter, _ftf_update: its block in rls_P holds the vectors a, b, k̃, rows of stride
 # LD, and its delay line holds one sample more, x(m−n)).
 (RLS_EVERY, RLS_N, RLS_TARGET, RLS_YHAT, RLS_ERR_PORT, RLS_ERR, RLS_TAU, RLS_TAU_N, RLS_LAG0,
  RLS_P, RLS_LD, RLS_W, RLS_REG, RLS_NREG, RLS_PAR, RLS_HIST, RLS_HROW, RLS_HEVERY, RLS_HMAX,
- RLS_ALG, RLS_NCOL) = range(21)
+ RLS_ALG, RLS_TAUC, RLS_NCOL) = range(22)
 RLS_EXACT = 0
 RLS_FAST = 1
 # Per-element parameters in rls_par: λ, trace cap (inf: none), dead zone, freeze threshold
@@ -297,6 +299,25 @@ def _taps_delay(theta, wo, n, lag0, T):  # pragma: no cover - compiled
             den += w
     centroid = num / den if den > 0.0 else float(i_star)
     return (lag0 + centroid) * T
+
+
+@numba.njit(cache=True)
+def _taps_confidence(theta, wo, n):  # pragma: no cover - compiled
+    """Confidence of :func:`_taps_delay`'s estimate, 0 … 1: ``1 − |θ_r|/|θ_i*|``, the dominant
+    tap against the runner-up lag (the largest ``|θ_r|`` two or more taps from ``i*``: its
+    neighbours share a fractional delay's weight); 0 when every tap is 0."""
+    best = -1.0
+    i_star = 0
+    for i in range(n):
+        a = abs(theta[wo + i])
+        if a > best:
+            best = a
+            i_star = i
+    runner = 0.0
+    for i in range(n):
+        if (i - i_star >= 2 or i_star - i >= 2) and abs(theta[wo + i]) > runner:
+            runner = abs(theta[wo + i])
+    return 1.0 - runner / best if best > 0.0 else 0.0
 
 
 @numba.njit(cache=True)
@@ -540,6 +561,9 @@ def _rls_output(kind, j, k, port_ptr, term_sig, term_gain, sig, rls_tab, rls_par
         sig[rls_tab[j, RLS_TAU]] = _taps_delay(
             rls_theta, rls_tab[j, RLS_W], rls_tab[j, RLS_TAU_N], rls_tab[j, RLS_LAG0],
             rls_par[rls_tab[j, RLS_PAR] + RLS_PAR_T])
+        if rls_tab[j, RLS_TAUC] >= 0:
+            sig[rls_tab[j, RLS_TAUC]] = _taps_confidence(rls_theta, rls_tab[j, RLS_W],
+                                                         rls_tab[j, RLS_TAU_N])
 
 
 @numba.njit(cache=True)

@@ -508,3 +508,42 @@ def test_fast_allowed_with_every_safeguard_off():
     assert _resolve("fast", forgetting=0.995) == "fast"  # exactly on the bound for n = 100
     with pytest.raises(ValueError, match="algorithm must be one of exact, fast, auto"):
         _resolve("fastest")
+
+
+def taps_confidence(theta: np.ndarray) -> float:
+    """1 − |θ_r|/|θ_i*|: the dominant tap against the largest two or more taps away."""
+    a = np.abs(theta)
+    i = int(np.argmax(a))
+    far = np.abs(np.arange(a.size) - i) >= 2
+    return 1.0 - (a[far].max() if far.any() else 0.0) / a[i] if a[i] > 0 else 0.0
+
+
+def test_tau_confidence_is_the_dominant_tap_against_the_runner_up():
+    """The kernel's tau_confidence at sample m is taps_confidence(θ(m − 1)), from the recorded
+    θ history (a noisy FIR, so the runner-up taps are not zero)."""
+    T, n_steps, n_taps = 0.05, 600, 30
+    rng = np.random.default_rng(7)
+    u = rng.standard_normal(n_steps)
+    noise = 0.3 * rng.standard_normal(n_steps)
+    diagram = Diagram(
+        dt=T, n_steps=n_steps, exogenous={"u": u, "v": noise},
+        elements=[DelayElement("delay", signal_sum("u"), "u_delayed", 0.5),
+                  RLSElement("rls", ((signal_sum("u"), n_taps),), signal_sum("u_delayed", "v"),
+                             "y_hat", tau_hat="tau_hat", tau_confidence="tau_conf",
+                             forgetting=0.98, p0=1e2, theta_every=1)],
+        record={"tau_hat": "tau_hat", "tau_conf": "tau_conf"})
+    result = simulate_diagram(diagram)
+    hist = result.estimates["rls"]["theta_history"]
+    expected = [taps_confidence(th) for th in hist[:-1]]
+    np.testing.assert_allclose(result.signals["tau_conf"][1:], expected, rtol=0, atol=1e-12)
+    assert result.signals["tau_conf"][0] == 0.0  # θ(0) = 0: no estimate yet
+    assert np.min(expected) >= 0.0
+    assert np.max(expected) <= 1.0
+
+
+def test_tau_confidence_needs_tau_hat():
+    diagram = Diagram(dt=0.1, n_steps=10, exogenous={"u": np.zeros(10)},
+                      elements=[RLSElement("rls", ((signal_sum("u"), 3),), signal_sum("u"),
+                                           "y_hat", tau_confidence="c")])
+    with pytest.raises(TopologyError, match="tau_confidence needs tau_hat"):
+        simulate_diagram(diagram)
