@@ -241,6 +241,24 @@ class AdaptiveSmithPredictor(Compensator):
         delay_forgetting: float | None = Field(None, gt=0, le=1,
                                                description="increments: its forgetting factor "
                                                            "(default: forgetting)")
+        forgetting_law: Literal["constant", "variable"] = Field(
+            "constant", description="constant — the thesis's RLSWF, λ = forgetting; variable "
+                                    "— RLSWVF (ch. 4.4): λ(m) = 1 − e²/(Σ₀(1 + φᵀPφ)) "
+                                    "clamped to [forgetting_min, 1] (Fortescue, Kershenbaum "
+                                    "& Ydstie 1981), in every estimator of the block; "
+                                    "records smith/forgetting")
+        sigma0: float = Field(1e-2, gt=0, allow_inf_nan=False,
+                              description="variable law: Σ₀, the expected noise energy × "
+                                          "the memory (an error e with e² ≈ Σ₀ forgets "
+                                          "fully)",
+                              json_schema_extra={"unit": "plant output units²"})
+        forgetting_min: float = Field(0.9, gt=0, le=1,
+                                      description="variable law: lower clamp of λ(m)")
+        delay_sigma0: float | None = Field(None, gt=0, allow_inf_nan=False,
+                                           description="variable law, increments estimator: "
+                                                       "its Σ₀ (its errors are increments, "
+                                                       "far smaller; default: sigma0)",
+                                           json_schema_extra={"unit": "plant output units²"})
         theta_every: int = Field(10, ge=0, description="store θ every this many estimator "
                                                        "samples (0: final θ only)")
         algorithm: Literal["exact", "fast", "auto"] = Field(
@@ -279,7 +297,10 @@ class AdaptiveSmithPredictor(Compensator):
                        (self.regressor == "arx", "regressor: arx (the fast form is for one "
                         "FIR delay line)"),
                        (self.delay_estimate == "increments", "delay_estimate: increments (its "
-                        "estimator always has a trace cap)")]
+                        "estimator always has a trace cap)"),
+                       (self.forgetting_law == "variable", "forgetting_law: variable (the "
+                        "fast transversal filter's shift structure holds for one constant λ "
+                        "only)")]
                 why = [msg for hit, msg in bad if hit]
                 if why:
                     raise ValueError("algorithm fast is not available with " + "; ".join(why))
@@ -397,9 +418,13 @@ class AdaptiveSmithPredictor(Compensator):
         every, T, n = self.sizing(loop.dt)
         u_src = loop.u_source
         cap = _AUTO_CAP * n * p.p0 if p.trace_cap == "auto" else p.trace_cap
+        # RLSWVF (ch. 4.4): the variable law in every estimator of the block
+        law = ({"sigma0": p.sigma0, "forgetting_min": p.forgetting_min}
+               if p.forgetting_law == "variable" else {})
         common = dict(every=every, forgetting=p.forgetting, trace_cap=cap,
                       dead_zone=p.dead_zone, freeze_above=p.freeze_above,
-                      theta_every=p.theta_every, algorithm=p.algorithm)
+                      theta_every=p.theta_every, algorithm=p.algorithm, **law)
+        lam_out = "smith/forgetting" if law else None
         if p.algorithm == "fast":
             from ..estimation.rls import resolve_algorithm
             try:
@@ -425,6 +450,9 @@ class AdaptiveSmithPredictor(Compensator):
                                 "regressor": p.regressor, "tau_max": p.tau_max,
                                 "sample_time": T, "every": every, "n_taps": n,
                                 "forgetting": p.forgetting, "p0": p.p0,
+                                "forgetting_law": p.forgetting_law,
+                                **({"sigma0": p.sigma0, "forgetting_min": p.forgetting_min,
+                                    "delay_sigma0": p.delay_sigma0} if law else {}),
                                 "trace_cap": cap, "prior": p.prior,
                                 "delay_estimate": p.delay_estimate,
                                 "u_source": u_src, "model": blk.spec(),
@@ -444,7 +472,7 @@ class AdaptiveSmithPredictor(Compensator):
                     theta0 = theta0 + (0.0,) * ar
             loop.add(RLSElement("smith/rls", regs, target, "smith/y_hat", error="smith/error",
                                 tau_hat=own_tau, tau_confidence=own_conf, p0=p.p0,
-                                theta0=theta0, ar_taps=ar,
+                                theta0=theta0, ar_taps=ar, forgetting_out=lam_out,
                                 first_lag=lag0, **common))
             # e = [r − (y_meas − ŷ)] − y_n
             slot.extend([Term("smith/y_hat", 1.0), Term("smith/y_n", -1.0)])
@@ -456,7 +484,7 @@ class AdaptiveSmithPredictor(Compensator):
             delta = (Term("smith/y_n"), Term("smith/y_n_prev", -1.0))
             loop.add(RLSElement("smith/rls_corr", ((delta, n),),
                                 (Term("y_meas"), Term("smith/y_gain", -1.0)), "smith/y_corr",
-                                error="smith/error", p0=p.p0,
+                                error="smith/error", p0=p.p0, forgetting_out=lam_out,
                                 theta0=self._theta0(n, T, 0, kind="delta"), **common))
             loop.add(RLSElement("smith/rls_gain", ((signal_sum("smith/y_n"), 1),),
                                 (Term("y_meas"), Term("smith/y_corr", -1.0)), "smith/y_gain",
@@ -490,17 +518,24 @@ class AdaptiveSmithPredictor(Compensator):
                 (Term("y_meas"), Term("smith/y_meas_prev", -1.0)), "smith/dy_hat",
                 tau_hat="smith/tau_hat", tau_confidence="smith/tau_confidence", every=every,
                 forgetting=lam_d, p0=p.p0,
+                **({"sigma0": p.sigma0 if p.delay_sigma0 is None else p.delay_sigma0,
+                    "forgetting_min": p.forgetting_min} if law else {}),
+                forgetting_out="smith/forgetting_delay" if law else None,
                 # Δy_n is exactly 0 at rest: P/λ grows there, this only guards overflow
                 trace_cap=_OVERFLOW_GUARD * n * p.p0, theta_every=p.theta_every,
                 algorithm="exact" if p.algorithm == "fast" else p.algorithm))
             loop.record_signal("smith/tau_hat_taps", own_tau, "s")
             loop.record_signal("smith/tau_confidence_taps", own_conf, "1")
+            if law:
+                loop.record_signal("smith/forgetting_delay", "smith/forgetting_delay", "1")
             info["delay_forgetting"] = lam_d
         loop.record_signal("smith/y_hat", "smith/y_hat", "plant output units")
         if p.delay_estimate != "none":
             loop.record_signal("smith/tau_hat", "smith/tau_hat", "s")
             loop.record_signal("smith/tau_confidence", "smith/tau_confidence", "1")
         loop.record_signal("smith/y_n", "smith/y_n", "plant output units")
+        if law:
+            loop.record_signal("smith/forgetting", "smith/forgetting", "1")
         if p.variant == "thesis":
             loop.record_signal("smith/error", "smith/error", "plant output units")
         loop.keep_uncompensated()

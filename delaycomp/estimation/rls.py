@@ -264,6 +264,14 @@ class RLS:
         No update while ``|e| > freeze_above``: an error that large means the model is not to
         be trusted (a disturbance is acting, a sensor glitch), and learning from it would
         corrupt θ.
+    sigma0 : float, optional
+        RLSWVF (thesis ch. 4.4): instead of ``forgetting``, each update uses the variable
+        forgetting factor of Fortescue, Kershenbaum & Ydstie (1981),
+        ``λ(m) = 1 − (1 − φᵀK)·e²/Σ₀ = 1 − e²/(Σ₀·(1 + φᵀPφ))`` (``K = Pφ/(1 + φᵀPφ)``),
+        clamped to ``[forgetting_min, 1]``: an error larger than the noise level ``Σ₀``
+        expects shortens the memory, a small one lengthens it. None: the constant λ.
+    forgetting_min : float
+        Lower clamp of the variable λ.
 
     Attributes
     ----------
@@ -275,6 +283,8 @@ class RLS:
         Updates applied (skipped samples not counted).
     n_samples : int
         Calls of :meth:`update`.
+    last_forgetting : float
+        The λ of the last update (``forgetting`` before the first, and for the constant law).
 
     Notes
     -----
@@ -301,9 +311,17 @@ class RLS:
 
     def __init__(self, n: int, *, forgetting: float = 1.0, p0: float = 1e4,
                  theta0: np.ndarray | None = None, trace_cap: float | None = None,
-                 dead_zone: float = 0.0, freeze_above: float | None = None):
+                 dead_zone: float = 0.0, freeze_above: float | None = None,
+                 sigma0: float | None = None, forgetting_min: float = 0.5):
         check_rls_settings(n, forgetting=forgetting, p0=p0, theta0=theta0, trace_cap=trace_cap,
                            dead_zone=dead_zone, freeze_above=freeze_above)
+        if sigma0 is not None and not (0.0 < sigma0 < math.inf and 0.0 < forgetting_min <= 1.0):
+            raise ValueError(f"variable forgetting needs a finite sigma0 > 0 and forgetting_min "
+                             f"in (0, 1], got sigma0 = {sigma0!r}, forgetting_min = "
+                             f"{forgetting_min!r}")
+        self.sigma0 = None if sigma0 is None else float(sigma0)
+        self.forgetting_min = float(forgetting_min)
+        self.last_forgetting = float(forgetting)
         self.n = int(n)
         self.forgetting = float(forgetting)
         self.p0 = float(p0)
@@ -350,6 +368,11 @@ class RLS:
         lam = self.forgetting
         g = self.P @ phi
         d = lam + float(phi @ g)  # eq. 4-15: λ + φᵀ P φ
+        if self.sigma0 is not None:  # RLSWVF, Fortescue et al. (1981)
+            q = float(phi @ g)
+            lam = min(max(1.0 - e * e / (self.sigma0 * (1.0 + q)), self.forgetting_min), 1.0)
+            d = lam + q
+            self.last_forgetting = lam
         if not (d > 0.0 and math.isfinite(d)):
             return y_hat, e
         gain = g / d  # eq. 4-15: gain with forgetting factor

@@ -232,6 +232,17 @@ class RLSElement:
         Output signal (needs ``tau_hat``): the confidence of the delay estimate, 0 … 1,
         ``1 − |θ_r|/|θ_i*|`` — the dominant tap of regressor 0 against the runner-up lag (the
         largest tap two or more lags from it), held. No loop signal, like ``tau_hat``.
+    sigma0 : float, optional
+        RLSWVF (thesis ch. 4.4): the variable forgetting factor of Fortescue, Kershenbaum &
+        Ydstie (1981), ``λ(m) = 1 − (1 − φᵀK)·e²/Σ₀``, ``K = Pφ/(1 + φᵀPφ)``, clamped to
+        ``[forgetting_min, 1]`` and used in place of ``forgetting`` in eq. 4-14, 4-15 (``Σ₀``:
+        the expected noise energy times the memory, target units²). None: the constant λ
+        (``algorithm: fast`` needs that).
+    forgetting_min : float
+        Lower clamp of the variable λ, in (0, 1].
+    forgetting_out : str, optional
+        Output signal: the λ of the last update (``forgetting`` before the first), held; no
+        loop signal.
     """
 
     name: str
@@ -252,13 +263,16 @@ class RLSElement:
     first_lag: int = 0
     algorithm: str = "exact"
     tau_confidence: str | None = None
+    sigma0: float | None = None
+    forgetting_min: float = 0.5
+    forgetting_out: str | None = None
 
     @property
     def outputs(self) -> tuple[str, ...]:
-        """Output signal names: ``y_hat``, then ``error``, ``tau_hat`` and ``tau_confidence``
-        when wired."""
-        return tuple(s for s in (self.y_hat, self.error, self.tau_hat, self.tau_confidence)
-                     if s is not None)
+        """Output signal names: ``y_hat``, then ``error``, ``tau_hat``, ``tau_confidence`` and
+        ``forgetting_out`` when wired."""
+        return tuple(s for s in (self.y_hat, self.error, self.tau_hat, self.tau_confidence,
+                                 self.forgetting_out) if s is not None)
 
     @property
     def n_parameters(self) -> int:

@@ -22,6 +22,8 @@ SETTLING_WINDOW = 60.0
 TRACK_TARGET = 0.90
 #: Relative tolerance of τ̂ against τ(t).
 _TOL = 0.10
+#: The RLSWVF rows look at t ≥ this (s), as the fig 6.10 rows.
+_TRACK_FROM = 60.0
 
 
 def step_fractions(t: np.ndarray, tau: np.ndarray, tau_hat: np.ndarray, *,
@@ -89,4 +91,36 @@ def _delay_steps_rows(tf: TraceFile) -> list[Row]:
         rows.extend(_estimate_rows(c))
         rows.append(Row("delay_steps.status", f"status ({c.name})", NO_COMPARISON,
                         status_text(c), case=c.name))
+    return rows
+
+
+@register_rows("rlswvf")
+def _rlswvf_rows(tf: TraceFile) -> list[Row]:
+    ref = tf.cases.get("oracle_sp")
+    rows: list[Row] = []
+    for c in tf.cases.values():
+        m = c.t >= _TRACK_FROM
+        parts = []
+        y, r, tau = (c.signals.get(k) for k in ("y", "r", "tau"))
+        if y is not None and r is not None and tau is not None and m.any():
+            # against the delayed reference r(t − τ(t)): the dead time is no error
+            r_d = np.interp(c.t - tau, c.t, r, left=0.0)
+            parts.append(f"RMS(y − r(t − τ(t))) = {np.sqrt(np.mean((y[m] - r_d[m]) ** 2)):.4f}")
+        th = c.signals.get("smith/tau_hat")
+        if th is not None and tau is not None and m.any():
+            ok = np.abs(th[m] - tau[m]) <= _TOL * tau[m]
+            parts.append(f"τ̂ within 10 % {np.mean(ok) * 100:.0f} % of the time")
+        for key, what in (("smith/forgetting", "λ of the SP's FIR"),
+                          ("smith/forgetting_delay", "λ of the increments estimator")):
+            lam = c.signals.get(key)
+            if lam is not None and m.any():
+                parts.append(f"{what}: min {np.min(lam[m]):.3f}, median {np.median(lam[m]):.4f}"
+                             f", at the clamp {np.mean(lam[m] <= np.min(lam[m])) * 100:.0f} %")
+        if parts:
+            rows.append(Row("rlswvf.case", f"after {num_text(_TRACK_FROM)} s ({c.name})",
+                            NO_COMPARISON, "; ".join(parts), case=c.name))
+        rows.append(Row("rlswvf.status", f"status ({c.name})", NO_COMPARISON, status_text(c),
+                        case=c.name))
+    if ref is None:
+        rows.append(Row("rlswvf.case", "the oracle SP", NO_COMPARISON, "not in the trace file"))
     return rows

@@ -370,6 +370,9 @@ class _Rls:
     y_hat: int
     tau_hat: int | None
     tau_confidence: int | None
+    forgetting_out: int | None
+    sigma0: float  # the variable forgetting law's Σ₀; 0: constant λ
+    forgetting_min: float
     every: int
     first_lag: int
     ar_taps: int
@@ -520,7 +523,7 @@ def _signal_table(diagram: Diagram) -> tuple[list[str], int]:
         owner[name] = "the exogenous signals"
     for el in diagram.elements:
         if isinstance(el, RLSElement):
-            for field_name in ("y_hat", "error", "tau_hat", "tau_confidence"):
+            for field_name in ("y_hat", "error", "tau_hat", "tau_confidence", "forgetting_out"):
                 value = getattr(el, field_name)
                 if not (isinstance(value, str) or (value is None and field_name != "y_hat")):
                     raise TopologyError(f"RLS element {el.name!r}: {field_name} must be a "
@@ -536,7 +539,8 @@ def _signal_table(diagram: Diagram) -> tuple[list[str], int]:
                 raise TopologyError(f"element {el.name!r}: output signal {sig!r} is already "
                                     f"produced by {owner[sig]}")
             owner[sig] = f"element {el.name!r}"
-            if (isinstance(el, RLSElement) and sig in (el.tau_hat, el.tau_confidence)) or (
+            if (isinstance(el, RLSElement)
+                    and sig in (el.tau_hat, el.tau_confidence, el.forgetting_out)) or (
                     isinstance(el, DelayBankElement) and sig in el.unbounded):
                 unbounded.append(sig)
             else:
@@ -872,11 +876,31 @@ def _rls_element(el: RLSElement, index: dict[str, int], dt: float,
         raise TopologyError(f"{where}: tau_confidence needs tau_hat (it is the confidence of "
                             "the delay estimate)")
     tau_conf = index[el.tau_confidence] if el.tau_confidence is not None else None
+    lam_out = index[el.forgetting_out] if el.forgetting_out is not None else None
+    sigma0 = 0.0
+    if el.sigma0 is not None:
+        # RLSWVF: λ(m) = 1 − e²/(Σ₀ (1 + φᵀPφ)) clamped to [forgetting_min, 1]
+        if isinstance(el.sigma0, bool) or not (isinstance(el.sigma0, (int, float))
+                                                and 0.0 < el.sigma0 < math.inf):
+            raise TopologyError(f"{where}: sigma0 = {el.sigma0!r}, expected a finite Σ₀ > 0 "
+                                "(or None: constant forgetting)")
+        if isinstance(el.forgetting_min, bool) or not (
+                isinstance(el.forgetting_min, (int, float)) and 0.0 < el.forgetting_min <= 1.0):
+            raise TopologyError(f"{where}: forgetting_min = {el.forgetting_min!r}, expected "
+                                "in (0, 1]")
+        if algorithm == "fast":
+            raise TopologyError(f"{where}: the variable forgetting law (sigma0 = "
+                                f"{el.sigma0:g}) needs algorithm exact: the fast transversal "
+                                "filter's shift structure holds for one constant λ only")
+        sigma0 = float(el.sigma0)
     node = _Rls(
         name=el.name, ports=ports, n_taps=n_taps, target=target,
         outputs=[y_hat] + ([tau_hat] if tau_hat is not None else [])
-        + ([tau_conf] if tau_conf is not None else []), y_hat=y_hat,
-        tau_hat=tau_hat, tau_confidence=tau_conf, every=every, first_lag=first_lag, ar_taps=ar_taps,
+        + ([tau_conf] if tau_conf is not None else [])
+        + ([lam_out] if lam_out is not None else []), y_hat=y_hat,
+        tau_hat=tau_hat, tau_confidence=tau_conf, forgetting_out=lam_out, sigma0=sigma0,
+        forgetting_min=float(el.forgetting_min) if el.sigma0 is not None else 0.0,
+        every=every, first_lag=first_lag, ar_taps=ar_taps,
         forgetting=float(el.forgetting), p0=float(el.p0), theta0=theta0,
         trace_cap=math.inf if el.trace_cap is None else float(el.trace_cap),
         dead_zone=float(el.dead_zone),
@@ -1304,6 +1328,7 @@ def _flatten(ordered: list, diagram: Diagram, names: list[str], exo: np.ndarray,
             if el.tau_hat is not None:
                 row[kernel.RLS_TAU], row[kernel.RLS_TAU_N] = el.tau_hat, el.n_taps[0]
             row[kernel.RLS_TAUC] = -1 if el.tau_confidence is None else el.tau_confidence
+            row[kernel.RLS_LAMO] = -1 if el.forgetting_out is None else el.forgetting_out
             row[kernel.RLS_LAG0] = el.first_lag
             # blocks and the row stride padded to 8 doubles: with a 64-byte aligned store every
             # row of P starts on a cache line
@@ -1336,7 +1361,7 @@ def _flatten(ordered: list, diagram: Diagram, names: list[str], exo: np.ndarray,
             row[kernel.RLS_NREG] = len(lines)
             row[kernel.RLS_PAR] = len(rl_par)
             rl_par.extend((el.forgetting, el.trace_cap, el.dead_zone, el.freeze_above,
-                           el.every * dt, el.p0))
+                           el.every * dt, el.p0, el.sigma0, el.forgetting_min))
             row[kernel.RLS_HIST], row[kernel.RLS_HROW] = n_hist, n_hrows
             row[kernel.RLS_HEVERY], row[kernel.RLS_HMAX] = el.theta_every, el.hist_rows
             n_p += (3 if fast else n) * n_pad  # fast: the vectors a, b, k̃; exact: P

@@ -98,6 +98,7 @@ __all__ = [
     "RLS_HMAX",
     "RLS_HROW",
     "RLS_LAG0",
+    "RLS_LAMO",
     "RLS_LD",
     "RLS_N",
     "RLS_NCOL",
@@ -108,14 +109,17 @@ __all__ = [
     "RLS_PAR_DEAD",
     "RLS_PAR_FREEZE",
     "RLS_PAR_LAMBDA",
+    "RLS_PAR_LMIN",
     "RLS_PAR_NCOL",
     "RLS_PAR_P0",
+    "RLS_PAR_SIGMA0",
     "RLS_PAR_T",
     "RLS_REG",
     "RLS_S_ALPHA",
     "RLS_S_BETA",
     "RLS_S_C",
     "RLS_S_GAMMA",
+    "RLS_S_LAM",
     "RLS_S_NCOL",
     "RLS_S_TR",
     "RLS_TARGET",
@@ -181,17 +185,20 @@ STATIC_SUM = 1  # out = the port's weighted sum (a stateless LTI element, folded
 # LD, and its delay line holds one sample more, x(m−n)).
 (RLS_EVERY, RLS_N, RLS_TARGET, RLS_YHAT, RLS_ERR_PORT, RLS_ERR, RLS_TAU, RLS_TAU_N, RLS_LAG0,
  RLS_P, RLS_LD, RLS_W, RLS_REG, RLS_NREG, RLS_PAR, RLS_HIST, RLS_HROW, RLS_HEVERY, RLS_HMAX,
- RLS_ALG, RLS_TAUC, RLS_NCOL) = range(22)
+ RLS_ALG, RLS_TAUC, RLS_LAMO, RLS_NCOL) = range(23)
 RLS_EXACT = 0
 RLS_FAST = 1
 # Per-element parameters in rls_par: λ, trace cap (inf: none), dead zone, freeze threshold
-# (inf: none), estimator period T = every·dt (s), p0 (the fast form's re-initialisation).
+# (inf: none), estimator period T = every·dt (s), p0 (the fast form's re-initialisation), Σ₀ of
+# the variable forgetting law (0: the constant λ) and its lower clamp λ_min.
 (RLS_PAR_LAMBDA, RLS_PAR_CAP, RLS_PAR_DEAD, RLS_PAR_FREEZE, RLS_PAR_T, RLS_PAR_P0,
- RLS_PAR_NCOL) = range(7)
+ RLS_PAR_SIGMA0, RLS_PAR_LMIN, RLS_PAR_NCOL) = range(9)
 # Float state per element (rls_state): the pending downdate's scale c (0: none) and trace P
 # (NaN for the fast form, which holds no P); the fast form's forward and backward prediction
-# error energies α, β and its conversion factor γ.
-RLS_S_C, RLS_S_TR, RLS_S_ALPHA, RLS_S_BETA, RLS_S_GAMMA, RLS_S_NCOL = range(6)
+# error energies α, β and its conversion factor γ; the λ of the last update (λ in: the
+# constant one).
+RLS_S_C, RLS_S_TR, RLS_S_ALPHA, RLS_S_BETA, RLS_S_GAMMA, RLS_S_LAM, RLS_S_NCOL = range(7)
+# RLS_LAMO (table column): the signal of λ (−1: none), the λ of the last update, held.
 # Stabilisation gains of the fast form (Slock & Kailath 1991): the backward a priori error is
 # known twice, filtered (x(m−n) − bᵀφ) and from the gain (λβ k̃_{n+1,n}); each use takes
 # K·filtered + (1 − K)·from-gain, which feeds their difference (round-off) back stably.
@@ -321,7 +328,8 @@ def _taps_confidence(theta, wo, n):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _rls_update(P, pb, ld, theta, phi, g, h, wo, n, lam, cap, e, state, j):  # pragma: no cover
+def _rls_update(P, pb, ld, theta, phi, g, h, wo, n, lam, cap, e, state, j,
+                sigma0=0.0, lam_min=0.0):  # pragma: no cover
     """One RLS update of element ``j`` with regressor ``phi[wo:wo+n]`` and prior error ``e``.
 
     ``P[pb + i·ld + q]`` (``i, q < n``; row-major, row stride ``ld >= n``, symmetric) holds the
@@ -333,7 +341,11 @@ def _rls_update(P, pb, ld, theta, phi, g, h, wo, n, lam, cap, e, state, j):  # p
     ``θ += (g/d) e`` (eq. 4-12), and the downdate of eq. 4-14 for this update,
     ``P ← c (P − h hᵀ)`` with ``h = g/√d`` (``h hᵀ = g gᵀ/d = L gᵀ``) and ``c = 1/λ`` — or
     ``trace_cap / trace`` when the new trace, known from the diagonal, would exceed the cap —
-    is left pending for the next sweep (or :func:`rls_flush` after the run). ``h_i h_j =
+    is left pending for the next sweep (or :func:`rls_flush` after the run). With
+    ``sigma0 > 0`` (RLSWVF, thesis ch. 4.4) λ is not ``lam`` but the variable forgetting factor
+    of Fortescue, Kershenbaum & Ydstie (1981), ``λ(m) = 1 − (1 − φᵀK) e²/Σ₀`` with
+    ``K = Pφ/(1 + φᵀPφ)``, i.e. ``1 − e²/(Σ₀ (1 + φᵀPφ))``, clamped to ``[lam_min, 1]``, used
+    in ``d`` and in ``c = 1/λ``, and stored in ``state[j, RLS_S_LAM]``. ``h_i h_j =
     h_j h_i`` exactly, so P stays bit-for-bit symmetric with no symmetrisation sweep. The
     values are those of an immediate update; only the write of P is deferred.
 
@@ -401,6 +413,15 @@ def _rls_update(P, pb, ld, theta, phi, g, h, wo, n, lam, cap, e, state, j):  # p
         d += phi[wo + i] * g[wo + i]
     if not abs(d) < math.inf:
         return -1  # P (or φ) holds an inf/NaN: g = Pφ picks up every entry (0·inf is NaN)
+    if sigma0 > 0.0:  # RLSWVF: λ(m) = 1 − e²/(Σ₀ (1 + φᵀPφ)), Fortescue et al. (1981)
+        q = d - lam
+        lam = 1.0 - e * e / (sigma0 * (1.0 + q))
+        if not lam >= lam_min:  # also a NaN from an overflowing e²
+            lam = lam_min
+        elif lam > 1.0:
+            lam = 1.0
+        d = lam + q
+        state[j, RLS_S_LAM] = lam
     if not d > 0.0:
         return 0
     s = 1.0 / math.sqrt(d)
@@ -593,12 +614,15 @@ def _rls_after_step(j, k, port_ptr, term_sig, term_gain, sig, rls_tab, rls_par, 
         done = _rls_update(
             rls_P, _u(rls_tab[j, RLS_P]), rls_tab[j, RLS_LD], rls_theta, rls_phi, rls_g,
             rls_h, _u(rls_tab[j, RLS_W]), rls_tab[j, RLS_N], rls_par[po + RLS_PAR_LAMBDA],
-            rls_par[po + RLS_PAR_CAP], e, rls_state, j)
+            rls_par[po + RLS_PAR_CAP], e, rls_state, j, rls_par[po + RLS_PAR_SIGMA0],
+            rls_par[po + RLS_PAR_LMIN])
     else:
         done = 0
     if done < 0:
         return False
     rls_cnt[j, RLS_CNT_UPD] += done
+    if rls_tab[j, RLS_LAMO] >= 0:  # λ of the last update, seen from the next step on
+        sig[rls_tab[j, RLS_LAMO]] = rls_state[j, RLS_S_LAM]
     r0 = rls_tab[j, RLS_REG]
     for r in range(r0, r0 + rls_tab[j, RLS_NREG]):
         if rg_tab[r, REG_LATE] != 0:  # lagged taps: sample k enters after the update

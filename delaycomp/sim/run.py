@@ -27,12 +27,14 @@ from .kernel import (
     RLS_FAST,
     RLS_HIST,
     RLS_HROW,
+    RLS_LAMO,
     RLS_LD,
     RLS_N,
     RLS_P,
     RLS_PAR,
     RLS_PAR_LAMBDA,
     RLS_S_C,
+    RLS_S_LAM,
     RLS_S_NCOL,
     RLS_S_TR,
     RLS_W,
@@ -81,7 +83,12 @@ def run_compiled(compiled: CompiledLoop) -> KernelResult:
         "hist_k": np.zeros(r.hist_rows, np.int64),
     }
     rls["theta"][:] = r.theta0
+    sig = np.zeros(len(c.signal_names))  # the signals of the last step run
     for j in range(n_rls):
+        lam0 = float(r.par[r.tab[j, RLS_PAR] + RLS_PAR_LAMBDA])
+        rls["state"][j, RLS_S_LAM] = lam0  # the variable law's λ before its first update
+        if r.tab[j, RLS_LAMO] >= 0:
+            sig[r.tab[j, RLS_LAMO]] = lam0
         n, pb, ld = int(r.tab[j, RLS_N]), int(r.tab[j, RLS_P]), int(r.tab[j, RLS_LD])
         if r.tab[j, RLS_ALG] == RLS_FAST:  # P(0) = p0·diag(λ^i), held as predictors
             ftf_init(rls["P"], np.uint64(pb), np.uint64(ld), np.int64(n),
@@ -90,7 +97,6 @@ def run_compiled(compiled: CompiledLoop) -> KernelResult:
             continue
         rls["P"][pb:pb + n * ld:ld + 1] = r.p0[j]  # P(0) = p0 · I
         rls["state"][j, RLS_S_TR] = n * r.p0[j]
-    sig = np.zeros(len(c.signal_names))  # the signals of the last step run
     xu = np.zeros(2 * c.lti.n_xu)  # the LTI states: x(k) in block k % 2
     args = (c.exo, c.order_kind, c.order_idx, c.port_ptr, c.term_sig, c.term_gain,
             c.lti.tab, c.lti.mat.copy() if c.schedules.tab.shape[0] else c.lti.mat,

@@ -547,3 +547,50 @@ def test_tau_confidence_needs_tau_hat():
                                            "y_hat", tau_confidence="c")])
     with pytest.raises(TopologyError, match="tau_confidence needs tau_hat"):
         simulate_diagram(diagram)
+
+
+def test_variable_forgetting_follows_the_fortescue_law():
+    """RLSWVF: the kernel's λ(m) and θ equal the numpy reference's, whose λ(m) is
+    1 − e²/(Σ₀ (1 + φᵀPφ)) clamped to [λ_min, 1] (Fortescue, Kershenbaum & Ydstie 1981); the
+    law lowers λ where the FIR changes (sample 200) and keeps it at 1 on noise alone."""
+    T, n_steps, n_taps = 0.05, 400, 4
+    rng = np.random.default_rng(11)
+    u = rng.standard_normal(n_steps)
+    v = 0.01 * rng.standard_normal(n_steps)
+    w_a, w_b = np.array([0.0, 1.0, 0.5, 0.0]), np.array([0.0, 0.0, 1.0, -0.3])
+    phis = fir_phis(u, n_taps)
+    y = np.array([phis[m] @ (w_a if m < 200 else w_b) for m in range(n_steps)]) + v
+    sigma0, lam_min = 0.05, 0.7
+    diagram = Diagram(
+        dt=T, n_steps=n_steps, exogenous={"u": u, "y": y},
+        elements=[RLSElement("rls", ((signal_sum("u"), n_taps),), signal_sum("y"), "y_hat",
+                             forgetting=0.99, p0=1e3, theta_every=1, sigma0=sigma0,
+                             forgetting_min=lam_min, forgetting_out="lam")],
+        record={"lam": "lam"})
+    result = simulate_diagram(diagram)
+    ref = RLS(n_taps, forgetting=0.99, p0=1e3, sigma0=sigma0, forgetting_min=lam_min)
+    lams = []
+    for m in range(n_steps):
+        ref.update(phis[m], y[m])
+        lams.append(ref.last_forgetting)
+    lams = np.array(lams)
+    # recorded at step m: the λ of the update of step m − 1 (the constant one at step 0)
+    assert result.signals["lam"][0] == 0.99
+    np.testing.assert_allclose(result.signals["lam"][1:], lams[:-1], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(result.estimates["rls"]["theta_final"], ref.theta, atol=1e-10)
+    assert lams[200:205].min() < 0.9 < lams[150:199].min()  # the change shortens the memory
+    assert lams.min() >= lam_min
+    assert lams.max() <= 1.0
+
+
+def test_constant_forgetting_reports_its_lambda_and_fast_refuses_the_variable_law():
+    base = dict(dt=0.1, n_steps=50, exogenous={"u": np.ones(50)})
+    d = Diagram(**base, elements=[RLSElement("rls", ((signal_sum("u"), 2),), signal_sum("u"),
+                                             "y_hat", forgetting=0.97, forgetting_out="lam")],
+                record={"lam": "lam"})
+    assert np.all(simulate_diagram(d).signals["lam"] == 0.97)
+    d = Diagram(**base, elements=[RLSElement("rls", ((signal_sum("u"), 2),), signal_sum("u"),
+                                             "y_hat", forgetting=0.999, sigma0=1.0,
+                                             algorithm="fast")])
+    with pytest.raises(TopologyError, match=r"variable forgetting law .* needs algorithm exact"):
+        compile_diagram(d)
