@@ -15,7 +15,7 @@ FIGURES := fig5_3 fig5_5 fig5_7 fig5_9 fig5_10 fig5_11 dob_classical fig6_6 fig6
            fig6_9 fig6_10 fig6_11 sp_baselines fig7_5 fig7_6 online_nmp_dob delay_steps \
            rlswvf
 # Monte Carlo sweeps (`delaycomp sweep`): results/<name>/sweep.h5 and <name>_sweep.png
-SWEEPS  := fig5_4 fig5_8 maps online_maps
+SWEEPS  := fig5_4 fig5_8 maps online_maps delay_estimation_mc
 
 .PHONY: help setup run runs test fuzz bench figures sweeps report lint clean maps_disturbance \
         $(FIGURES) $(SWEEPS)

@@ -13,7 +13,9 @@
 # 20 s, its response arrives τ ≤ 30 s later, and a few seconds of it tell the delay. The report
 # gives, per step, the share of the time from step + 60 s to the next step in which τ̂ is within
 # 10 % of τ (target ≥ 90 %), for each estimator:
-#   delay_bank       (green)  — delay_estimating_smith (Fig 3.4): grid 0 … 35 s every 0.1 s;
+#   delay_bank       (green)  — delay_estimating_smith (Fig 3.4): grid 0 … 35 s every 0.1 s,
+#                               increments over 0.5 s (against the measurement noise: see
+#                               configs/delay_estimation_mc.yaml);
 #   adaptive_sp      (blue)   — adaptive_smith with the increments estimator (T = 0.5 s, 72
 #                               taps);
 #   adaptive_sp_taps (orange) — adaptive_smith, τ̂ from its own FIR taps (the thesis's);
@@ -53,7 +55,7 @@ fast:
 cases:
   delay_bank:
     compensators:
-      - {type: delay_estimating_smith, tau_max: 35.0, tau_initial: 20.0}
+      - {type: delay_estimating_smith, tau_max: 35.0, tau_initial: 20.0, span: 0.5}
     record: {signals: [smith/tau_hat, smith/tau_confidence, smith/tau_held, smith/y_hat]}
   adaptive_sp:
     compensators:

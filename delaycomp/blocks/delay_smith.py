@@ -64,6 +64,13 @@ class DelayEstimatingSmithPredictor(Compensator):
             "fitted", description="the candidates' gain: fitted (g > 0 per candidate, robust "
                                   "to a model gain error) or nominal (g = 1, the model's: a "
                                   "decaying response still tells the delays apart)")
+        span: float | None = Field(None, gt=0, allow_inf_nan=False,
+                                   description="span of the increments Δy_n(k) = y_n(k) − "
+                                               "y_n(k − span), a whole multiple of dt "
+                                               "(default: dt); longer: more signal against "
+                                               "measurement noise and its feedback through "
+                                               "the loop",
+                                   json_schema_extra={"unit": "s"})
         tau_initial: float | None = Field(None, ge=0, allow_inf_nan=False,
                                           description="delay before the first confident "
                                                       "estimate (default: tau_max/2)",
@@ -82,11 +89,17 @@ class DelayEstimatingSmithPredictor(Compensator):
         try:
             self.sizing(dt)
         except TopologyError as err:
-            raise ScenarioError(str(err), key="grid") from None
+            raise ScenarioError(str(err), key="span" if "span" in str(err) else "grid") from None
 
-    def sizing(self, dt: float) -> tuple[int, int]:
-        """``(grid_step, n_grid)``: the candidates' spacing in loop steps and their number."""
+    def sizing(self, dt: float) -> tuple[int, int, int]:
+        """``(grid_step, n_grid, span)``: the candidates' spacing in loop steps, their number,
+        and the increments' span in loop steps."""
         p = self.params
+        span = 1 if p.span is None else round(p.span / dt)
+        if p.span is not None and (span < 1 or abs(span * dt - p.span) > 1e-9 * max(p.span,
+                                                                                      1.0)):
+            raise TopologyError(f"delay_estimating_smith: span {p.span:g} s is not a whole "
+                                f"multiple of the loop's dt = {dt:g} s")
         grid = dt if p.grid is None else p.grid
         step = round(grid / dt)
         if step < 1 or abs(step * dt - grid) > 1e-9 * max(grid, 1.0):
@@ -96,7 +109,7 @@ class DelayEstimatingSmithPredictor(Compensator):
         if n_grid < 2:
             raise TopologyError(f"delay_estimating_smith: tau_max = {p.tau_max:g} s holds no "
                                 f"second candidate at grid {grid:g} s")
-        return step, n_grid
+        return step, n_grid, span
 
     def build(self, loop) -> None:
         import control
@@ -105,9 +118,9 @@ class DelayEstimatingSmithPredictor(Compensator):
 
         p = self.params
         sys, method, m_every, blk = loop.model(p.model)
-        step, n_grid = self.sizing(loop.dt)
-        span = (n_grid - 1) * step * loop.dt
-        tau0 = min(p.tau_max / 2.0 if p.tau_initial is None else p.tau_initial, span)
+        step, n_grid, span = self.sizing(loop.dt)
+        reach = (n_grid - 1) * step * loop.dt  # the largest candidate
+        tau0 = min(p.tau_max / 2.0 if p.tau_initial is None else p.tau_initial, reach)
         sep = math.floor(p.resolution / (step * loop.dt) + 1e-9)
         loop.add(LTIElement("smith/nominal", sys, ((Term(loop.u_source),),), ("smith/y_n",),
                             method=method, every=m_every))
@@ -116,7 +129,7 @@ class DelayEstimatingSmithPredictor(Compensator):
             "smith/tau_hat", "smith/tau_confidence", "smith/tau_held", n_grid=n_grid,
             grid_step=step, forgetting=p.forgetting, hysteresis=p.hysteresis, separation=sep,
             excitation_rate=p.excitation_rate, hold_below=p.hold_below, tau_initial=tau0,
-            gain=p.gain))
+            gain=p.gain, span=span))
         # e = r − y_meas + y_n(t − τ̂) − y_n   (eq. 3-1 with the estimated delay)
         loop.slot("feedback").extend([Term("smith/y_hat", 1.0), Term("smith/y_n", -1.0)])
         for name, unit in (("smith/y_hat", "plant output units"), ("smith/tau_hat", "s"),
@@ -134,5 +147,5 @@ class DelayEstimatingSmithPredictor(Compensator):
             "grid": step * loop.dt, "n_grid": n_grid, "forgetting": p.forgetting,
             "hysteresis": p.hysteresis, "separation": sep, "resolution": p.resolution,
             "excitation_rate": p.excitation_rate, "hold_below": p.hold_below,
-            "tau_initial": tau0, "gain": p.gain, "u_source": loop.u_source, "model": blk.spec(),
+            "tau_initial": tau0, "gain": p.gain, "span": span * loop.dt, "u_source": loop.u_source, "model": blk.spec(),
             "model_tf": loop.coefficients(blk)}

@@ -287,7 +287,7 @@ class DelayBankElement:
     Runs every loop step (``dt``). It keeps the last samples of its input ``x`` (e.g. the
     undelayed nominal model output ``y_n``) and, for each candidate delay ``d_j = j·grid_step``
     samples (``j = 0 … n_grid − 1``), the exponentially weighted least-squares fit of one gain
-    on the increments, ``Δy(k) ≈ g_j·Δx(k − d_j)`` (``Δ`` over one step, so a level offset
+    on the increments, ``Δy(k) ≈ g_j·Δx(k − d_j)`` (``Δ`` over ``span`` steps, so a level offset
     does not matter; ``g_j > 0``), with its weighted residual ``J_j``. The chosen candidate
     changes only when another one's ``J`` is below ``(1 − hysteresis)·J_current``; the delay
     is refined between it and its better neighbour by the two-tap fit ``Δy ≈ a·Δx(k − d_c)
@@ -339,6 +339,11 @@ class DelayBankElement:
         then a decaying exponential tail of ``x`` still tells the delays apart, where a fitted
         gain would absorb any shift of it). The two-tap refinement is then constrained to
         ``a + b = 1``.
+    span : int
+        The increments' span, loop steps: ``Δx(k) = x(k) − x(k − span)`` (and ``Δy``). A
+        longer span raises the signal against white measurement noise (the signal's increment
+        grows with it, the noise's does not), and against the noise the loop feeds back into
+        ``x`` within a step or two (which makes lag 0 look like the delay).
     """
 
     name: str
@@ -357,6 +362,7 @@ class DelayBankElement:
     hold_below: float = 0.5
     tau_initial: float = 0.0
     gain: str = "fitted"
+    span: int = 1
 
     @property
     def outputs(self) -> tuple[str, ...]:

@@ -13,7 +13,7 @@ import numpy as np
 from ..traces import CaseTrace, TraceFile
 from .rows import NO_COMPARISON, Row, confidence_text, num_text, register_rows, status_text
 
-__all__ = ["SETTLING_WINDOW", "TRACK_TARGET", "step_fractions"]
+__all__ = ["MC_FROM", "SETTLING_WINDOW", "TRACK_TARGET", "mc_errors", "step_fractions"]
 
 #: After a delay step, τ̂ is judged from this long after the step on (s): the next edge of the
 #: reference comes within 20 s, its response arrives τ ≤ 30 s later (configs/delay_steps.yaml).
@@ -123,4 +123,59 @@ def _rlswvf_rows(tf: TraceFile) -> list[Row]:
                         case=c.name))
     if ref is None:
         rows.append(Row("rlswvf.case", "the oracle SP", NO_COMPARISON, "not in the trace file"))
+    return rows
+
+
+#: Monte Carlo rows judge τ̂ from this time on (s): the first edges of the reference first.
+MC_FROM = 100.0
+
+
+def mc_errors(t: np.ndarray, tau_hat: np.ndarray, tau: np.ndarray, *,
+              t_from: float = MC_FROM) -> tuple[np.ndarray, np.ndarray]:
+    """Per sample (rows of ``tau_hat``, constant delays ``tau``): the RMS of τ̂ − τ over
+    ``t >= t_from`` and the share of that time within 10 % of τ."""
+    m = t >= t_from
+    err = tau_hat[:, m] - tau[:, None]
+    rms = np.sqrt(np.mean(err ** 2, axis=1))
+    share = np.mean(np.abs(err) <= _TOL * tau[:, None], axis=1)
+    return rms, share
+
+
+@register_rows("delay_estimation_mc_sweep")
+def _mc_rows(tf: TraceFile) -> list[Row]:
+    from ..traces import read_sweep
+
+    data = read_sweep(tf.path)
+    tau = data.parameters.get("delay.tau")
+    rows: list[Row] = []
+    if tau is None:
+        return [Row("delay_mc.rms", "RMS(τ̂ − τ)", NO_COMPARISON,
+                    "no delay.tau among the swept parameters")]
+    p = data.parameters
+    drawn = ", ".join(f"{k} {num_text(float(np.min(v)))} … {num_text(float(np.max(v)))}"
+                      for k, v in p.items() if k != "noise.seed")
+    rows.append(Row("delay_mc.samples", "samples", NO_COMPARISON,
+                    f"{data.n} random plants, delays and noise levels ({drawn}); τ̂ judged over "
+                    f"t ≥ {num_text(MC_FROM)} s"))
+    for name, cd in data.cases.items():
+        th = cd.signals.get("smith/tau_hat")
+        if th is None or cd.t is None:
+            rows.append(Row("delay_mc.rms", f"RMS(τ̂ − τ) ({name})", NO_COMPARISON,
+                            "not recorded", case=name))
+            continue
+        ok = (cd.status == "ok") & np.all(np.isfinite(th), axis=1)
+        rms, share = mc_errors(cd.t, th[ok], tau[ok])
+        rows.append(Row(
+            "delay_mc.rms", f"RMS(τ̂ − τ) over the samples ({name})", NO_COMPARISON,
+            f"{np.sqrt(np.mean(rms ** 2)):.3g} s over {int(ok.sum())} of {data.n} samples "
+            f"(per sample: median {np.median(rms):.3g} s, 90th percentile "
+            f"{np.percentile(rms, 90):.3g} s); within 10 % of τ for ≥ 90 % of the time in "
+            f"{np.mean(share >= TRACK_TARGET) * 100:.0f} % of the samples", case=name))
+        big = p.get("noise.amplitude")
+        if big is not None:
+            hi = big[ok] >= np.median(big)
+            rows.append(Row(
+                "delay_mc.noise", f"RMS(τ̂ − τ) by noise level ({name})", NO_COMPARISON,
+                f"noise below the median amplitude: {np.sqrt(np.mean(rms[~hi] ** 2)):.3g} s; "
+                f"above: {np.sqrt(np.mean(rms[hi] ** 2)):.3g} s", case=name))
     return rows

@@ -209,7 +209,8 @@ class BankTables:
     names : tuple of str
         Element names, in table order.
     buf_size, acc_size : int
-        Lengths of the ring buffers (Σ len) and of the accumulators (Σ 4·n_grid).
+        Lengths of the ring buffers (Σ 2·len: x's, then the target's) and of the
+        accumulators (Σ 4·n_grid).
     """
 
     tab: np.ndarray
@@ -410,6 +411,7 @@ class _Bank:
     separation: int
     par: tuple[float, ...]
     gain: int
+    span: int
 
 
 @dataclass
@@ -918,6 +920,7 @@ def _bank_element(el: DelayBankElement, index: dict[str, int], dt: float) -> _Ba
     n_grid = _whole(el.n_grid, f"{where}: n_grid", 2)
     step = _whole(el.grid_step, f"{where}: grid_step", 1)
     sep = _whole(el.separation, f"{where}: separation", 0)
+    span = _whole(el.span, f"{where}: span", 1)
     checks = [("forgetting", el.forgetting, 0.0 < el.forgetting < 1.0, "in (0, 1)"),
               ("hysteresis", el.hysteresis, 0.0 <= el.hysteresis < 1.0, "in [0, 1)"),
               ("excitation_rate", el.excitation_rate,
@@ -942,7 +945,7 @@ def _bank_element(el: DelayBankElement, index: dict[str, int], dt: float) -> _Ba
     if not y:
         raise TopologyError(f"{where}: the target is an empty signal sum")
     return _Bank(name=el.name, port=x, target=y, outputs=[index[s] for s in el.outputs],
-                 n_grid=n_grid, grid_step=step, separation=sep, gain=gains[el.gain],
+                 n_grid=n_grid, grid_step=step, separation=sep, gain=gains[el.gain], span=span,
                  par=(lam, float(el.hysteresis), e0, float(el.hold_below), s0, dt))
 
 
@@ -1384,13 +1387,15 @@ def _flatten(ordered: list, diagram: Diagram, names: list[str], exo: np.ndarray,
             row[kernel.BANK_N], row[kernel.BANK_STEP] = el.n_grid, el.grid_step
             row[kernel.BANK_SEP] = el.separation
             row[kernel.BANK_GAIN] = el.gain
-            # x(k − d_max − 1) is read for the last candidate's increment
-            length = (el.n_grid - 1) * el.grid_step + 2
+            row[kernel.BANK_SPAN] = el.span
+            # x(k − d_max − span) is read for the last candidate's increment; the target's
+            # ring (same length) follows x's
+            length = (el.n_grid - 1) * el.grid_step + el.span + 1
             row[kernel.BANK_BUF], row[kernel.BANK_LEN] = n_bbuf, length
             row[kernel.BANK_ACC] = n_bacc
             row[kernel.BANK_PAR] = len(bk_par)
             bk_par.extend(el.par)
-            n_bbuf += length
+            n_bbuf += 2 * length
             n_bacc += kernel.BANK_ACC_STRIDE * el.n_grid
             bk_names.append(el.name)
             order_kind.append(kernel.KIND_DELAY_BANK)

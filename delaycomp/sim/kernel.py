@@ -38,12 +38,12 @@ __all__ = [
     "BANK_PAR_NCOL",
     "BANK_PAR_S0",
     "BANK_SEP",
+    "BANK_SPAN",
     "BANK_STEP",
     "BANK_S_CONF",
     "BANK_S_HELD",
     "BANK_S_NCOL",
     "BANK_S_S",
-    "BANK_S_YPREV",
     "BANK_S_YY",
     "BANK_TARGET",
     "BANK_TAU",
@@ -234,8 +234,10 @@ REG_PORT, REG_N, REG_LEN, REG_BUF, REG_READ, REG_LATE, REG_PHI, REG_NCOL = range
 # regressor — and the residual J); offset of the parameters in bank_par.
 # BANK_GAIN: the candidates' gain, BANK_GAIN_FITTED (g_i > 0 fitted) or BANK_GAIN_NOMINAL
 # (g = 1: the nominal model's own gain, so an exponential tail still tells the delays apart).
+# BANK_SPAN: the increments' span, loop steps (Δx(k) = x(k) − x(k − span)); the target's samples
+# are kept in a second ring of the same length right after x's (offset BANK_BUF + BANK_LEN).
 (BANK_X, BANK_TARGET, BANK_YD, BANK_TAU, BANK_CONF, BANK_HELD, BANK_N, BANK_STEP, BANK_SEP,
- BANK_BUF, BANK_LEN, BANK_ACC, BANK_PAR, BANK_GAIN, BANK_NCOL) = range(15)
+ BANK_BUF, BANK_LEN, BANK_ACC, BANK_PAR, BANK_GAIN, BANK_SPAN, BANK_NCOL) = range(16)
 BANK_GAIN_FITTED = 0
 BANK_GAIN_NOMINAL = 1
 BANK_ACC_STRIDE = 4
@@ -243,8 +245,8 @@ BANK_ACC_STRIDE = 4
 # the loop step dt (s).
 (BANK_PAR_LAMBDA, BANK_PAR_HYST, BANK_PAR_E0, BANK_PAR_HOLD, BANK_PAR_S0, BANK_PAR_DT,
  BANK_PAR_NCOL) = range(7)
-# Float state: Σλ Δy², the previous target sample, the estimate in samples, confidence, held.
-BANK_S_YY, BANK_S_YPREV, BANK_S_S, BANK_S_CONF, BANK_S_HELD, BANK_S_NCOL = range(6)
+# Float state: Σλ Δy², the estimate in samples, confidence, held.
+BANK_S_YY, BANK_S_S, BANK_S_CONF, BANK_S_HELD, BANK_S_NCOL = range(5)
 # Integer state: ring slot of the current sample, the chosen candidate (−1: none yet).
 BANK_CNT_HEAD, BANK_CNT_CUR, BANK_CNT_NCOL = range(3)
 
@@ -716,7 +718,8 @@ def _bank_update(j, port_ptr, term_sig, term_gain, sig, bank_tab, bank_par, bank
                  bank_state, bank_cnt):  # pragma: no cover - compiled
     """Update phase of delay bank ``j`` (every output of the step is final), O(n_grid).
 
-    Per candidate ``d_i = i·step``: the weighted sums of ``Δx(k − d_i)²``, ``Δx(k − d_i)·Δy(k)``
+    Increments over ``span`` steps, ``Δx(k) = x(k) − x(k − span)`` (and Δy alike). Per
+    candidate ``d_i = i·step``: the weighted sums of ``Δx(k − d_i)²``, ``Δx(k − d_i)·Δy(k)``
     and ``Δx(k − d_i)·Δx(k − d_{i+1})`` (λ), and the residual of the one-gain least-squares
     fit, ``J_i = Σλ Δy² − (Σλ Δx·Δy)²/Σλ Δx²`` (``Σλ Δy²`` when the fit's gain is not
     positive). The chosen candidate ``c`` moves to the smallest ``J`` only when it is below
@@ -729,18 +732,23 @@ def _bank_update(j, port_ptr, term_sig, term_gain, sig, bank_tab, bank_par, bank
     Returns False when ``Σλ Δy²`` is not finite (a numerical fault: the run stops)."""
     po = bank_tab[j, BANK_PAR]
     lam = bank_par[po + BANK_PAR_LAMBDA]
+    bo = bank_tab[j, BANK_BUF]
+    length = bank_tab[j, BANK_LEN]
+    head = bank_cnt[j, BANK_CNT_HEAD]
+    span = bank_tab[j, BANK_SPAN]
     y = _gather(bank_tab[j, BANK_TARGET], port_ptr, term_sig, term_gain, sig)
-    dy = y - bank_state[j, BANK_S_YPREV]
-    bank_state[j, BANK_S_YPREV] = y
+    yo = bo + length  # the target's ring
+    bank_buf[yo + head] = y
+    back = head - span
+    if back < 0:
+        back += length
+    dy = y - bank_buf[yo + back]  # Δy(k) = y(k) − y(k − span)
     syy = lam * bank_state[j, BANK_S_YY] + dy * dy
     bank_state[j, BANK_S_YY] = syy
     if not abs(syy) < math.inf:
         return False
     n = bank_tab[j, BANK_N]
     step = bank_tab[j, BANK_STEP]
-    bo = bank_tab[j, BANK_BUF]
-    length = bank_tab[j, BANK_LEN]
-    head = bank_cnt[j, BANK_CNT_HEAD]
     ao = bank_tab[j, BANK_ACC]
     nominal = bank_tab[j, BANK_GAIN] == BANK_GAIN_NOMINAL
     best = math.inf
@@ -750,7 +758,7 @@ def _bank_update(j, port_ptr, term_sig, term_gain, sig, bank_tab, bank_par, bank
         slot = head - i * step  # sample k − d_i (a slot never written holds 0: before t = 0)
         if slot < 0:
             slot += length
-        prev = slot - 1
+        prev = slot - span
         if prev < 0:
             prev += length
         phi = bank_buf[bo + slot] - bank_buf[bo + prev]

@@ -197,7 +197,13 @@ def _read_case(check: Checker, c: h5py.Group, n: int, rows: slice) -> SweepCaseD
     sg = check.group(c, "signals", required=False)
     if sg is not None:
         cd.t = check.time(check.dataset(sg, "t"))
-        for k in sg:
+        import h5py
+
+        # a signal named like smith/tau_hat is stored as group smith, dataset tau_hat
+        names: list[str] = []
+        sg.visititems(lambda k, obj: names.append(k) if isinstance(obj, h5py.Dataset)
+                      else None)
+        for k in names:
             if k == "t":
                 continue
             arr = per_sample(sg, k, 2, "fi", rows)
