@@ -31,6 +31,8 @@ _RAW = {c: yaml.safe_load((ROOT / "configs" / f"{c}.yaml").read_text(encoding="u
 SWEEPS = {c for c in CONFIGS if "sweep" in _RAW[c]}
 #: Sweeps drawn as maps of cells (categorical axes, no curves).
 MAPS = {c for c in SWEEPS if _RAW[c]["sweep"].get("figure") in ("delay_map", "online_map")}
+#: Frequency sweeps (Nyquist overlays with margin histograms); a time sweep draws its samples.
+NYQUIST = {c for c in SWEEPS if _RAW[c]["sweep"].get("kind", "time") == "frequency"}
 #: Configs whose own figure is a time figure (a sweep draws its sweep figure).
 TIME = [c for c in CONFIGS if c not in SWEEPS
         and (_RAW[c].get("figure") or {}).get("kind", "time") == "time"]
@@ -282,7 +284,7 @@ def test_every_panel_draws_the_case_the_others_are_compared_with(shipped, name):
         assert ref in drawn, (name, title)
 
 
-@pytest.mark.parametrize("name", sorted(SWEEPS - MAPS))
+@pytest.mark.parametrize("name", sorted(NYQUIST))
 def test_the_nominal_loop_stands_out_and_the_critical_point_is_marked(shipped, name):
     _path, data = shipped(name)
     samples = _on(data, "nyquist", ("sample",))
