@@ -26,7 +26,7 @@ import numpy as np
 from ..errors import ResourceError
 from ..scenario import locate_in_case
 from .builder import STANDARD_RECORD
-from .diagram import DelayElement, Diagram, RLSElement
+from .diagram import DelayBankElement, DelayElement, Diagram, RLSElement
 from .scheduled import ScheduledLTIElement
 
 __all__ = [
@@ -311,6 +311,11 @@ def diagram_footprint(diagram: Diagram, case=None, *, loops: int | None = None) 
             rows = 4 if el.algorithm == "fast" else k
             rls.append((k, rows, hist, line))
             rls_key = rls_key or _compensator_key(case, el.name)
+        elif isinstance(el, DelayBankElement):
+            # its rings of x and y (max lag + span + 1 each) and 4 sums per candidate, counted
+            # as a delay line of that many samples (no per-step schedule)
+            lag = (int(el.n_grid) - 1) * int(el.grid_step) + int(el.span) + 1
+            delays.append(float(2 * lag + 4 * int(el.n_grid)))
         elif isinstance(el, ScheduledLTIElement):
             scheduled += 1
     keys = dict(_CASE_KEYS) if case is not None else {"time": "time.t_end",
