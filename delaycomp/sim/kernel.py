@@ -1,8 +1,8 @@
 """The simulation kernel: one numba-compiled interpreter over a compiled loop.
 
 :func:`step_loop` runs a whole case in one call; per step: the outputs in feedthrough order
-(LTI, delay, static, RLS), the divergence test, the records, then the state updates (RLS:
-eq. 4-12, 4-14, 4-15).
+(LTI, delay, static, RLS, delay bank), the divergence test, the records, then the state updates
+(RLS: eq. 4-12, 4-14, 4-15; the delay bank's fits).
 
 Method: docs/methods/simulation_kernel.md
 """
