@@ -330,8 +330,7 @@ def _taps_confidence(theta, wo, n):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
-def _rls_update(P, pb, ld, theta, phi, g, h, wo, n, lam, cap, e, state, j,
-                sigma0=0.0, lam_min=0.0):  # pragma: no cover
+def _rls_update(P, pb, ld, theta, phi, g, h, wo, n, lam, cap, e, state, j):  # pragma: no cover
     """One RLS update of element ``j`` with regressor ``phi[wo:wo+n]`` and prior error ``e``.
 
     ``P[pb + i·ld + q]`` (``i, q < n``; row-major, row stride ``ld >= n``, symmetric) holds the
@@ -343,11 +342,7 @@ def _rls_update(P, pb, ld, theta, phi, g, h, wo, n, lam, cap, e, state, j,
     ``θ += (g/d) e`` (eq. 4-12), and the downdate of eq. 4-14 for this update,
     ``P ← c (P − h hᵀ)`` with ``h = g/√d`` (``h hᵀ = g gᵀ/d = L gᵀ``) and ``c = 1/λ`` — or
     ``trace_cap / trace`` when the new trace, known from the diagonal, would exceed the cap —
-    is left pending for the next sweep (or :func:`rls_flush` after the run). With
-    ``sigma0 > 0`` (RLSWVF, thesis ch. 4.4) λ is not ``lam`` but the variable forgetting factor
-    of Fortescue, Kershenbaum & Ydstie (1981), ``λ(m) = 1 − (1 − φᵀK) e²/Σ₀`` with
-    ``K = Pφ/(1 + φᵀPφ)``, i.e. ``1 − e²/(Σ₀ (1 + φᵀPφ))``, clamped to ``[lam_min, 1]``, used
-    in ``d`` and in ``c = 1/λ``, and stored in ``state[j, RLS_S_LAM]``. ``h_i h_j =
+    is left pending for the next sweep (or :func:`rls_flush` after the run). ``h_i h_j =
     h_j h_i`` exactly, so P stays bit-for-bit symmetric with no symmetrisation sweep. The
     values are those of an immediate update; only the write of P is deferred.
 
@@ -415,15 +410,6 @@ def _rls_update(P, pb, ld, theta, phi, g, h, wo, n, lam, cap, e, state, j,
         d += phi[wo + i] * g[wo + i]
     if not abs(d) < math.inf:
         return -1  # P (or φ) holds an inf/NaN: g = Pφ picks up every entry (0·inf is NaN)
-    if sigma0 > 0.0:  # RLSWVF: λ(m) = 1 − e²/(Σ₀ (1 + φᵀPφ)), Fortescue et al. (1981)
-        q = d - lam
-        lam = 1.0 - e * e / (sigma0 * (1.0 + q))
-        if not lam >= lam_min:  # also a NaN from an overflowing e²
-            lam = lam_min
-        elif lam > 1.0:
-            lam = 1.0
-        d = lam + q
-        state[j, RLS_S_LAM] = lam
     if not d > 0.0:
         return 0
     s = 1.0 / math.sqrt(d)
@@ -445,6 +431,36 @@ def _rls_update(P, pb, ld, theta, phi, g, h, wo, n, lam, cap, e, state, j,
     state[j, RLS_S_C] = c  # pending: applied by the next update's sweep
     state[j, RLS_S_TR] = c * tr
     return 1
+
+
+@numba.njit(cache=True)
+def _variable_forgetting(P, pb, ld, phi, h, wo, n, c, e, sigma0, lam_min):  # pragma: no cover
+    """RLSWVF (thesis ch. 4.4): the forgetting factor of the coming update by the law of
+    Fortescue, Kershenbaum & Ydstie (1981), ``λ = 1 − (1 − φᵀK) e²/Σ₀`` with
+    ``K = Pφ/(1 + φᵀPφ)``, i.e. ``1 − e²/(Σ₀ (1 + φᵀPφ))``, clamped to ``[lam_min, 1]``.
+
+    ``P`` as :func:`_rls_update` holds it: up to the pending downdate ``c (P − h hᵀ)`` (``c``
+    0 when none), so ``φᵀPφ = c (φᵀ P φ − (hᵀφ)²)``. One extra O(n²) pass, for this law only:
+    the constant-λ update is left exactly as it is. A non-finite P gives ``lam_min`` (the
+    update then reports the fault)."""
+    nn = _u(n)
+    st = _u(ld)
+    q = 0.0
+    for i in range(nn):
+        r0 = pb + i * st
+        acc = 0.0
+        for k in range(nn):
+            acc += P[r0 + k] * phi[wo + k]
+        q += phi[wo + i] * acc
+    if c != 0.0:
+        hp = 0.0
+        for i in range(nn):
+            hp += h[wo + i] * phi[wo + i]
+        q = c * (q - hp * hp)
+    lam = 1.0 - e * e / (sigma0 * (1.0 + q))
+    if not lam >= lam_min:  # also a NaN from a non-finite P or an overflowing e²
+        return lam_min
+    return 1.0 if lam > 1.0 else lam
 
 
 @numba.njit(cache=True)
@@ -613,11 +629,17 @@ def _rls_after_step(j, k, port_ptr, term_sig, term_gain, sig, rls_tab, rls_par, 
             _u(rls_tab[j, RLS_W]), rls_tab[j, RLS_N], rls_par[po + RLS_PAR_LAMBDA],
             rls_par[po + RLS_PAR_P0], e, rls_state, j)
     elif not (dead > 0.0 and ae <= dead) and not ae > rls_par[po + RLS_PAR_FREEZE]:
+        lam = rls_par[po + RLS_PAR_LAMBDA]
+        if rls_par[po + RLS_PAR_SIGMA0] > 0.0:  # RLSWVF: λ of this update from the law
+            lam = _variable_forgetting(
+                rls_P, _u(rls_tab[j, RLS_P]), rls_tab[j, RLS_LD], rls_phi, rls_h,
+                _u(rls_tab[j, RLS_W]), rls_tab[j, RLS_N], rls_state[j, RLS_S_C], e,
+                rls_par[po + RLS_PAR_SIGMA0], rls_par[po + RLS_PAR_LMIN])
+            rls_state[j, RLS_S_LAM] = lam
         done = _rls_update(
             rls_P, _u(rls_tab[j, RLS_P]), rls_tab[j, RLS_LD], rls_theta, rls_phi, rls_g,
-            rls_h, _u(rls_tab[j, RLS_W]), rls_tab[j, RLS_N], rls_par[po + RLS_PAR_LAMBDA],
-            rls_par[po + RLS_PAR_CAP], e, rls_state, j, rls_par[po + RLS_PAR_SIGMA0],
-            rls_par[po + RLS_PAR_LMIN])
+            rls_h, _u(rls_tab[j, RLS_W]), rls_tab[j, RLS_N], lam,
+            rls_par[po + RLS_PAR_CAP], e, rls_state, j)
     else:
         done = 0
     if done < 0:
