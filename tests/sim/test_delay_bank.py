@@ -135,3 +135,25 @@ def test_outputs_in_seconds_are_not_bounded():
     d.divergence_bound = 5.0
     assert simulate_diagram(d).status == "ok"
     assert {"tau_hat", "confidence", "held"} <= set(compile_diagram(d).unbounded)
+
+
+def test_tracks_the_fig_6_10_delay_under_persistent_excitation():
+    """The issue's target on the fig 6.10 profile τ(t) = 8 + 2 sin(2πt/80) s — within 10 % of
+    τ(t) for at least 90 % of the time after 60 s — when the signal carries the delay all the
+    time: an input of random levels held 2 s, through 1/(s + 1), delayed, open loop (the
+    closed loop's square wave informs only at its edges: docs/methods/delay_estimation.md)."""
+    dt, n = 0.05, 8000
+    t = np.arange(n) * dt
+    u = np.repeat(np.random.default_rng(0).standard_normal(n // 40 + 1), 40)[:n]
+    tau = 8.0 + 2.0 * np.sin(2.0 * np.pi * t / 80.0)
+    lag = control.tf([1.0], [1.0, 1.0])
+    d = Diagram(dt=dt, n_steps=n, exogenous={"u": u}, elements=[
+        LTIElement("model", lag, (signal_sum("u"),), ("x",)),
+        DelayElement("delay", signal_sum("u"), "u_delayed", tau),
+        LTIElement("plant", lag, (signal_sum("u_delayed"),), ("y",)),
+        DelayBankElement("bank", signal_sum("x"), signal_sum("y"), "x_delayed", "tau_hat",
+                         "confidence", "held", n_grid=241, forgetting=0.95)],
+        record={"tau_hat": "tau_hat"})
+    tau_hat = simulate_diagram(d).signals["tau_hat"]
+    m = t >= 60.0
+    assert np.mean(np.abs(tau_hat[m] - tau[m]) <= 0.1 * tau[m]) >= 0.9
