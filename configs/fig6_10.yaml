@@ -10,8 +10,8 @@
 # between edges nothing new arrives while the delay keeps moving (up to 2.7 s in 17 s), so the
 # estimate can only be a staircase that follows τ(t) edge by edge.
 #
-# Two delay estimates (both cases run the same thesis SP, λ = 0.995; only smith/tau_hat
-# differs):
+# Three delay estimates (the first two cases run the same thesis SP, λ = 0.995, and differ
+# only in smith/tau_hat; the third is a Smith predictor of its own):
 #   adaptive_sp       (blue)   — `delay_estimate: increments`: a separate FIR from Δy_n to
 #                                Δy_meas (same taps, weighted to the edges), not acting on the
 #                                loop; under a varying delay Δy ≈ (1 − τ̇)·Δy_n(t − τ) is still an
