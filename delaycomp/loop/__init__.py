@@ -22,6 +22,7 @@ from .builder import (
 from .cut import ACTUATOR_COMMAND, LoopCut, OnlineCutError, cut_loop
 from .diagram import (
     DISCRETISATION_METHODS,
+    DelayBankElement,
     DelayElement,
     Diagram,
     Element,
@@ -43,6 +44,7 @@ __all__ = [
     "STANDARD_RECORD",
     "BuildContext",
     "BuiltLoop",
+    "DelayBankElement",
     "DelayElement",
     "Diagram",
     "Element",

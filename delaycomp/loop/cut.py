@@ -19,6 +19,7 @@ import numpy as np
 from ..errors import TopologyError
 from .builder import PLANT_EXOGENOUS, PLANT_SIDE, BuiltLoop
 from .diagram import (
+    DelayBankElement,
     DelayElement,
     Diagram,
     LTIElement,
@@ -73,7 +74,9 @@ def _reads(el) -> set[str]:
         terms = list(el.input)
     elif isinstance(el, RLSElement):
         terms = [t for port, _ in el.regressors for t in port] + list(el.target)
-    else:  # pragma: no cover - the four families are all there are
+    elif isinstance(el, DelayBankElement):
+        terms = list(el.input) + list(el.target)
+    else:  # pragma: no cover - the five families are all there are
         raise TypeError(f"unknown element {el!r}")
     names = {t.signal for t in terms}
     if isinstance(el, ScheduledLTIElement) and el.select is not None:
@@ -82,7 +85,8 @@ def _reads(el) -> set[str]:
 
 
 def _outputs(el) -> tuple[str, ...]:
-    return el.outputs if isinstance(el, (LTIElement, RLSElement)) else (el.output,)
+    return (el.outputs if isinstance(el, (LTIElement, RLSElement, DelayBankElement))
+            else (el.output,))
 
 
 def cut_loop(built: BuiltLoop, case_name: str = "") -> LoopCut:

@@ -387,8 +387,8 @@ class Plant(_Stepped):
 def _check_causal(c: CompiledLoop, name: str, actuator_side: bool) -> None:
     """Refuse a plant side whose ``y_meas(k)`` depends on the command of step ``k``: every link
     of the chain input delay → plant → output delay has feedthrough."""
-    if c.rls.tab.shape[0] or (c.schedules.tab.shape[0]
-                              and (c.schedules.tab[:, SCHED_MODE] != 0).any()):
+    if c.rls.tab.shape[0] or c.banks.tab.shape[0] or (
+            c.schedules.tab.shape[0] and (c.schedules.tab[:, SCHED_MODE] != 0).any()):
         raise OnlineCutError(f"case {name}: an estimator on the plant's side")  # pragma: no cover
     rows = dict(zip(c.order, zip(c.order_kind.tolist(), c.order_idx.tolist(), strict=True),
                     strict=True))

@@ -13,6 +13,13 @@ import numpy as np
 from ..results import KernelResult
 from .compile import CompiledLoop
 from .kernel import (
+    BANK_CNT_CUR,
+    BANK_CNT_NCOL,
+    BANK_PAR,
+    BANK_PAR_S0,
+    BANK_S_HELD,
+    BANK_S_NCOL,
+    BANK_S_S,
     RLS_ALG,
     RLS_CNT_M,
     RLS_CNT_NCOL,
@@ -21,12 +28,14 @@ from .kernel import (
     RLS_FAST,
     RLS_HIST,
     RLS_HROW,
+    RLS_LAMO,
     RLS_LD,
     RLS_N,
     RLS_P,
     RLS_PAR,
     RLS_PAR_LAMBDA,
     RLS_S_C,
+    RLS_S_LAM,
     RLS_S_NCOL,
     RLS_S_TR,
     RLS_W,
@@ -93,6 +102,10 @@ def run_compiled(compiled: CompiledLoop) -> KernelResult:
         if not math.isfinite(fault_info.get("diverged_value", 0.0)) and \
                 not _overflowed(c, sig, xu, rls, k_stop):
             fault_info["status"] = "failed"
+    elif status == STATUS_NONFINITE and fault >= n_rls + c.schedules.tab.shape[0]:
+        name = c.banks.names[int(fault) - n_rls - c.schedules.tab.shape[0]]
+        fault_info = {"status": "diverged", "diverged_signal": f"{name}/sums",
+                      "diverged_value": math.inf}
     elif status == STATUS_NONFINITE:
         fault_info = _estimator_fault(c, rls, int(fault))
     # an estimator's update faulted after step k's outputs were recorded: they are kept
@@ -154,7 +167,12 @@ def allocate_state(compiled: CompiledLoop, steps: int | None = None) -> dict:
         "hist_k": np.zeros(r.hist_rows, np.int64),
     }
     rls["theta"][:] = r.theta0
+    sig = np.zeros(len(c.signal_names))  # the signals of the last step run
     for j in range(n_rls):
+        lam0 = float(r.par[r.tab[j, RLS_PAR] + RLS_PAR_LAMBDA])
+        rls["state"][j, RLS_S_LAM] = lam0  # the variable law's λ before its first update
+        if r.tab[j, RLS_LAMO] >= 0:
+            sig[r.tab[j, RLS_LAMO]] = lam0
         n, pb, ld = int(r.tab[j, RLS_N]), int(r.tab[j, RLS_P]), int(r.tab[j, RLS_LD])
         if r.tab[j, RLS_ALG] == RLS_FAST:  # P(0) = p0·diag(λ^i), held as predictors
             ftf_init(rls["P"], np.uint64(pb), np.uint64(ld), np.int64(n),
@@ -163,7 +181,6 @@ def allocate_state(compiled: CompiledLoop, steps: int | None = None) -> dict:
             continue
         rls["P"][pb:pb + n * ld:ld + 1] = r.p0[j]  # P(0) = p0 · I
         rls["state"][j, RLS_S_TR] = n * r.p0[j]
-    sig = np.zeros(len(c.signal_names))  # the signals of the last step run
     xu = np.zeros(2 * c.lti.n_xu)  # the LTI states: x(k) in block k % 2
     args = (exo, c.order_kind, c.order_idx, c.port_ptr, c.term_sig, c.term_gain,
             c.lti.tab, c.lti.mat.copy() if c.schedules.tab.shape[0] else c.lti.mat,
@@ -179,7 +196,8 @@ def allocate_state(compiled: CompiledLoop, steps: int | None = None) -> dict:
             c.schedules.tab, c.schedules.mat,
             c.schedules.index.copy() if c.schedules.tab.shape[0] else c.schedules.index,
             sig, c.record_idx, out, c.divergence_bound,
-            np.int64(c.n_bounded if c.n_bounded >= 0 else len(c.signal_names)))
+            np.int64(c.n_bounded if c.n_bounded >= 0 else len(c.signal_names)),
+            *_bank_state(c))
     return dict(zip(KERNEL_STATE, args, strict=True))
 
 
@@ -251,6 +269,21 @@ def _tripped(c: CompiledLoop, sig: np.ndarray) -> dict:
             return {"diverged_signal": trace, "diverged_value": float(sig[names[signal]])}
     i = failed[0]
     return {"diverged_signal": c.signal_names[i], "diverged_value": float(sig[i])}
+
+
+def _bank_state(c: CompiledLoop) -> tuple[np.ndarray, ...]:
+    """The delay banks' arguments of the kernel: tables, parameters, zeroed ring buffers and
+    accumulators, the float state (the estimate starts at the initial delay, held) and the integer
+    state (no candidate chosen yet)."""
+    b = c.banks
+    n = b.tab.shape[0]
+    state = np.zeros((n, BANK_S_NCOL))
+    cnt = np.zeros((n, BANK_CNT_NCOL), np.int64)
+    for j in range(n):
+        state[j, BANK_S_S] = b.par[b.tab[j, BANK_PAR] + BANK_PAR_S0]
+        state[j, BANK_S_HELD] = 1.0  # no confident estimate yet: the initial delay holds
+        cnt[j, BANK_CNT_CUR] = -1
+    return (b.tab, b.par, np.zeros(b.buf_size), np.zeros(b.acc_size), state, cnt)
 
 
 def aligned_zeros(n: int) -> np.ndarray:

@@ -508,3 +508,89 @@ def test_fast_allowed_with_every_safeguard_off():
     assert _resolve("fast", forgetting=0.995) == "fast"  # exactly on the bound for n = 100
     with pytest.raises(ValueError, match="algorithm must be one of exact, fast, auto"):
         _resolve("fastest")
+
+
+def taps_confidence(theta: np.ndarray) -> float:
+    """1 − |θ_r|/|θ_i*|: the dominant tap against the largest two or more taps away."""
+    a = np.abs(theta)
+    i = int(np.argmax(a))
+    far = np.abs(np.arange(a.size) - i) >= 2
+    return 1.0 - (a[far].max() if far.any() else 0.0) / a[i] if a[i] > 0 else 0.0
+
+
+def test_tau_confidence_is_the_dominant_tap_against_the_runner_up():
+    """The kernel's tau_confidence at sample m is taps_confidence(θ(m − 1)), from the recorded
+    θ history (a noisy FIR, so the runner-up taps are not zero)."""
+    T, n_steps, n_taps = 0.05, 600, 30
+    rng = np.random.default_rng(7)
+    u = rng.standard_normal(n_steps)
+    noise = 0.3 * rng.standard_normal(n_steps)
+    diagram = Diagram(
+        dt=T, n_steps=n_steps, exogenous={"u": u, "v": noise},
+        elements=[DelayElement("delay", signal_sum("u"), "u_delayed", 0.5),
+                  RLSElement("rls", ((signal_sum("u"), n_taps),), signal_sum("u_delayed", "v"),
+                             "y_hat", tau_hat="tau_hat", tau_confidence="tau_conf",
+                             forgetting=0.98, p0=1e2, theta_every=1)],
+        record={"tau_hat": "tau_hat", "tau_conf": "tau_conf"})
+    result = simulate_diagram(diagram)
+    hist = result.estimates["rls"]["theta_history"]
+    expected = [taps_confidence(th) for th in hist[:-1]]
+    np.testing.assert_allclose(result.signals["tau_conf"][1:], expected, rtol=0, atol=1e-12)
+    assert result.signals["tau_conf"][0] == 0.0  # θ(0) = 0: no estimate yet
+    assert np.min(expected) >= 0.0
+    assert np.max(expected) <= 1.0
+
+
+def test_tau_confidence_needs_tau_hat():
+    diagram = Diagram(dt=0.1, n_steps=10, exogenous={"u": np.zeros(10)},
+                      elements=[RLSElement("rls", ((signal_sum("u"), 3),), signal_sum("u"),
+                                           "y_hat", tau_confidence="c")])
+    with pytest.raises(TopologyError, match="tau_confidence needs tau_hat"):
+        simulate_diagram(diagram)
+
+
+def test_variable_forgetting_follows_the_fortescue_law():
+    """RLSWVF: the kernel's λ(m) and θ equal the numpy reference's, whose λ(m) is
+    1 − e²/(Σ₀ (1 + φᵀPφ)) clamped to [λ_min, 1] (Fortescue, Kershenbaum & Ydstie 1981); the
+    law lowers λ where the FIR changes (sample 200) and keeps it at 1 on noise alone."""
+    T, n_steps, n_taps = 0.05, 400, 4
+    rng = np.random.default_rng(11)
+    u = rng.standard_normal(n_steps)
+    v = 0.01 * rng.standard_normal(n_steps)
+    w_a, w_b = np.array([0.0, 1.0, 0.5, 0.0]), np.array([0.0, 0.0, 1.0, -0.3])
+    phis = fir_phis(u, n_taps)
+    y = np.array([phis[m] @ (w_a if m < 200 else w_b) for m in range(n_steps)]) + v
+    sigma0, lam_min = 0.05, 0.7
+    diagram = Diagram(
+        dt=T, n_steps=n_steps, exogenous={"u": u, "y": y},
+        elements=[RLSElement("rls", ((signal_sum("u"), n_taps),), signal_sum("y"), "y_hat",
+                             forgetting=0.99, p0=1e3, theta_every=1, sigma0=sigma0,
+                             forgetting_min=lam_min, forgetting_out="lam")],
+        record={"lam": "lam"})
+    result = simulate_diagram(diagram)
+    ref = RLS(n_taps, forgetting=0.99, p0=1e3, sigma0=sigma0, forgetting_min=lam_min)
+    lams = []
+    for m in range(n_steps):
+        ref.update(phis[m], y[m])
+        lams.append(ref.last_forgetting)
+    lams = np.array(lams)
+    # recorded at step m: the λ of the update of step m − 1 (the constant one at step 0)
+    assert result.signals["lam"][0] == 0.99
+    np.testing.assert_allclose(result.signals["lam"][1:], lams[:-1], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(result.estimates["rls"]["theta_final"], ref.theta, atol=1e-10)
+    assert lams[200:205].min() < 0.9 < lams[150:199].min()  # the change shortens the memory
+    assert lams.min() >= lam_min
+    assert lams.max() <= 1.0
+
+
+def test_constant_forgetting_reports_its_lambda_and_fast_refuses_the_variable_law():
+    base = dict(dt=0.1, n_steps=50, exogenous={"u": np.ones(50)})
+    d = Diagram(**base, elements=[RLSElement("rls", ((signal_sum("u"), 2),), signal_sum("u"),
+                                             "y_hat", forgetting=0.97, forgetting_out="lam")],
+                record={"lam": "lam"})
+    assert np.all(simulate_diagram(d).signals["lam"] == 0.97)
+    d = Diagram(**base, elements=[RLSElement("rls", ((signal_sum("u"), 2),), signal_sum("u"),
+                                             "y_hat", forgetting=0.999, sigma0=1.0,
+                                             algorithm="fast")])
+    with pytest.raises(TopologyError, match=r"variable forgetting law .* needs algorithm exact"):
+        compile_diagram(d)

@@ -26,6 +26,8 @@ CASES = {
     "classical_sp": ("sp_baselines", "ideal_sp", 30.0, None),
     "cdob": ("sp_baselines", "cdob_mp", 30.0, None),
     "adaptive_sp": ("fig6_9", "adaptive_sp", 30.0, None),
+    "delay_estimating_sp": ("fig6_10", "delay_bank", 60.0, None),  # Fig 3.4's family
+    "delay_estimating_sp_noisy": ("delay_steps", "delay_bank", 120.0, None),
     "oracle_sp_varying_delay": ("fig6_11", "oracle_sp", 30.0, None),
     "nmp_dob": ("fig5_10", "dob", 10.0, (("u", 0.0, 1.0), ("dob/d_hat", 0.0, -1.0))),
     "dob_adaptive_sp": ("fig7_6", "dob_adaptive_sp", 30.0,
