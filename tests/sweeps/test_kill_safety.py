@@ -245,7 +245,7 @@ def _same_results(a: list[dict], b: list[dict]) -> bool:
     return True
 
 
-def test_a_dask_worker_killed_mid_sweep_loses_and_duplicates_no_sample(tmp_path):
+def test_a_dask_worker_killed_mid_sweep_loses_and_duplicates_no_sample(tmp_path, local_cluster):
     """A process cluster of 2 workers; one worker process is SIGKILLed after the first chunk
     came back. Every chunk is yielded exactly once, with the result computed locally."""
     distributed = pytest.importorskip("distributed")
@@ -255,8 +255,7 @@ def test_a_dask_worker_killed_mid_sweep_loses_and_duplicates_no_sample(tmp_path)
     chunks = [tuple(range(i, i + 2)) for i in range(0, plan.n, 2)]
     seen: list[int] = []
     results: dict[tuple[int, ...], list] = {}
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster, \
+    with local_cluster(n_workers=2, threads_per_worker=1, processes=True) as cluster, \
             distributed.Client(cluster) as client:
         victim = next(iter(_worker_pids(client).values()))
         killed = False
@@ -274,14 +273,13 @@ def test_a_dask_worker_killed_mid_sweep_loses_and_duplicates_no_sample(tmp_path)
         assert _same_results(res, time_chunk(plan, indices)), indices
 
 
-def test_killing_the_last_dask_worker_resubmits_its_chunks(uninterrupted, tmp_path):
+def test_killing_the_last_dask_worker_resubmits_its_chunks(uninterrupted, tmp_path, local_cluster):
     """One worker, SIGKILLed mid-sweep: the plan it held is gone with it (the issue's
     FutureCancelledError); the nanny starts a new worker, the plan is sent again and the lost
     chunks are submitted again — the file equals the local one."""
     distributed = pytest.importorskip("distributed")
     cfg = _write(tmp_path)
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster, \
+    with local_cluster(n_workers=1, threads_per_worker=1, processes=True) as cluster, \
             distributed.Client(cluster) as client:
         victim = next(iter(_worker_pids(client).values()))
         state = {"killed": False}
@@ -299,7 +297,7 @@ def test_killing_the_last_dask_worker_resubmits_its_chunks(uninterrupted, tmp_pa
 
 
 def test_a_finished_chunk_whose_result_is_lost_at_gather_is_run_again(uninterrupted, tmp_path,
-                                                                       monkeypatch):
+                                                                       monkeypatch, local_cluster):
     """The race the kill tests can hit: a chunk finishes, then its worker dies before the
     result is gathered, and ``Future.result()`` raises FutureCancelledError ("already
     forgotten"). The chunk is submitted again, written once: the file equals the local one.
@@ -321,8 +319,7 @@ def test_a_finished_chunk_whose_result_is_lost_at_gather_is_run_again(uninterrup
         return real_result(self, *args, **kwargs)
 
     cfg = _write(tmp_path)
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
-                                  dashboard_address=None) as cluster, \
+    with local_cluster(n_workers=1, threads_per_worker=1, processes=False) as cluster, \
             distributed.Client(cluster) as client:
         monkeypatch.setattr(Future, "result", flaky_result)
         res = run_sweep(cfg, out_dir=tmp_path / "dask", scheduler=client, scheduler_timeout=60)
@@ -332,15 +329,14 @@ def test_a_finished_chunk_whose_result_is_lost_at_gather_is_run_again(uninterrup
 
 
 def test_a_cluster_whose_workers_are_all_gone_fails_with_a_resumable_file(uninterrupted,
-                                                                          tmp_path):
+                                                                          tmp_path, local_cluster):
     """Every worker leaves mid-sweep and none comes back: after `scheduler_timeout` the sweep
     fails (SweepFailed: exit 1) naming the partial file, which `--resume` completes locally to
     the uninterrupted file."""
     distributed = pytest.importorskip("distributed")
     cfg = _write(tmp_path)
     out = tmp_path / "out"
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
-                                  dashboard_address=None) as cluster, \
+    with local_cluster(n_workers=1, threads_per_worker=1, processes=False) as cluster, \
             distributed.Client(cluster) as client:
         state = {"gone": False}
 
@@ -365,12 +361,11 @@ def test_a_cluster_whose_workers_are_all_gone_fails_with_a_resumable_file(uninte
     _assert_identical(res.path, uninterrupted)
 
 
-def test_a_cluster_without_workers_is_exit_1_in_seconds(tmp_path):
+def test_a_cluster_without_workers_is_exit_1_in_seconds(tmp_path, local_cluster):
     """No traceback after 36 s: a clear message, exit 1, within the timeout given."""
-    distributed = pytest.importorskip("distributed")
+    pytest.importorskip("distributed")
     cfg = _write(tmp_path)
-    with distributed.LocalCluster(n_workers=0, processes=False,
-                                  dashboard_address=None) as cluster:
+    with local_cluster(n_workers=0, processes=False) as cluster:
         t0 = time.monotonic()
         res = CliRunner().invoke(app, ["sweep", str(cfg), "--scheduler",
                                        cluster.scheduler_address, "--scheduler-timeout", "1",

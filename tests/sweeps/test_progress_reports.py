@@ -46,10 +46,9 @@ def test_a_start_up_report_then_samples_with_a_rate_from_finished_chunks(tmp_pat
     assert samples[-1].eta_s == 0.0
 
 
-def test_the_dask_dashboard_link_is_reported(tmp_path):
-    distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
-                                  dashboard_address=None) as cluster:
+def test_the_dask_dashboard_link_is_reported(tmp_path, local_cluster):
+    pytest.importorskip("distributed")
+    with local_cluster(n_workers=1, threads_per_worker=1, processes=False) as cluster:
         seen = _sweep(tmp_path, scheduler=cluster.scheduler_address)
     notes = [p.note for p in seen if p.note]
     assert len(notes) == 1

@@ -128,11 +128,10 @@ def test_one_and_two_workers_give_identical_files(small_serial, tmp_path):
     _assert_same(serial.path, par.path)
 
 
-def test_dask_local_cluster_gives_the_local_result(small_serial, tmp_path):
+def test_dask_local_cluster_gives_the_local_result(small_serial, tmp_path, local_cluster):
     distributed = pytest.importorskip("distributed")
     cfg, serial = small_serial
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
-                                  dashboard_address=None) as cluster, \
+    with local_cluster(n_workers=2, threads_per_worker=1, processes=False) as cluster, \
             distributed.Client(cluster) as client:
         res = run_sweep(cfg, out_dir=tmp_path / "dask", scheduler=client, plot=False)
     _assert_same(serial.path, res.path)
