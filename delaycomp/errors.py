@@ -7,9 +7,11 @@ one-line message to stderr and exits with status 2. Anything else escaping is a 
 from __future__ import annotations
 
 __all__ = [
+    "DatagramError",
     "DelaycompError",
     "DesignError",
     "DesignInputError",
+    "PeerError",
     "RegistryError",
     "ResourceError",
     "ScenarioError",
@@ -153,3 +155,12 @@ class SweepFailed(SweepError):
 
 class SweepInterrupted(SweepError):
     """The sweep stopped before its end; the finished samples are in the partial file."""
+
+
+class DatagramError(DelaycompError, ValueError):
+    """Bytes that are not a delaycomp real-time datagram (wrong size, magic, version or kind)."""
+
+
+class PeerError(DelaycompError, ConnectionError):
+    """The other process of a real-time loop did not answer, went silent or disagrees (another
+    dt); a run-time failure: the CLI exits 1 on it, not 2."""

@@ -1,0 +1,42 @@
+"""A real-time loop across processes: the plant and the controller in two processes exchanging
+y(k) and u(k) over UDP at a wall-clock period, with an optional injected network delay.
+
+Protocol, timing rules and the equivalence to the simulator: docs/methods/realtime.md.
+"""
+
+from .controller_server import run_controller
+from .link import Link, parse_address
+from .messages import Datagram, Kind
+from .network import DelayLine, NetworkDelay
+from .pacing import Ticker, jitter_stats
+from .peers import ControllerLike, PlantLike, load_controller, load_plant
+from .plant_server import DEADLINE, run_plant
+from .records import ControllerRecord, PlantRecord
+from .reference import simulated_case
+from .report import LoopReport, expected_u_index, loop_report, replay_controller, replay_plant
+
+__all__ = [
+    "DEADLINE",
+    "ControllerLike",
+    "ControllerRecord",
+    "Datagram",
+    "DelayLine",
+    "Kind",
+    "Link",
+    "LoopReport",
+    "NetworkDelay",
+    "PlantLike",
+    "PlantRecord",
+    "Ticker",
+    "expected_u_index",
+    "jitter_stats",
+    "load_controller",
+    "load_plant",
+    "loop_report",
+    "parse_address",
+    "replay_controller",
+    "replay_plant",
+    "run_controller",
+    "run_plant",
+    "simulated_case",
+]

@@ -1,0 +1,46 @@
+"""What the two processes step: any object with the plant's or the controller's step interface
+(:mod:`delaycomp.online`'s, or a test's own), and how the command line builds the real ones."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any, Protocol
+
+__all__ = ["ControllerLike", "PlantLike", "load_controller", "load_plant"]
+
+
+class PlantLike(Protocol):
+    """The plant side of a loop: ``measure()`` y(k) (no side effect), ``apply(u)`` ends step k."""
+
+    dt: float
+    k: int
+
+    def measure(self) -> float: ...
+
+    def apply(self, u: float) -> None: ...
+
+
+class ControllerLike(Protocol):
+    """The controller side: ``reference()`` r(k) (no side effect), ``step(r, y)`` → u(k)."""
+
+    dt: float
+    k: int
+
+    def reference(self) -> float: ...
+
+    def step(self, r: float, y: float) -> float: ...
+
+
+def load_plant(config: Any, case: str | None, overrides: Sequence[str] = ()) -> PlantLike:
+    """The :class:`delaycomp.online.Plant` of ``case`` of scenario ``config``."""
+    from ..online import Plant
+
+    return Plant.from_scenario(config, case=case, overrides=list(overrides))
+
+
+def load_controller(config: Any, case: str | None,
+                    overrides: Sequence[str] = ()) -> ControllerLike:
+    """The :class:`delaycomp.online.Controller` of ``case`` of scenario ``config``."""
+    from ..online import Controller
+
+    return Controller.from_scenario(config, case=case, overrides=list(overrides))
