@@ -885,6 +885,285 @@ def examples(folder: Annotated[Path, typer.Argument(help="Folder to copy the sce
     _output(quiet=quiet).log(f"run one: delaycomp run {folder / 'fig6_9.yaml'}")
 
 
+CaseOpt = Annotated[str | None, typer.Option(
+    "--case", metavar="CASE", help="The case to run (default: the scenario's only case)")]
+PeriodOpt = Annotated[float | None, typer.Option(
+    "--period", metavar="S",
+    help="Wall-clock period, s (default the scenario's dt: real time; shorter runs "
+         "accelerated)")]
+NetworkDelayOpt = Annotated[float | None, typer.Option(
+    "--network-delay", min=0.0, metavar="S",
+    help="Injected constant network delay of the datagrams this process receives, s of loop "
+         "time (scaled with --period)")]
+NetworkProfileOpt = Annotated[str | None, typer.Option(
+    "--network-delay-profile", metavar="YAML",
+    help="A varying network delay: a scenario delay block, e.g. '{type: sinusoidal, mean: "
+         "0.1, amplitude: 0.05, period: 20}'")]
+ConnectTimeoutOpt = Annotated[float, typer.Option(
+    "--connect-timeout", metavar="S",
+    help="Seconds to wait for the other process: then exit 1")]
+RealtimeOutOpt = Annotated[Path | None, typer.Option(
+    "--out", help="Output folder of the record (default results/<scenario>/)", file_okay=False)]
+
+
+def _positive(value: float | None, option: str, upper: float | None = None) -> None:
+    """A usage error (exit 2) unless ``value`` is None or in (0, upper)."""
+    if value is not None and not (value > 0 and (upper is None or value < upper)):
+        bound = f"in (0, {upper:g})" if upper is not None else "> 0"
+        raise typer.BadParameter(f"expected {bound}, found {value:g}", param_hint=f"'{option}'")
+
+
+def _network_delay(delay: float | None, profile: str | None):
+    """``--network-delay`` / ``--network-delay-profile`` as a NetworkDelay (None: no delay)."""
+    from .realtime import NetworkDelay
+
+    if delay is not None and profile is not None:
+        raise typer.BadParameter("give --network-delay or --network-delay-profile, not both",
+                                 param_hint="'--network-delay'")
+    if delay is not None:
+        return NetworkDelay.fixed(delay)
+    return NetworkDelay.from_spec(profile) if profile is not None else None
+
+
+def _realtime_case(scenario: Path, case: str | None, set_: list[str] | None):
+    """The scenario loaded and the case named (a usage error, exit 2, when either is wrong)."""
+    from .realtime import case_name
+    from .scenario import load_scenario
+
+    _register_builtins()
+    sc = load_scenario(scenario, overrides=set_ or ())
+    return sc, case_name(sc, case)
+
+
+def _steps(sc, case: str, steps: int | None, t_end: float | None) -> int:
+    from .realtime import steps_for
+
+    if steps is not None and t_end is not None:
+        raise typer.BadParameter("give --steps or --t-end, not both", param_hint="'--steps'")
+    dt = sc.cases[case].time.dt
+    return steps if steps is not None else steps_for(dt, t_end if t_end is not None
+                                                      else sc.cases[case].time.t_end)
+
+
+StepsOpt = Annotated[int | None, typer.Option(
+    "--steps", min=1, metavar="N", help="Loop steps to run (default: the scenario's t_end)")]
+TEndOpt = Annotated[float | None, typer.Option(
+    "--t-end", min=0.0, metavar="S", help="Run to this loop time, s, instead of --steps")]
+
+
+def _plant_report_lines(rec) -> str:
+    from .realtime import loop_report
+
+    return loop_report(rec, None, delay_steps=None).text()
+
+
+@app.command("serve-plant", cls=_Command)
+def serve_plant(scenario: ScenarioArg,
+                controller: Annotated[str, typer.Option(
+                    "--controller", metavar="HOST:PORT",
+                    help="The serve-controller process's address")],
+                case: CaseOpt = None, set_: SetOpt = None,
+                host: Annotated[str, typer.Option("--host", help="Address to bind")]
+                = "127.0.0.1",
+                port: Annotated[int, typer.Option("--port", min=0, max=65535,
+                                                  help="UDP port to bind (0: any free one)")]
+                = 0,
+                period: PeriodOpt = None, steps: StepsOpt = None, t_end: TEndOpt = None,
+                network_delay: NetworkDelayOpt = None,
+                network_delay_profile: NetworkProfileOpt = None,
+                deadline: Annotated[float | None, typer.Option(
+                    "--deadline", metavar="PERIODS", help="Apply u(k) if it arrived this many periods after "
+                                            "tick k, else hold the last u (default 0.5)")]
+                = None,
+                connect_timeout: ConnectTimeoutOpt = 10.0, out: RealtimeOutOpt = None,
+                json: JsonOpt = False, quiet: QuietOpt = False):
+    """The plant of CASE in real time: tick at --period, send y(k) to the controller process,
+    apply the u(k) that has arrived by its deadline (else hold the last one).
+
+    Writes <out>/realtime_<case>_plant.npz. Exit 1 when the controller does not answer or goes
+    silent (the steps run are still written).
+    """
+    from .errors import PeerError
+    from .realtime import DEADLINE, load_plant, parse_address, record_paths, run_plant
+
+    output = _output(json, quiet)
+    _positive(period, "--period")
+    _positive(deadline, "--deadline", 1.0)
+    _positive(connect_timeout, "--connect-timeout")
+    try:
+        address = parse_address(controller)
+    except ValueError as err:
+        raise typer.BadParameter(str(err), param_hint="'--controller'") from None
+    try:
+        sc, name = _realtime_case(scenario, case, set_)
+        n = _steps(sc, name, steps, t_end)
+        delay = _network_delay(network_delay, network_delay_profile)
+        plant = load_plant(scenario, name, set_ or ())
+        rec = run_plant(plant, address, n, period=period, network_delay=delay,
+                        deadline=DEADLINE if deadline is None else deadline,
+                        connect_timeout=connect_timeout, host=host, port=port,
+                        log=output.log)
+    except KeyboardInterrupt:
+        output.document({"command": "serve-plant", "ok": False, "interrupted": True,
+                         "exit_code": EXIT_INTERRUPTED})
+        _interrupted()
+    except PeerError as err:
+        _error(str(err))
+        output.document({"command": "serve-plant", "ok": False, "exit_code": EXIT_FAILED,
+                         "error": error_document(err)})
+        raise typer.Exit(EXIT_FAILED) from None
+    except DelaycompError as err:
+        _fail(err, output, "serve-plant")
+    path = rec.save(record_paths(out if out is not None else Path("results") / sc.name,
+                                 name)["plant"])
+    output.result(_plant_report_lines(rec))
+    output.result(f"record: {path}")
+    code = EXIT_FAILED if rec.error else EXIT_OK
+    if rec.error:
+        _error(rec.error)
+    output.document({"command": "serve-plant", "ok": code == 0, "exit_code": code,
+                     "record": str(path), "error": rec.error,
+                     "report": _plant_report(rec)})
+    if code:
+        raise typer.Exit(code)
+
+
+def _plant_report(rec) -> dict:
+    from .realtime import loop_report
+
+    return loop_report(rec, None, delay_steps=None).to_dict()
+
+
+@app.command("serve-controller", cls=_Command)
+def serve_controller(scenario: ScenarioArg, case: CaseOpt = None, set_: SetOpt = None,
+                     host: Annotated[str, typer.Option("--host", help="Address to bind")]
+                     = "127.0.0.1",
+                     port: Annotated[int, typer.Option(
+                         "--port", min=0, max=65535, help="UDP port to listen on (0: any free "
+                                                          "one, printed on stderr)")] = 0,
+                     port_file: Annotated[Path | None, typer.Option(
+                         "--port-file", dir_okay=False,
+                         help="Write the port listened on to this file (once listening)")]
+                     = None,
+                     network_delay: NetworkDelayOpt = None,
+                     network_delay_profile: NetworkProfileOpt = None,
+                     connect_timeout: ConnectTimeoutOpt = 30.0, out: RealtimeOutOpt = None,
+                     json: JsonOpt = False, quiet: QuietOpt = False):
+    """The controller of CASE: listen on --port, answer each y(k) of the plant process with
+    u(k); stop at the plant's end.
+
+    Writes <out>/realtime_<case>_controller.npz. Exit 1 when no plant says hello within
+    --connect-timeout or it goes silent.
+    """
+    from .atomic_files import atomic_write_text
+    from .errors import PeerError
+    from .realtime import Link, load_controller, record_paths, run_controller
+
+    output = _output(json, quiet)
+    _positive(connect_timeout, "--connect-timeout")
+    try:
+        sc, name = _realtime_case(scenario, case, set_)
+        delay = _network_delay(network_delay, network_delay_profile)
+        ctrl = load_controller(scenario, name, set_ or ())
+        with Link(host, port) as link:
+            output.log(f"controller: listening on UDP {host}:{link.port}")
+            if port_file is not None:
+                atomic_write_text(port_file, f"{link.port}\n")
+            rec = run_controller(ctrl, link, network_delay=delay,
+                                 connect_timeout=connect_timeout, log=output.log)
+    except KeyboardInterrupt:
+        output.document({"command": "serve-controller", "ok": False, "interrupted": True,
+                         "exit_code": EXIT_INTERRUPTED})
+        _interrupted()
+    except PeerError as err:
+        _error(str(err))
+        output.document({"command": "serve-controller", "ok": False,
+                         "exit_code": EXIT_FAILED, "error": error_document(err)})
+        raise typer.Exit(EXIT_FAILED) from None
+    except DelaycompError as err:
+        _fail(err, output, "serve-controller")
+    path = rec.save(record_paths(out if out is not None else Path("results") / sc.name,
+                                 name)["controller"])
+    output.result(f"controller: {rec.steps} steps, {rec.counts['received']} y received, "
+                  f"{rec.counts['out_of_order']} dropped")
+    output.result(f"record: {path}")
+    code = EXIT_FAILED if rec.error else EXIT_OK
+    if rec.error:
+        _error(rec.error)
+    output.document({"command": "serve-controller", "ok": code == 0, "exit_code": code,
+                     "record": str(path), "error": rec.error, "steps": rec.steps,
+                     "datagrams": rec.counts})
+    if code:
+        raise typer.Exit(code)
+
+
+@app.command("realtime", cls=_Command)
+def realtime(scenario: ScenarioArg, case: CaseOpt = None, set_: SetOpt = None,
+             period: PeriodOpt = None,
+             speed: Annotated[float | None, typer.Option(
+                 "--speed", metavar="X",
+                 help="Run X times faster than real time: --period = dt / X")] = None,
+             steps: StepsOpt = None, t_end: TEndOpt = None,
+             network_delay: Annotated[float | None, typer.Option(
+                 "--network-delay", min=0.0, metavar="S",
+                 help="Injected constant delay of the u datagrams (controller → plant), s of "
+                      "loop time")] = None,
+             network_delay_profile: NetworkProfileOpt = None,
+             no_compare: Annotated[bool, typer.Option(
+                 "--no-compare", help="Skip the simulator's run of the case")] = False,
+             out: RealtimeOutOpt = None, json: JsonOpt = False, quiet: QuietOpt = False):
+    """Run CASE's plant and controller as two processes on localhost over UDP (serve-plant and
+    serve-controller), then print the report: deadline misses, jitter, datagrams and the closed
+    loop against the simulator.
+
+    Writes <out>/realtime_<case>_plant.npz, …_controller.npz and realtime_<case>.json. Exit 1
+    when a process failed.
+    """
+    from .errors import PeerError
+    from .realtime import run_realtime
+
+    output = _output(json, quiet)
+    _positive(period, "--period")
+    _positive(speed, "--speed")
+    if period is not None and speed is not None:
+        raise typer.BadParameter("give --period or --speed, not both", param_hint="'--speed'")
+    try:
+        sc, name = _realtime_case(scenario, case, set_)
+        n = _steps(sc, name, steps, t_end)
+        _network_delay(network_delay, network_delay_profile)  # refused here, not in a child
+        dt = sc.cases[name].time.dt
+        wall = period if period is not None else dt / speed if speed is not None else dt
+        output.log(f"realtime: {sc.name}/{name}, {n} steps at {wall * 1e3:g} ms "
+                   f"(about {n * wall:.1f} s)")
+        out_dir = out if out is not None else Path("results") / sc.name
+        res = run_realtime(scenario, name, n, out_dir, period=wall, overrides=set_ or (),
+                           network_delay=network_delay,
+                           network_delay_profile=network_delay_profile,
+                           compare=not no_compare, quiet=output.quiet)
+    except KeyboardInterrupt:
+        output.document({"command": "realtime", "ok": False, "interrupted": True,
+                         "exit_code": EXIT_INTERRUPTED})
+        _interrupted()
+    except PeerError as err:
+        _error(str(err))
+        output.document({"command": "realtime", "ok": False, "exit_code": EXIT_FAILED,
+                         "error": error_document(err)})
+        raise typer.Exit(EXIT_FAILED) from None
+    except DelaycompError as err:
+        _fail(err, output, "realtime")
+    rep = res.report
+    output.result(rep.text())
+    for what, path in res.files.items():
+        output.result(f"{what}: {path}")
+    code = EXIT_FAILED if rep.errors else EXIT_OK
+    output.document({"command": "realtime", "ok": code == 0, "exit_code": code,
+                     "scenario": sc.name, "case": name, "report": rep.to_dict(),
+                     "files": {k: str(v) for k, v in res.files.items()},
+                     "process_exit_codes": res.exit_codes})
+    if code:
+        raise typer.Exit(code)
+
+
 def main() -> None:
     """Console-script entry point."""
     try:

@@ -12,8 +12,9 @@ from .pacing import Ticker, jitter_stats
 from .peers import ControllerLike, PlantLike, load_controller, load_plant
 from .plant_server import DEADLINE, run_plant
 from .records import ControllerRecord, PlantRecord
-from .reference import simulated_case
+from .reference import case_name, simulated_case
 from .report import LoopReport, expected_u_index, loop_report, replay_controller, replay_plant
+from .session import RealtimeRun, full_report, record_paths, run_realtime, steps_for
 
 __all__ = [
     "DEADLINE",
@@ -27,16 +28,22 @@ __all__ = [
     "NetworkDelay",
     "PlantLike",
     "PlantRecord",
+    "RealtimeRun",
     "Ticker",
+    "case_name",
     "expected_u_index",
+    "full_report",
     "jitter_stats",
     "load_controller",
     "load_plant",
     "loop_report",
     "parse_address",
+    "record_paths",
     "replay_controller",
     "replay_plant",
     "run_controller",
     "run_plant",
+    "run_realtime",
     "simulated_case",
+    "steps_for",
 ]

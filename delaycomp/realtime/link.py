@@ -7,6 +7,7 @@ not ours (bad bytes, another session) are counted and dropped.
 
 from __future__ import annotations
 
+import contextlib
 import socket
 import time
 from dataclasses import dataclass
@@ -74,10 +75,8 @@ class Link:
     def send(self, datagram: Datagram, to: tuple[str, int]) -> None:
         """Send ``datagram`` to ``to``; a refused send (no one listening, a full buffer) is the
         same as a lost datagram, as UDP has it."""
-        try:
+        with contextlib.suppress(OSError):
             self.sock.sendto(datagram.pack(), to)
-        except OSError:
-            pass
 
     def _read(self, timeout: float) -> None:
         """Read what arrives within ``timeout`` s (and everything already waiting) into the
@@ -86,7 +85,7 @@ class Link:
         while True:
             try:
                 data, sender = self.sock.recvfrom(DATAGRAM_SIZE + 1)
-            except (BlockingIOError, TimeoutError, socket.timeout):
+            except (BlockingIOError, TimeoutError):
                 return
             except ConnectionRefusedError:  # an ICMP port unreachable of an earlier send
                 self.sock.settimeout(0.0)

@@ -10,7 +10,7 @@ import numpy as np
 
 from ..errors import ScenarioError
 
-__all__ = ["simulated_case"]
+__all__ = ["case_name", "simulated_case"]
 
 
 def simulated_case(config: Any, case: str | None, overrides: Sequence[str] = (), *,
@@ -39,7 +39,7 @@ def simulated_case(config: Any, case: str | None, overrides: Sequence[str] = (),
     from ..scenario import load_scenario
 
     scenario = load_scenario(config, overrides=overrides)
-    name = _case_name(scenario, case)
+    name = case_name(scenario, case)
     extra = [f"cases.{name}.analysis.margins=false"]
     if extra_delay:
         tau = scenario.cases[name].delay.constant_tau()
@@ -55,7 +55,9 @@ def simulated_case(config: Any, case: str | None, overrides: Sequence[str] = (),
             "u": np.asarray(res.signals["u"])}
 
 
-def _case_name(scenario: Any, case: str | None) -> str:
+def case_name(scenario: Any, case: str | None) -> str:
+    """``case``, checked against the scenario's cases (None: the only one); a
+    :class:`ScenarioError` naming the cases otherwise."""
     if case is None:
         if len(scenario.cases) != 1:
             raise ScenarioError(f"--case: the scenario has {len(scenario.cases)} cases "
