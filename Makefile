@@ -16,7 +16,7 @@ FIGURES := fig5_3 fig5_5 fig5_7 fig5_9 fig5_10 fig5_11 dob_classical fig6_6 fig6
 # Monte Carlo sweeps (`delaycomp sweep`): results/<name>/sweep.h5 and <name>_sweep.png
 SWEEPS  := fig5_4 fig5_8 maps online_maps
 
-.PHONY: help setup run runs test fuzz bench figures sweeps report lint clean maps_disturbance \
+.PHONY: help setup run realtime runs test fuzz bench figures sweeps report lint clean maps_disturbance \
         $(FIGURES) $(SWEEPS)
 
 help:  ## this list
@@ -36,6 +36,11 @@ setup: $(STAMP)  ## create .venv and install delaycomp (editable, pinned by cons
 
 run: setup  ## the main scenario: configs/fig6_9.yaml (thesis Fig 6.9)
 	$(DC) run $(MAIN_SCENARIO)
+
+# SPEED=10 runs it ten times faster than real time
+SPEED   ?= 1
+realtime: setup  ## fig 6.9's adaptive SP in real time: plant and controller processes over UDP, 60 s at 50 ms
+	$(BIN)/python examples/realtime_loop.py --speed $(SPEED) --out results/fig6_9
 
 test: setup  ## the test suite
 	$(BIN)/python -m pytest

@@ -21,7 +21,14 @@ EXPECTED = {
     "nmp_dob_design.py": ["RHP zeros: [2.0]", "inner loop: GM 6.01 dB", "stable",
                           "nmp_dob  after the disturbance"],
     "plot_traces_pandas.py": ["units: {'t': 's'", "dataset: {'case': 2, 't': 501}"],
+    # timing-independent lines only: misses and jitter depend on the machine's load
+    "realtime_loop.py": ["fig6_9 / adaptive_sp: 60 s of loop time at a 5 ms period",
+                         "replay of the recorded inputs through a fresh Plant: max |Δ| = 0\n",
+                         "replay of the recorded inputs through a fresh Controller: max |Δ| = "
+                         "0\n", "vs the simulator (adaptive_sp)"],
 }
+#: script → its arguments: the real-time example runs accelerated (×10: 6 s, not 60)
+ARGS = {"realtime_loop.py": ["--speed", "10"]}
 
 
 def _repo_state() -> str:
@@ -43,7 +50,8 @@ def test_example_runs(script, tmp_path):
            "DELAYCOMP_EXAMPLE_OUT": str(out),
            "PYTHONPATH": os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH"))
                                          if p)}
-    proc = subprocess.run([sys.executable, str(EXAMPLES / script)], cwd=tmp_path, env=env,
+    proc = subprocess.run([sys.executable, str(EXAMPLES / script), *ARGS.get(script, [])],
+                          cwd=tmp_path, env=env,
                           capture_output=True, text=True, timeout=120, check=False)
     assert proc.returncode == 0, proc.stderr
     for fragment in EXPECTED[script]:
@@ -54,6 +62,9 @@ def test_example_runs(script, tmp_path):
         assert (out / "y_u.png").stat().st_size > 0
     if script == "nmp_dob_design.py":
         _check_dob_estimate(proc.stdout)
+    if script == "realtime_loop.py":
+        assert (out / "realtime_adaptive_sp_plant.npz").is_file()
+        assert (out / "realtime_adaptive_sp.json").is_file()
 
 
 def _check_dob_estimate(stdout: str) -> None:

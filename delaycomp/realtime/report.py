@@ -58,6 +58,7 @@ class LoopReport:
     deadline_misses: int
     off_schedule: int
     jitter: dict[str, Any]
+    round_trip: dict[str, float]
     compute: dict[str, float]
     plant_counts: dict[str, int]
     controller_counts: dict[str, int]
@@ -71,14 +72,15 @@ class LoopReport:
                 "speed": self.dt / self.period, "network_delay": self.network_delay,
                 "network_delay_steps": self.delay_steps,
                 "deadline_misses": self.deadline_misses, "off_schedule": self.off_schedule,
-                "jitter": self.jitter, "controller_compute": self.compute,
+                "jitter": self.jitter, "round_trip": self.round_trip,
+                "controller_compute": self.compute,
                 "plant_datagrams": self.plant_counts,
                 "controller_datagrams": self.controller_counts, "y_final": self.y_final,
                 "simulated": self.simulated, "replay": self.replay, "errors": self.errors}
 
     def text(self) -> str:
         """The report as the command line prints it."""
-        j, c, p = self.jitter, self.compute, self.plant_counts
+        j, c, p, rt = self.jitter, self.compute, self.plant_counts, self.round_trip
         us = 1e6
         lines = [
             f"real-time loop: {self.steps} steps at {self.period * 1e3:g} ms (dt {self.dt:g} s, "
@@ -88,8 +90,11 @@ class LoopReport:
                if self.delay_steps else ""),
             f"  tick jitter: median {j['median_s'] * us:.0f} µs, p99 {j['p99_s'] * us:.0f} µs, "
             f"max {j['max_s'] * us:.0f} µs; {j['late_ticks']} ticks late past the deadline",
-            f"  controller compute: median {c['median_s'] * us:.0f} µs, p99 "
-            f"{c['p99_s'] * us:.0f} µs, max {c['max_s'] * us:.0f} µs",
+            f"  round trip (tick j → u(j) at the plant): median {rt['median_s'] * us:.0f} µs, "
+            f"p99 {rt['p99_s'] * us:.0f} µs, max {rt['max_s'] * us:.0f} µs",
+            *([f"  controller compute: median {c['median_s'] * us:.0f} µs, p99 "
+               f"{c['p99_s'] * us:.0f} µs, max {c['max_s'] * us:.0f} µs"]
+              if math.isfinite(c["median_s"]) else []),
             f"  u datagrams at the plant: {p.get('received', 0)} received, "
             f"{p.get('late', 0)} late, {p.get('out_of_order', 0)} out of order (dropped), "
             f"{p.get('undelivered', 0)} undelivered; y datagrams dropped by the controller: "
@@ -139,6 +144,10 @@ def loop_report(plant: PlantRecord, controller: ControllerRecord | None = None, 
            if delay_steps is not None else n)
     js = jitter_stats(plant.actual - plant.scheduled, plant.deadline * plant.period)
     compute = _stats(controller.compute) if controller is not None else _stats(np.empty(0))
+    # the age of each u applied when it arrived: from the tick of its own step j
+    used = plant.u_index >= 0
+    first = used & np.r_[True, plant.u_index[1:] != plant.u_index[:-1]]
+    trip = _stats(plant.u_release[first] - plant.scheduled[plant.u_index[first]])
     sim: dict[str, Any] = {}
     if y_sim is not None:
         d = plant.y - np.asarray(y_sim)[:n]
@@ -149,7 +158,7 @@ def loop_report(plant: PlantRecord, controller: ControllerRecord | None = None, 
     return LoopReport(
         steps=n, period=plant.period, dt=plant.dt, network_delay=plant.network_delay,
         delay_steps=delay_steps, deadline_misses=int(np.count_nonzero(plant.misses)),
-        off_schedule=off, jitter=js.to_dict(), compute=compute,
+        off_schedule=off, jitter=js.to_dict(), round_trip=trip, compute=compute,
         plant_counts=dict(plant.counts),
         controller_counts=dict(controller.counts) if controller else {},
         y_final=float(plant.y[-1]) if n else math.nan, simulated=sim,
