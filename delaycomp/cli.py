@@ -951,20 +951,15 @@ TEndOpt = Annotated[float | None, typer.Option(
     "--t-end", min=0.0, metavar="S", help="Run to this loop time, s, instead of --steps")]
 
 
-def _plant_report_lines(rec) -> str:
-    from .realtime import loop_report
-
-    return loop_report(rec, None, delay_steps=None).text()
-
-
 @app.command("serve-plant", cls=_Command)
 def serve_plant(scenario: ScenarioArg,
                 controller: Annotated[str, typer.Option(
                     "--controller", metavar="HOST:PORT",
                     help="The serve-controller process's address")],
                 case: CaseOpt = None, set_: SetOpt = None,
-                host: Annotated[str, typer.Option("--host", help="Address to bind")]
-                = "127.0.0.1",
+                host: Annotated[str, typer.Option(
+                    "--host", help="Address to bind (0.0.0.0 for a controller on another "
+                                   "machine)")] = "127.0.0.1",
                 port: Annotated[int, typer.Option("--port", min=0, max=65535,
                                                   help="UDP port to bind (0: any free one)")]
                 = 0,
@@ -1016,28 +1011,32 @@ def serve_plant(scenario: ScenarioArg,
         _fail(err, output, "serve-plant")
     path = rec.save(record_paths(out if out is not None else Path("results") / sc.name,
                                  name)["plant"])
-    output.result(_plant_report_lines(rec))
+    report = _plant_report(rec, delay)
+    output.result(report.text())
     output.result(f"record: {path}")
     code = EXIT_FAILED if rec.error else EXIT_OK
     if rec.error:
         _error(rec.error)
     output.document({"command": "serve-plant", "ok": code == 0, "exit_code": code,
                      "record": str(path), "error": rec.error,
-                     "report": _plant_report(rec)})
+                     "report": report.to_dict()})
     if code:
         raise typer.Exit(code)
 
 
-def _plant_report(rec) -> dict:
+def _plant_report(rec, delay):
+    """The plant's half of the report (no controller record, no simulation)."""
     from .realtime import loop_report
 
-    return loop_report(rec, None, delay_steps=None).to_dict()
+    m = 0 if delay is None else delay.whole_periods(rec.dt)
+    return loop_report(rec, None, delay_steps=m)
 
 
 @app.command("serve-controller", cls=_Command)
 def serve_controller(scenario: ScenarioArg, case: CaseOpt = None, set_: SetOpt = None,
-                     host: Annotated[str, typer.Option("--host", help="Address to bind")]
-                     = "127.0.0.1",
+                     host: Annotated[str, typer.Option(
+                         "--host", help="Address to bind (0.0.0.0 to serve a plant on "
+                                        "another machine)")] = "127.0.0.1",
                      port: Annotated[int, typer.Option(
                          "--port", min=0, max=65535, help="UDP port to listen on (0: any free "
                                                           "one, printed on stderr)")] = 0,

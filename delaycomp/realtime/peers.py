@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import PurePath
 from typing import Any, Protocol
 
 __all__ = ["ControllerLike", "PlantLike", "load_controller", "load_plant"]
@@ -35,7 +36,7 @@ def load_plant(config: Any, case: str | None, overrides: Sequence[str] = ()) -> 
     """The :class:`delaycomp.online.Plant` of ``case`` of scenario ``config``."""
     from ..online import Plant
 
-    return Plant.from_scenario(config, case=case, overrides=list(overrides))
+    return Plant.from_scenario(_source(config), case=case, overrides=list(overrides))
 
 
 def load_controller(config: Any, case: str | None,
@@ -43,4 +44,9 @@ def load_controller(config: Any, case: str | None,
     """The :class:`delaycomp.online.Controller` of ``case`` of scenario ``config``."""
     from ..online import Controller
 
-    return Controller.from_scenario(config, case=case, overrides=list(overrides))
+    return Controller.from_scenario(_source(config), case=case, overrides=list(overrides))
+
+
+def _source(config: Any) -> Any:
+    """A path as its string (what ``from_scenario`` reads as a file name)."""
+    return str(config) if isinstance(config, PurePath) else config
