@@ -132,7 +132,7 @@ def run_realtime(config: str | Path, case: str, steps: int, out: Path, *,
         ctrl = subprocess.Popen([*base, "serve-controller", *common, "--port", "0",
                                  "--port-file", str(port_file), "--out", str(out),
                                  "--connect-timeout", repr(start_timeout)],
-                                stdout=subprocess.DEVNULL)
+                                stdout=subprocess.DEVNULL, start_new_session=True)
         plant = None
         try:
             give_up = time.monotonic() + start_timeout
@@ -149,10 +149,12 @@ def run_realtime(config: str | Path, case: str, steps: int, out: Path, *,
                     *(["--deadline", repr(deadline)] if deadline is not None else []),
                     *_delay_args(network_delay, network_delay_profile)]
             plant = subprocess.Popen([*base, "serve-plant", *common, *args],
-                                     stdout=subprocess.DEVNULL)
+                                     stdout=subprocess.DEVNULL, start_new_session=True)
             codes["plant"] = plant.wait()
             codes["controller"] = ctrl.wait(timeout=start_timeout)
         finally:
+            # the children run in sessions of their own: a Ctrl-C reaches this process only,
+            # which stops them here (one "interrupted" line, not three)
             for proc in (plant, ctrl):
                 if proc is not None and proc.poll() is None:
                     proc.terminate()
