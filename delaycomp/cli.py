@@ -940,9 +940,16 @@ def _steps(sc, case: str, steps: int | None, t_end: float | None) -> int:
 
     if steps is not None and t_end is not None:
         raise typer.BadParameter("give --steps or --t-end, not both", param_hint="'--steps'")
-    dt = sc.cases[case].time.dt
-    return steps if steps is not None else steps_for(dt, t_end if t_end is not None
-                                                      else sc.cases[case].time.t_end)
+    time_ = sc.cases[case].time
+    n = steps if steps is not None else steps_for(time_.dt, t_end if t_end is not None
+                                                  else time_.t_end)
+    if n > time_.n_steps:
+        # the step objects read the scenario's reference (and noise) per step, to its horizon
+        raise typer.BadParameter(
+            f"{n} steps go beyond the scenario's horizon, t_end = {time_.t_end:g} s "
+            f"({time_.n_steps} steps): raise it with --set time.t_end=…",
+            param_hint="'--steps' / '--t-end'")
+    return n
 
 
 StepsOpt = Annotated[int | None, typer.Option(

@@ -12,7 +12,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..errors import PeerError
+from ..errors import OnlineError, PeerError
 from .link import Link
 from .messages import Datagram, Kind
 from .network import NetworkDelay
@@ -31,7 +31,8 @@ def run_controller(controller: ControllerLike, link: Link, *,
     Parameters
     ----------
     controller : ControllerLike
-        At its step 0.
+        At its step 0. It is run one step and reset before the handshake (the first step
+        compiles the kernel).
     link : Link
         The bound socket (its port is what the plant is given).
     network_delay : NetworkDelay, optional
@@ -54,6 +55,9 @@ def run_controller(controller: ControllerLike, link: Link, *,
         No HELLO within ``connect_timeout``; another dt; the plant went silent.
     """
     dt = float(controller.dt)
+    # one step and a reset before the plant's first y: the first step compiles the kernel
+    controller.step(controller.reference(), 0.0)
+    controller.reset()
     give_up = time.monotonic() + connect_timeout
     hello = None
     while hello is None:
@@ -118,14 +122,22 @@ def run_controller(controller: ControllerLike, link: Link, *,
                 held, held_index = d.value, d.k
             # a y lost (or overtaken): run its steps on the last y received, to stay at the
             # plant's step; their u are stale and not sent
-            while k <= d.k:
-                value, index = (d.value, d.k) if k == d.k else (held, held_index)
-                t = time.perf_counter()
-                r[k] = controller.reference()
-                u[k] = controller.step(float(r[k]), value)
-                compute[k] = time.perf_counter() - t
-                y[k], y_index[k] = value, index
-                k += 1
+            try:
+                while k <= d.k:
+                    value, index = (d.value, d.k) if k == d.k else (held, held_index)
+                    t = time.perf_counter()
+                    rk = controller.reference()
+                    uk = controller.step(float(rk), value)
+                    compute[k] = time.perf_counter() - t
+                    r[k], u[k], y[k], y_index[k] = rk, uk, value, index
+                    k += 1
+            except OnlineError as err:  # beyond its horizon, or a divergence
+                error = f"the controller stopped at step {k}: {err}"
+                for _ in range(3):  # the plant stops on it, instead of holding u
+                    link.send(Datagram(Kind.END, session, k, math.nan,
+                                       sent=time.monotonic()), plant)
+                done = True
+                break
             held, held_index = d.value, d.k
             link.send(Datagram(Kind.CONTROL, session, d.k, float(u[d.k]),
                                sent=time.monotonic()), plant)

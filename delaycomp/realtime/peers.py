@@ -11,7 +11,8 @@ __all__ = ["ControllerLike", "PlantLike", "load_controller", "load_plant"]
 
 
 class PlantLike(Protocol):
-    """The plant side of a loop: ``measure()`` y(k) (no side effect), ``apply(u)`` ends step k."""
+    """The plant side of a loop: ``measure()`` y(k) (no side effect), ``apply(u)`` ends step k,
+    ``reset()`` returns to step 0 as built."""
 
     dt: float
     k: int
@@ -20,9 +21,12 @@ class PlantLike(Protocol):
 
     def apply(self, u: float) -> None: ...
 
+    def reset(self) -> None: ...
+
 
 class ControllerLike(Protocol):
-    """The controller side: ``reference()`` r(k) (no side effect), ``step(r, y)`` → u(k)."""
+    """The controller side: ``reference()`` r(k) (no side effect), ``step(r, y)`` → u(k),
+    ``reset()`` returns to step 0 as built."""
 
     dt: float
     k: int
@@ -30,6 +34,8 @@ class ControllerLike(Protocol):
     def reference(self) -> float: ...
 
     def step(self, r: float, y: float) -> float: ...
+
+    def reset(self) -> None: ...
 
 
 def load_plant(config: Any, case: str | None, overrides: Sequence[str] = ()) -> PlantLike:

@@ -13,7 +13,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ..errors import PeerError
+from ..errors import OnlineError, PeerError
 from .link import Link
 from .messages import Datagram, Kind
 from .network import DelayLine, NetworkDelay
@@ -63,7 +63,8 @@ def run_plant(plant: PlantLike, controller: tuple[str, int], steps: int, *,
     Parameters
     ----------
     plant : PlantLike
-        At its step 0 (a fresh or reset :class:`delaycomp.online.Plant`).
+        At its step 0 (a fresh or reset :class:`delaycomp.online.Plant`). It is run one step
+        and reset before the handshake (the first step compiles the kernel).
     controller : (str, int)
         The controller process's address.
     steps : int
@@ -103,6 +104,11 @@ def run_plant(plant: PlantLike, controller: tuple[str, int], steps: int, *,
     u_release = np.full(n, np.nan)
     counts = dict.fromkeys(("received", "late", "out_of_order", "duplicates"), 0)
     error = None
+    # one step and a reset before the clock starts: the first step of a step object compiles
+    # (or loads) its kernel, seconds the loop's first tick cannot wait
+    plant.measure()
+    plant.apply(0.0)
+    plant.reset()
     with Link(host, port, DelayLine(network_delay, scale)) as link:
         session = _handshake(link, controller, plant, n, period, connect_timeout)
         link.dt = float(plant.dt)
@@ -115,11 +121,15 @@ def run_plant(plant: PlantLike, controller: tuple[str, int], steps: int, *,
         seen: set[int] = set()
         pending: dict[int, tuple[float, float]] = {}  # u(j) of a step not reached yet
         heard = time.monotonic()
-        k = 0
+        done = 0  # steps finished (measured, and applied)
         try:
             for k in range(n):
                 ticker.wait(k)
-                y[k] = plant.measure()
+                try:
+                    y[k] = plant.measure()
+                except OnlineError as err:  # beyond its horizon, or a divergence
+                    error = f"the plant stopped at step {k}: {err}"
+                    break
                 link.send(Datagram(Kind.MEASUREMENT, session, k, float(y[k]),
                                    sent=time.monotonic()), controller)
                 due = ticker.due(k) + deadline * period
@@ -127,12 +137,16 @@ def run_plant(plant: PlantLike, controller: tuple[str, int], steps: int, *,
                     if j > best:
                         best, (u_best, t_best) = j, pending[j]
                     del pending[j]
-                while best < k:
+                while best < k and error is None:
                     got = link.receive(due)
                     if not got:
                         break  # the deadline passed: hold
                     for g in got:
                         d = g.datagram
+                        if d.kind == Kind.END:  # the controller stopped (its error says why)
+                            error = (f"the controller stopped after its step {d.k - 1}; its "
+                                     "own error says why")
+                            break
                         if d.kind != Kind.CONTROL:
                             continue
                         heard = g.release
@@ -149,19 +163,24 @@ def run_plant(plant: PlantLike, controller: tuple[str, int], steps: int, *,
                             best, u_best, t_best = d.k, d.value, g.release
                         else:
                             counts["out_of_order"] += 1
-                plant.apply(u_best)
+                if error is not None:
+                    break
+                try:
+                    plant.apply(u_best)
+                except OnlineError as err:
+                    error = f"the plant stopped at step {k}: {err}"
+                    break
                 u[k], u_index[k], u_release[k] = u_best, best, t_best - ticker.t0
+                done = k + 1
                 if time.monotonic() - heard > silence_timeout:
                     error = (f"the controller went silent: no u for {silence_timeout:g} s, "
                              f"stopped after step {k}")
-                    k += 1
                     break
-            else:
-                k = n
         finally:
             for _ in range(3):  # UDP may drop one; the controller ignores the extra ones
-                link.send(Datagram(Kind.END, session, k, math.nan, sent=time.monotonic()),
+                link.send(Datagram(Kind.END, session, done, math.nan, sent=time.monotonic()),
                           controller)
+        k = done
         counts["undelivered"] = int(k - len([j for j in seen if j < k]))
         counts["rejected"], counts["foreign"] = link.rejected, link.foreign
     t0 = ticker.t0

@@ -81,19 +81,22 @@ class LoopReport:
     def text(self) -> str:
         """The report as the command line prints it."""
         j, c, p, rt = self.jitter, self.compute, self.plant_counts, self.round_trip
-        us = 1e6
+
+        def us(x: float) -> str:
+            return f"{x * 1e6:.0f} µs" if math.isfinite(x) else "-"
+
         lines = [
             f"real-time loop: {self.steps} steps at {self.period * 1e3:g} ms (dt {self.dt:g} s, "
             f"speed ×{self.dt / self.period:g}), network delay {self.network_delay}",
             f"  deadline misses: {self.deadline_misses} of {self.steps} steps applied a held u"
             + (f" ({self.off_schedule} off the schedule u(k − {self.delay_steps}))"
                if self.delay_steps else ""),
-            f"  tick jitter: median {j['median_s'] * us:.0f} µs, p99 {j['p99_s'] * us:.0f} µs, "
-            f"max {j['max_s'] * us:.0f} µs; {j['late_ticks']} ticks late past the deadline",
-            f"  round trip (tick j → u(j) at the plant): median {rt['median_s'] * us:.0f} µs, "
-            f"p99 {rt['p99_s'] * us:.0f} µs, max {rt['max_s'] * us:.0f} µs",
-            *([f"  controller compute: median {c['median_s'] * us:.0f} µs, p99 "
-               f"{c['p99_s'] * us:.0f} µs, max {c['max_s'] * us:.0f} µs"]
+            f"  tick jitter: median {us(j['median_s'])}, p99 {us(j['p99_s'])}, "
+            f"max {us(j['max_s'])}; {j['late_ticks']} ticks late past the deadline",
+            f"  round trip (tick j → u(j) at the plant): median {us(rt['median_s'])}, "
+            f"p99 {us(rt['p99_s'])}, max {us(rt['max_s'])}",
+            *([f"  controller compute: median {us(c['median_s'])}, p99 "
+               f"{us(c['p99_s'])}, max {us(c['max_s'])}"]
               if math.isfinite(c["median_s"]) else []),
             f"  u datagrams at the plant: {p.get('received', 0)} received, "
             f"{p.get('late', 0)} late, {p.get('out_of_order', 0)} out of order (dropped), "
