@@ -51,10 +51,15 @@ def full_report(config: Any, case: str, overrides: Sequence[str], plant: PlantRe
     m = 0 if delay is None else delay.whole_periods(plant.dt)
     replay = {"Plant": float(np.max(np.abs(replay_plant(load_plant(config, case, overrides),
                                                           plant) - plant.y), initial=0.0))}
+    fresh = load_controller(config, case, overrides)
     if controller is not None:
-        fresh = load_controller(config, case, overrides)
         replay["Controller"] = float(np.max(np.abs(replay_controller(fresh, controller)
                                                    - controller.u), initial=0.0))
+    if m and getattr(fresh, "actuator_side", False):
+        # a DOB at the plant: the controller holds the input delay and subtracts d̂ after
+        # it, so m steps of network delay come after the subtraction — not the simulator's
+        # loop with τ_i + m·dt, in which d̂(k) meets u(k − τ_i − m)
+        m = None
     y_sim, what = None, ""
     if compare:
         extra = (m or 0) * plant.dt
