@@ -14,8 +14,13 @@ class PlantLike(Protocol):
     """The plant side of a loop: ``measure()`` y(k) (no side effect), ``apply(u)`` ends step k,
     ``reset()`` returns to step 0 as built."""
 
-    dt: float
-    k: int
+    @property
+    def dt(self) -> float:
+        """The loop step, s."""
+
+    @property
+    def k(self) -> int:
+        """The step about to be run."""
 
     def measure(self) -> float: ...
 
@@ -28,8 +33,13 @@ class ControllerLike(Protocol):
     """The controller side: ``reference()`` r(k) (no side effect), ``step(r, y)`` → u(k),
     ``reset()`` returns to step 0 as built."""
 
-    dt: float
-    k: int
+    @property
+    def dt(self) -> float:
+        """The loop step, s."""
+
+    @property
+    def k(self) -> int:
+        """The step about to be run."""
 
     def reference(self) -> float: ...
 
