@@ -1115,6 +1115,11 @@ def realtime(scenario: ScenarioArg, case: CaseOpt = None, set_: SetOpt = None,
                  help="Injected constant delay of the u datagrams (controller → plant), s of "
                       "loop time")] = None,
              network_delay_profile: NetworkProfileOpt = None,
+             deadline: Annotated[float | None, typer.Option(
+                 "--deadline", metavar="PERIODS", help="The plant applies u(k) if it arrived "
+                                                        "this many periods after tick k, else "
+                                                        "holds the last u (default 0.5)")]
+             = None,
              no_compare: Annotated[bool, typer.Option(
                  "--no-compare", help="Skip the simulator's run of the case")] = False,
              out: RealtimeOutOpt = None, json: JsonOpt = False, quiet: QuietOpt = False):
@@ -1131,6 +1136,7 @@ def realtime(scenario: ScenarioArg, case: CaseOpt = None, set_: SetOpt = None,
     output = _output(json, quiet)
     _positive(period, "--period")
     _positive(speed, "--speed")
+    _positive(deadline, "--deadline", 1.0)
     if period is not None and speed is not None:
         raise typer.BadParameter("give --period or --speed, not both", param_hint="'--speed'")
     try:
@@ -1144,7 +1150,7 @@ def realtime(scenario: ScenarioArg, case: CaseOpt = None, set_: SetOpt = None,
         out_dir = out if out is not None else Path("results") / sc.name
         res = run_realtime(scenario, name, n, out_dir, period=wall, overrides=set_ or (),
                            network_delay=network_delay,
-                           network_delay_profile=network_delay_profile,
+                           network_delay_profile=network_delay_profile, deadline=deadline,
                            compare=not no_compare, quiet=output.quiet)
     except KeyboardInterrupt:
         output.document({"command": "realtime", "ok": False, "interrupted": True,
