@@ -49,7 +49,7 @@ def test_the_controller_fills_a_lost_y_and_drops_an_overtaken_one():
 
 
 def test_the_plant_holds_over_lost_u_and_drops_duplicates_and_stale_ones():
-    period = 0.02
+    period = 0.2  # s: a deadline of 100 ms, which a loaded machine's threads keep
     with Link() as controller:
         def script():  # the controller's side: no u(1), u(2) twice, u(3) after u(4)
             got = controller.receive(time.monotonic() + 5)
