@@ -1072,11 +1072,13 @@ def serve_controller(scenario: ScenarioArg, case: CaseOpt = None, set_: SetOpt =
         delay = _network_delay(network_delay, network_delay_profile)
         ctrl = load_controller(scenario, name, set_ or ())
         with Link(host, port) as link:
-            output.log(f"controller: listening on UDP {host}:{link.port}")
-            if port_file is not None:
-                atomic_write_text(port_file, f"{link.port}\n")
+            def ready() -> None:  # warm: the plant may start now
+                output.log(f"controller: listening on UDP {host}:{link.port}")
+                if port_file is not None:
+                    atomic_write_text(port_file, f"{link.port}\n")
+
             rec = run_controller(ctrl, link, network_delay=delay,
-                                 connect_timeout=connect_timeout, log=output.log)
+                                 connect_timeout=connect_timeout, log=output.log, ready=ready)
     except KeyboardInterrupt:
         output.document({"command": "serve-controller", "ok": False, "interrupted": True,
                          "exit_code": EXIT_INTERRUPTED})

@@ -9,7 +9,7 @@ from .link import Link, parse_address
 from .messages import Datagram, Kind
 from .network import DelayLine, NetworkDelay
 from .pacing import Ticker, jitter_stats
-from .peers import ControllerLike, PlantLike, load_controller, load_plant
+from .peers import ControllerLike, PlantLike, load_controller, load_plant, warm_up
 from .plant_server import DEADLINE, run_plant
 from .records import ControllerRecord, PlantRecord
 from .reference import case_name, simulated_case
@@ -46,4 +46,5 @@ __all__ = [
     "run_realtime",
     "simulated_case",
     "steps_for",
+    "warm_up",
 ]

@@ -16,7 +16,7 @@ from ..errors import OnlineError, PeerError
 from .link import Link
 from .messages import Datagram, Kind
 from .network import NetworkDelay
-from .peers import ControllerLike
+from .peers import ControllerLike, warm_up
 from .records import ControllerRecord
 
 __all__ = ["run_controller"]
@@ -25,7 +25,8 @@ __all__ = ["run_controller"]
 def run_controller(controller: ControllerLike, link: Link, *,
                    network_delay: NetworkDelay | None = None, connect_timeout: float = 30.0,
                    silence_timeout: float | None = None,
-                   log: Callable[[str], None] | None = None) -> ControllerRecord:
+                   log: Callable[[str], None] | None = None,
+                   ready: Callable[[], None] | None = None) -> ControllerRecord:
     """Serve one run of the plant process that says HELLO to ``link``.
 
     Parameters
@@ -44,6 +45,9 @@ def run_controller(controller: ControllerLike, link: Link, *,
         periods + twice the injected delay's bound).
     log : callable, optional
         Progress lines.
+    ready : callable, optional
+        Called once the controller is warm and waits for the plant (where the command line
+        writes its ``--port-file``).
 
     Returns
     -------
@@ -55,9 +59,9 @@ def run_controller(controller: ControllerLike, link: Link, *,
         No HELLO within ``connect_timeout``; another dt; the plant went silent.
     """
     dt = float(controller.dt)
-    # one step and a reset before the plant's first y: the first step compiles the kernel
-    controller.step(controller.reference(), 0.0)
-    controller.reset()
+    warm_up(controller)
+    if ready is not None:
+        ready()
     give_up = time.monotonic() + connect_timeout
     hello = None
     while hello is None:

@@ -18,7 +18,7 @@ from .link import Link
 from .messages import Datagram, Kind
 from .network import DelayLine, NetworkDelay
 from .pacing import Ticker
-from .peers import PlantLike
+from .peers import PlantLike, warm_up
 from .records import PlantRecord
 
 __all__ = ["DEADLINE", "run_plant"]
@@ -104,11 +104,7 @@ def run_plant(plant: PlantLike, controller: tuple[str, int], steps: int, *,
     u_release = np.full(n, np.nan)
     counts = dict.fromkeys(("received", "late", "out_of_order", "duplicates"), 0)
     error = None
-    # one step and a reset before the clock starts: the first step of a step object compiles
-    # (or loads) its kernel, seconds the loop's first tick cannot wait
-    plant.measure()
-    plant.apply(0.0)
-    plant.reset()
+    warm_up(plant)
     with Link(host, port, DelayLine(network_delay, scale)) as link:
         session = _handshake(link, controller, plant, n, period, connect_timeout)
         link.dt = float(plant.dt)
