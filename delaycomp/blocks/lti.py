@@ -23,7 +23,7 @@ from ..design.polynomials import as_polynomial, companion_form
 from ..errors import DesignInputError, ScenarioError
 from ..loop import DISCRETISATION_METHODS
 from ..registry import register
-from ..scenario.ranges import MAX_COEFFICIENT, Coefficient, MultipleOfDt, Polynomial
+from ..scenario.ranges import MAX_COEFFICIENT, MAX_MODEL_ORDER, Coefficient, MultipleOfDt, Polynomial
 from .base import LTIBlock, Params
 
 __all__ = [
@@ -140,8 +140,10 @@ class ZerosPolesGain(LTIBlock):
     summary = "zeros, poles (numbers or [re, im] pairs, conjugates added) and gain"
 
     class Params(Params):
-        zeros: tuple[Any, ...] = Field((), description="zeros, rad/s; complex as [re, im]")
-        poles: tuple[Any, ...] = Field(..., description="poles, rad/s; complex as [re, im]")
+        zeros: tuple[Any, ...] = Field((), max_length=MAX_MODEL_ORDER,
+                                       description="zeros, rad/s; complex as [re, im]")
+        poles: tuple[Any, ...] = Field(..., max_length=MAX_MODEL_ORDER,
+                                       description="poles, rad/s; complex as [re, im]")
         gain: Coefficient = Field(..., description="gain k in k·Π(s − z)/Π(s − p)")
         discretization: str | None = _METHOD
         sample_time: SampleTime = _SAMPLE_TIME
@@ -199,7 +201,8 @@ class StateSpaceBlock(LTIBlock):
     summary = "state space A, B, C, D (SISO); loads a controller exported by `design hinf`"
 
     class Params(Params):
-        A: tuple[tuple[Coefficient, ...], ...] = Field(..., description="n×n state matrix")
+        A: tuple[tuple[Coefficient, ...], ...] = Field(..., max_length=MAX_MODEL_ORDER,
+                                                       description="n×n state matrix")
         B: tuple[tuple[Coefficient, ...], ...] = Field(..., description="n×1 input matrix")
         C: tuple[tuple[Coefficient, ...], ...] = Field(..., description="1×n output matrix")
         D: tuple[tuple[Coefficient, ...], ...] = Field(((0.0,),), description="1×1 feedthrough")

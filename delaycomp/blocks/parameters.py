@@ -10,7 +10,7 @@ from pydantic import BeforeValidator, Field, ValidationError
 
 from ..registry import names
 from ..scenario import build_block, describe_value, pydantic_error_to_scenario_error
-from ..scenario.ranges import Finite, Fraction01, NonNegative, Polynomial, Positive
+from ..scenario.ranges import MAX_SEED, Finite, Fraction01, NonNegative, Polynomial, Positive
 from ..scenario.sections import TypeName
 from .base import Params
 from .lti import check_polynomial
@@ -114,6 +114,16 @@ def approximation_of(value: str | Coefficients):
     return value.num, value.den
 
 
+#: Largest ``optimise.n_omega``: 100× the default 200. The solver's time is about linear in
+#: n_omega × starts (docs/methods/mp_approximation_solver.md): measured 0.06 s at the defaults
+#: (200 points, 8 starts), 1.0 s at 20 000 points, 7.7 s at 1000 starts.
+MAX_MP_GRID = 20_000
+#: Largest ``optimise.starts``: 25× the default 8 (1.5 s at 200 points, ≈ 40 s with n_omega at
+#: its bound).
+MAX_MP_STARTS = 200
+#: Largest ``optimise.maxiter``: 20× the default 500 (designs converge in 20 – a few hundred).
+MAX_MP_ITERATIONS = 10_000
+
 #: Options `approximation: optimise` passes to :func:`delaycomp.design.mp_approx.mp_approximation`.
 MP_OPTION_NAMES = ("num_degree", "den_degree", "cost", "x_amp", "x_phase", "omega_max",
                    "n_omega", "min_leading", "min_damping", "min_root_real", "fixed", "starts",
@@ -154,16 +164,19 @@ class MPOptionValues(Params):
                                             ">= 0 or a named weight such as 'exp(-0.1*w)'")
     x_phase: NonNegative | str | None = Field(None, description="phase weight, as x_amp")
     omega_max: Positive | None = Field(None, description="end of the frequency grid, rad/s")
-    n_omega: int | None = Field(None, ge=2, description="grid points")
+    n_omega: int | None = Field(None, ge=2, le=MAX_MP_GRID,
+                                description="grid points (cost ∝ n_omega × starts)")
     min_leading: NonNegative | None = Field(None, description="least non-causal leading "
                                                               "coefficient")
     min_damping: Fraction01 | None = Field(None, description="least damping ratio of the "
                                                              "roots, in [0, 1]")
     min_root_real: NonNegative | None = Field(None, description="least |Re| of the roots")
     fixed: dict[str, Finite] | None = Field(None, description="coefficient name → value")
-    starts: int | None = Field(None, ge=1, description="starting points of the solve")
-    seed: int | None = Field(None, ge=0, description="seed of the starting points")
-    maxiter: int | None = Field(None, ge=1, description="iterations per start")
+    starts: int | None = Field(None, ge=1, le=MAX_MP_STARTS,
+                               description="starting points of the solve")
+    seed: int | None = Field(None, ge=0, le=MAX_SEED, description="seed of the starting points")
+    maxiter: int | None = Field(None, ge=1, le=MAX_MP_ITERATIONS,
+                                description="iterations per start")
     max_magnitude_error_db: Positive | None = Field(None, description="magnitude error bound, "
                                                                       "dB")
 

@@ -4,7 +4,8 @@
 per-step signals), :func:`diagram_footprint` from the built diagram (before the compiler and
 the kernel allocate): both fill the same counts into one model, :func:`footprint`, which
 follows what :class:`~delaycomp.loop.LoopBuilder`, ``sim.compile`` and ``sim.run`` allocate
-(per-step arrays, delay lines, noise draws, RLS covariance, frequency grids).
+(per-step arrays, delay lines, noise draws, RLS covariance, frequency grids, the grids of an
+``approximation: optimise``).
 :meth:`Footprint.check` refuses an estimate over the limit with a
 :class:`~delaycomp.errors.ResourceError` naming the largest term, its key path and how to
 shrink it.
@@ -70,6 +71,13 @@ _DELAY_PER_STEP = 4
 _NOISE_PER_STEP = 2
 # what does not grow with the case: designs, the compiled tables, Python objects, bytes
 _FIXED = 4 * 2**20
+# the MP-approximation optimiser (`approximation: optimise`), per grid point: the target, its
+# logarithm, σ and σ², the residuals and the Jacobian's rows (complex), and their temporaries;
+# measured with tracemalloc 401–446 B per point at degrees 2/1, the parameters' columns growing
+# with the degrees. Its defaults, as delaycomp.design.mp_approx.mp_approximation's.
+_MP_BYTES_FIXED = 16 * 20
+_MP_BYTES_PER_PARAMETER = 16 * 2
+_MP_DEFAULTS = {"n_omega": 200, "num_degree": 2, "den_degree": 1}
 # the frequency response of one loop: ω (float) and L(jω) (complex), and the evaluation's
 # complex temporaries (numerator, denominator, delay term)
 _FREQ_BYTES = 8 + 16 * 4
@@ -164,7 +172,8 @@ class Footprint:
 def footprint(n_steps: int, *, exogenous: int, records: int, delays: Sequence[float] = (),
               varying_delays: int | None = None, noise_draws: Sequence[int] = (),
               rls: Sequence[tuple[int, int, int, int]] = (), scheduled: int = 0, n_omega: int = 0,
-              loops: int = 0, keys: dict[str, str] | None = None) -> Footprint:
+              loops: int = 0, optimisers: Sequence[tuple[str, int, int]] = (),
+              keys: dict[str, str] | None = None) -> Footprint:
     """The footprint of one case from its counts (bytes per term).
 
     Parameters
@@ -188,6 +197,9 @@ def footprint(n_steps: int, *, exogenous: int, records: int, delays: Sequence[fl
         Time-varying LTI elements (a model index per step, copied for the run).
     n_omega, loops : int
         Frequency grid size and analysed loops.
+    optimisers : sequence of (key, n_omega, parameters)
+        Per ``approximation: optimise`` its ``optimise.n_omega`` key path, its grid size and
+        the coefficients it fits (num_degree + den_degree + 1).
     keys : dict, optional
         Key paths of the terms: ``time``, ``record``, ``delay``, ``noise``, ``rls``,
         ``analysis``.
@@ -239,7 +251,30 @@ def footprint(n_steps: int, *, exogenous: int, records: int, delays: Sequence[fl
                                    keys.get("analysis"),
                                    f"{loops} loop(s) × {n_omega:,} frequencies × "
                                    f"{_FREQ_BYTES} B", "use a smaller analysis.n_omega"))
+    for key, grid_size, n_par in optimisers:
+        per_point = _MP_BYTES_FIXED + _MP_BYTES_PER_PARAMETER * int(n_par)
+        terms.append(FootprintTerm("the MP-approximation optimiser's grid",
+                                   int(grid_size) * per_point, key,
+                                   f"{int(grid_size):,} frequencies × {per_point} B",
+                                   f"use a smaller {key} (the default is 200)"))
     return Footprint(tuple(terms))
+
+
+def _optimisers(case) -> list[tuple[str, int, int]]:
+    """``(key, n_omega, parameters)`` of every ``approximation: optimise`` of the case's
+    controller and compensators (the blocks that design one when the loop is built)."""
+    out = []
+    blocks = [("controller", case.controller)] + [
+        (f"compensators.{i}", c) for i, c in enumerate(getattr(case, "compensators", ()))]
+    for where, blk in blocks:
+        params = getattr(blk, "params", None)
+        if getattr(params, "approximation", None) != "optimise":
+            continue
+        opts = {**_MP_DEFAULTS, **{k: v for k, v in (getattr(params, "optimise", None) or {})
+                                   .items() if v is not None}}
+        out.append((f"{where}.optimise.n_omega", int(opts["n_omega"]),
+                    int(opts["num_degree"]) + int(opts["den_degree"]) + 1))
+    return out
 
 
 def _case_prefix(term: FootprintTerm) -> str:
@@ -270,7 +305,8 @@ def case_footprint(case) -> Footprint:
     return footprint(n, exogenous=5, records=len(STANDARD_RECORD) + len(wanted),
                      delays=delays, noise_draws=noise,
                      n_omega=case.analysis.n_omega if case.analysis.margins else 0,
-                     loops=1 if case.analysis.margins else 0, keys=_CASE_KEYS)
+                     loops=1 if case.analysis.margins else 0, optimisers=_optimisers(case),
+                     keys=_CASE_KEYS)
 
 
 def _noise_draws(case) -> list[int]:
@@ -323,7 +359,8 @@ def diagram_footprint(diagram: Diagram, case=None, *, loops: int | None = None) 
                      delays=delays, varying_delays=varying, noise_draws=noise, rls=rls,
                      scheduled=scheduled,
                      n_omega=case.analysis.n_omega if margins else 0,
-                     loops=(1 if loops is None else loops) if margins else 0, keys=keys)
+                     loops=(1 if loops is None else loops) if margins else 0,
+                     optimisers=_optimisers(case) if case is not None else (), keys=keys)
 
 
 def _compensator_key(case, element: str) -> str | None:

@@ -43,6 +43,7 @@ from .model import (
     Scenario,
 )
 from .plain import DICT_FILE, check_discrete, plain_data
+from .ranges import MAX_SEED
 from .sections import (
     FIGURE_COMMON_KEYS,
     SWEEP_FIGURE_DEFAULTS,
@@ -194,9 +195,10 @@ def _figure(value: Any, origins: Origins, sweep_kind: str | None) -> FigureConfi
 
 
 def _seed(value: Any, path: tuple[str, ...], origins: Origins, case: str | None = None) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-        raise _fail(f"expected a non-negative integer, found {describe_value(value)}", path,
-                    origins, case)
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_SEED:
+        # the seed is stored as an int64 attribute of the trace file
+        raise _fail(f"expected an integer 0 … 2**63 − 1 (MAX_SEED), found "
+                    f"{describe_value(value)}", path, origins, case)
     return value
 
 

@@ -99,7 +99,7 @@ KEYS: tuple[KeySpec, ...] = (
     KeySpec("time", "section", "case", "fixed step and run length", model=TimeConfig,
             required=True, unit="s"),
     KeySpec("seed", "int", "case", "seed of the random streams (noise, random references); "
-            ">= 0", default=0),
+            "0 … 2**63 − 1", default=0),
     KeySpec("plant", "block", "case", "the plant P", family="lti", required=True),
     KeySpec("controller", "block", "case", "the feedback controller K (sees e = r − y_meas)",
             family="lti", required=True),

@@ -18,6 +18,10 @@ from pydantic import AfterValidator, Field
 __all__ = [
     "MAX_AXIS_LIMIT",
     "MAX_COEFFICIENT",
+    "MAX_INT64",
+    "MAX_MODEL_ORDER",
+    "MAX_POLYNOMIAL_LENGTH",
+    "MAX_SEED",
     "AtLeastDt",
     "AxisLimits",
     "Coefficient",
@@ -39,6 +43,22 @@ __all__ = [
 #: small enough that products of a few coefficients (realisations, designs, discretisation)
 #: stay far from float overflow: 1.8e308 in a denominator is refused here, not in scipy.
 MAX_COEFFICIENT = 1e12
+
+#: Highest order of a model written in a scenario (a transfer function's degree, the number of
+#: zeros or poles, a state-space model's states). Far beyond the thesis's models (order <= 5 in
+#: the shipped configs; a designed H-infinity controller's is the plant's + W_S's + 1), and low
+#: enough that ``validate`` (realisation, discretisation, the O(n³) eigenvalue checks of every element)
+#: stays within a few seconds: measured 3.0 s for an order-200 plant against 2.9 s for order 50
+#: and 4.4 s for order 500 (docs/scenarios.md, "Value ranges").
+MAX_MODEL_ORDER = 100
+#: Most coefficients of a polynomial (``num``, ``den``): order :data:`MAX_MODEL_ORDER`.
+MAX_POLYNOMIAL_LENGTH = MAX_MODEL_ORDER + 1
+
+#: Largest integer stored as an int64 attribute of a trace or sweep file (a seed, a sweep's
+#: sample count, a stride).
+MAX_INT64 = 2**63 - 1
+#: Largest seed (``seed``, ``sweep.seed``, ``optimise.seed``): 2**63 − 1, an int64 attribute.
+MAX_SEED = MAX_INT64
 
 #: Largest magnitude of a figure's axis limit: matplotlib's tick locator overflows near 1.8e308.
 MAX_AXIS_LIMIT = 1e100
@@ -113,8 +133,9 @@ Coefficient = Annotated[float, Field(allow_inf_nan=False), AfterValidator(check_
                         Range(f"|c| <= {MAX_COEFFICIENT:g}")]
 #: Polynomial coefficients, descending powers of s, as blocks take them (checked by the block's
 #: validator: numbers, finite, not all zero, each |c| <= MAX_COEFFICIENT).
-Polynomial = Annotated[tuple[float, ...],
-                       Range(f"coefficients finite, not all zero, |c| <= {MAX_COEFFICIENT:g}")]
+Polynomial = Annotated[tuple[float, ...], Field(max_length=MAX_POLYNOMIAL_LENGTH),
+                       Range(f"coefficients finite, not all zero, |c| <= {MAX_COEFFICIENT:g}, "
+                             f"at most {MAX_POLYNOMIAL_LENGTH} coefficients")]
 _AxisValue = Annotated[float, Field(ge=-MAX_AXIS_LIMIT, le=MAX_AXIS_LIMIT,
                                     allow_inf_nan=False)]
 #: Axis limits ``[low, high]``: finite, |v| <= MAX_AXIS_LIMIT, low < high.

@@ -20,6 +20,7 @@ from pydantic import (
 from pydantic_core import PydanticCustomError
 
 from ..registry import suggest
+from .ranges import MAX_INT64, MAX_SEED
 
 __all__ = [
     "AXIS_KEYS",
@@ -165,7 +166,7 @@ class RecordConfig(Section):
     add: tuple[SignalName, ...] = Field(
         (), description="signals stored besides `signals` (its default when not given): "
                         "`record: {add: [dob/d_hat]}` keeps every standard signal too")
-    every: int = Field(1, ge=1, strict=True, description="store every n-th sample")
+    every: int = Field(1, ge=1, le=MAX_INT64, strict=True, description="store every n-th sample")
 
     @model_validator(mode="after")
     def _add(self):
@@ -492,7 +493,8 @@ class SweepRecordConfig(Section):
         ("y",), description="signals stored per sample (`[]`: metrics only)")
     add: tuple[SignalName, ...] = Field(
         (), description="signals stored besides `signals` (its default `[y]` when not given)")
-    every: int = Field(10, ge=1, strict=True, description="store every n-th sample of them")
+    every: int = Field(10, ge=1, le=MAX_INT64, strict=True,
+                       description="store every n-th sample of them")
 
     @model_validator(mode="after")
     def _add(self):
@@ -509,10 +511,10 @@ class SweepConfig(Section):
         None, strict=True, pattern=r"^[A-Za-z_][A-Za-z0-9_]*$",
         description="figure kind of the sweep file (default: nyquist_overlay for frequency, "
                     "sweep_time for time sweeps; delay_map: the delay × uncertainty map)")
-    n: int | None = Field(None, ge=1, strict=True,
+    n: int | None = Field(None, ge=1, le=MAX_INT64, strict=True,
                           description="Monte Carlo samples (per grid point with `grid`); "
                                       "default 100, or 1 with `grid`")
-    seed: int = Field(0, ge=0, strict=True,
+    seed: int = Field(0, ge=0, le=MAX_SEED, strict=True,
                       description="root seed: sample i draws from SeedSequence(seed).spawn(n)[i]")
     cases: tuple[str, ...] | None = Field(None, min_length=1,
                                           description="cases to sweep (default: all)")
