@@ -51,6 +51,7 @@ from .sections import (
     MetricsConfig,
     Section,
     TimeConfig,
+    figure_text_problem,
 )
 from .strict_yaml import compose, dotted, to_data
 
@@ -183,6 +184,10 @@ def _figure(value: Any, origins: Origins, sweep_kind: str | None) -> FigureConfi
                  "null)" if takes else "")
         raise _fail(f"unknown key {k!r} for a {kind!r} figure{whose}{suggest(k, allowed)} "
                     f"(expected one of: {', '.join(allowed)})", ("figure", k), origins)
+    # the limits the trace reader holds figure_json to, at the key the user wrote
+    problem = figure_text_problem(value)
+    if problem:
+        raise _fail(problem[1], ("figure", *problem[0]), origins)
     common = {k: v for k, v in value.items() if k in FIGURE_COMMON_KEYS}
     options = _section(options_model, {k: v for k, v in value.items()
                                        if k in options_model.model_fields}, "figure", origins)

@@ -20,6 +20,7 @@ from pydantic import (
 from pydantic_core import PydanticCustomError
 
 from ..registry import suggest
+from ..traces.layout import MAX_FIGURE_ITEMS, MAX_LABEL_CHARS
 from .ranges import MAX_INT64, MAX_SEED
 
 __all__ = [
@@ -277,6 +278,49 @@ class FigureOptions(StrictSection):
 #: The figure kind a sweep draws when ``sweep.figure`` does not choose one, by ``sweep.kind``.
 SWEEP_FIGURE_DEFAULTS = {"frequency": "nyquist_overlay", "time": "sweep_time"}
 
+#: matplotlib's legend locations (``Axes.legend(loc=...)``), listed so that ``validate`` does
+#: not import matplotlib.
+LEGEND_LOCATIONS = ("best", "upper right", "upper left", "lower left", "lower right", "right",
+                    "center left", "center right", "lower center", "upper center", "center")
+
+
+def figure_text_problem(v: Any, path: tuple[str, ...] = ()) -> tuple[tuple[str, ...], str] | None:
+    """The key path and the problem of the first text in a figure section the trace reader
+    would refuse (``delaycomp.traces.layout.small_texts``): a string (a key too) longer than
+    :data:`~delaycomp.traces.layout.MAX_LABEL_CHARS` or not valid UTF-8 (a lone surrogate), a
+    list or mapping of more than :data:`~delaycomp.traces.layout.MAX_FIGURE_ITEMS` items; None
+    when there is none."""
+    if isinstance(v, str):
+        if len(v) > MAX_LABEL_CHARS:
+            return path, (f"expected a text of at most {MAX_LABEL_CHARS} characters "
+                          f"(MAX_LABEL_CHARS), found {len(v)} characters")
+        try:
+            v.encode("utf-8")
+        except UnicodeEncodeError:
+            return path, ("expected text (valid UTF-8), found a lone surrogate escape "
+                          f"{v!r:.60}")
+        return None
+    if isinstance(v, (list, tuple, dict)):
+        if len(v) > MAX_FIGURE_ITEMS:
+            return path, (f"expected at most {MAX_FIGURE_ITEMS} items (MAX_FIGURE_ITEMS), "
+                          f"found {len(v)}")
+        items = v.items() if isinstance(v, dict) else enumerate(v)
+        for k, x in items:
+            at = (*path, str(k))
+            problem = (figure_text_problem(k, at) if isinstance(k, str) else None) \
+                or figure_text_problem(x, at)
+            if problem:
+                return problem
+    return None
+
+
+def _legend_loc(v: str | None) -> str | None:
+    if v is not None and v not in LEGEND_LOCATIONS:
+        raise ValueError(f"expected a matplotlib legend location ({', '.join(LEGEND_LOCATIONS)})"
+                         f", found {v!r:.80}{suggest(v, LEGEND_LOCATIONS)}")
+    return v
+
+
 #: The keys every figure kind takes (:class:`FigureConfig`'s fields but the options).
 FIGURE_COMMON_KEYS = ("kind", "title", "colors", "labels", "legend_loc", "palette")
 
@@ -291,14 +335,19 @@ class FigureConfig(Section):
     kind: str = Field("time", strict=True, pattern=r"^[A-Za-z_][A-Za-z0-9_]*$",
                       description="figure kind, with its own options (see the figure kinds "
                                   "below)")
-    title: str | None = Field(None, strict=True, description="figure title")
+    title: str | None = Field(None, strict=True, max_length=MAX_LABEL_CHARS,
+                              description="figure title (every text of the figure section at "
+                                          f"most {MAX_LABEL_CHARS} characters, every list at "
+                                          f"most {MAX_FIGURE_ITEMS} items)")
     colors: dict[str, Color] = Field(
         default_factory=dict,
         description="case → matplotlib colour, as the thesis captions say "
                     "(e.g. {no_delay: green, tau10: red}); must name cases")
     labels: dict[str, str] = Field(default_factory=dict,
                                    description="case → legend label (default: the case name)")
-    legend_loc: str | None = Field(None, strict=True, description="matplotlib legend location")
+    legend_loc: Annotated[str | None, AfterValidator(_legend_loc)] = Field(
+        None, strict=True, description="matplotlib legend location: "
+                                       + ", ".join(LEGEND_LOCATIONS))
     palette: Literal["okabe_ito", "thesis"] = Field(
         "okabe_ito", description="`okabe_ito`: colour-blind-safe colours (a thesis colour word "
                                  "such as red is drawn as its Okabe–Ito counterpart) with line "
