@@ -19,6 +19,7 @@ from .runner import simulate as _simulate_scenario
 from .scenario import Scenario, load_scenario
 from .sweeps.study import SweepResult
 from .sweeps.study import run_sweep as _run_sweep_file
+from .errors import TraceError
 from .traces import read_traces, write_traces
 
 __all__ = [
@@ -71,7 +72,11 @@ def run_scenario(path, *, overrides: Sequence[str] = (), fast: bool = False, out
     result = _simulate_scenario(scenario, cache_dir=cache_dir, progress=progress, keep_going=True,
                                 max_memory=max_memory)
     out = Path(out_dir) if out_dir is not None else Path("results") / scenario.name
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except (FileExistsError, NotADirectoryError):  # a file where a folder must be
+        raise TraceError(f"cannot make the output folder {str(out)!r}: it or a folder above "
+                         "it is a file; expected a folder") from None
     trace_path = write_traces(result, out / "traces.h5")
     # a case stopped by a numerical fault has its finite prefix to draw
     drawable = any(c.status != "failed" or c.t.size for c in result.cases.values())

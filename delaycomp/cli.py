@@ -223,9 +223,23 @@ def case_table(result) -> str:
 
 ScenariosArg = Annotated[list[Path], typer.Argument(help="Scenario YAML file(s)",
                                                     dir_okay=False, metavar="SCENARIO...")]
+def _out_folder(value: Path | None) -> Path | None:
+    """``--out``: refused as typer refuses a file (``file_okay=False``) when it lies under a
+    file, which no folder can be made in."""
+    if value is None:
+        return value
+    for above in value.absolute().parents:
+        if above.exists():
+            if not above.is_dir():
+                raise typer.BadParameter(f"'{value}' is under '{above}', a file: expected a "
+                                         "folder")
+            break
+    return value
+
+
 OutDirOpt = Annotated[Path | None, typer.Option(
     "--out", help="Output folder (default results/<scenario>/; with several scenarios "
-                  "<out>/<scenario>/)", file_okay=False)]
+                  "<out>/<scenario>/)", file_okay=False, callback=_out_folder)]
 WorkersOpt = Annotated[int | None, typer.Option(
     "--workers", "--jobs", "-j", min=1, metavar="N",
     help="Worker processes (--jobs is the same option; default: run 1, sweep every core)")]
@@ -756,7 +770,7 @@ def design_mp_approx(
 def sweep(scenario: ScenarioArg, set_: SetOpt = None, fast: FastOpt = False,
           out: Annotated[Path | None, typer.Option(
               "--out", help="Output folder (default results/<scenario>/)",
-              file_okay=False)] = None,
+              file_okay=False, callback=_out_folder)] = None,
           workers: WorkersOpt = None,
           scheduler: Annotated[str | None, typer.Option(
               "--scheduler", help="Run on this Dask cluster, e.g. tcp://host:8786 "
@@ -858,7 +872,8 @@ def compare(a: Annotated[Path, typer.Argument(help="Trace file A (traces.h5 or s
             case: Annotated[list[str] | None, typer.Option(
                 "--case", metavar="CASE", help="Case to compare (repeat; default: every case in both)")] = None,
             out: Annotated[Path | None, typer.Option(
-                "--out", help="Figure folder (default: A's folder)", file_okay=False)] = None,
+                "--out", help="Figure folder (default: A's folder)", file_okay=False,
+                callback=_out_folder)] = None,
             quiet: QuietOpt = False):
     """Overlay two runs (a figure) and print the differences of their metrics, B − A."""
     del quiet  # accepted as everywhere; this command prints its result and errors only
