@@ -404,7 +404,7 @@ def parse_size(text: str | int | float) -> int:
     Raises
     ------
     ValueError
-        Not a size, or not > 0.
+        Not a size, not finite, or below 1 byte.
     """
     if isinstance(text, bool):
         raise ValueError(f"expected a size such as 4GiB or 500M, got {text!r}")
@@ -415,8 +415,10 @@ def parse_size(text: str | int | float) -> int:
         if not m or m.group(2).lower() not in _UNITS:
             raise ValueError(f"expected a size such as 4GiB, 500M or 1e9 (bytes), got {text!r}")
         value = float(m.group(1)) * _UNITS[m.group(2).lower()]
-    if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"expected a size > 0, got {text!r}")
+    if not math.isfinite(value):
+        raise ValueError(f"expected a finite size such as 4GiB or 500M, got {text!r}")
+    if value < 1:  # 0, or a fraction of a byte: no limit any case could meet
+        raise ValueError(f"expected a size of at least 1 byte, got {text!r}")
     return int(value)
 
 

@@ -9,6 +9,7 @@ expected — with "did you mean …" for misspelt keys and block types. The form
 from __future__ import annotations
 
 import copy
+import os
 import re
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -530,8 +531,17 @@ def load_scenario(source: str | Path | Mapping[str, Any], *, overrides: Sequence
         return parse_mapping(source, overrides=overrides, fast=fast)
     if isinstance(source, str) and ("\n" in source or source.lstrip().startswith("{")):
         return parse_scenario(source, overrides=overrides, fast=fast)
+    if not isinstance(source, str | os.PathLike):
+        raise ScenarioError("expected a scenario: a file path, YAML text or a mapping, found "
+                            f"{describe_value(source)}")
     path = source
     file = str(path)
+    if not file.strip():
+        raise ScenarioError("expected a scenario: a file path, YAML text or a mapping, found "
+                            "an empty string")
+    if Path(path).is_dir():
+        raise ScenarioError("cannot read the scenario: it is a folder; expected a scenario "
+                            "(YAML) file", file=file)
     try:
         text = Path(path).read_text(encoding="utf-8")
     except UnicodeDecodeError as err:

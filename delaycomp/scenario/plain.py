@@ -49,8 +49,14 @@ def _is_delay_slot(path: tuple[str, ...]) -> bool:
     return len(rest) == 1 and rest[0] in _DELAY_SLOTS
 
 
+#: Deepest nesting of a scenario mapping (a scenario nests a handful of levels; Python's
+#: recursion limit is 1000).
+MAX_DEPTH = 100
+
+
 def plain_data(value: Any, path: tuple[str, ...] = (),
-               discrete: list[DiscreteSystem] | None = None) -> Any:
+               discrete: list[DiscreteSystem] | None = None,
+               _parents: tuple[int, ...] = ()) -> Any:
     """The plain YAML-like tree of a scenario mapping (a new tree; ``value`` is not changed).
 
     Parameters
@@ -89,16 +95,23 @@ def plain_data(value: Any, path: tuple[str, ...] = (),
             return {"type": "constant", "tau": value}
         return value
     if isinstance(value, np.ndarray):
-        return plain_data(value.tolist(), path, discrete)
+        return plain_data(value.tolist(), path, discrete, _parents)
+    if isinstance(value, dict | list | tuple):
+        if id(value) in _parents:
+            raise _fail("expected plain data, found a mapping or list that contains itself",
+                        path)
+        if len(_parents) >= MAX_DEPTH:
+            raise _fail(f"expected plain data nested at most {MAX_DEPTH} levels deep", path)
+        inner = (*_parents, id(value))
     if isinstance(value, dict):
         out: dict[str, Any] = {}
         for k, v in value.items():
             if not isinstance(k, str):
                 raise _fail(f"a mapping key must be a string, found {describe_value(k)}", path)
-            out[k] = plain_data(v, (*path, k), discrete)
+            out[k] = plain_data(v, (*path, k), discrete, inner)
         return out
     if isinstance(value, list | tuple):
-        return [plain_data(v, (*path, str(i)), discrete) for i, v in enumerate(value)]
+        return [plain_data(v, (*path, str(i)), discrete, inner) for i, v in enumerate(value)]
     spec = _lti_spec(value, path, discrete)
     if spec is not None:
         return spec
