@@ -266,3 +266,28 @@ def test_run_table_prints_no_margins_for_an_unstable_loop(runner, tmp_path):
     assert rate == pytest.approx(sigma, rel=0.04)
     assert metrics["growth_rate"] == pytest.approx(rate, rel=2e-3)
     assert metrics["peak"] == max(metrics["max_y"], -metrics["min_y"])
+
+
+@pytest.mark.parametrize("command", [["run"], ["sweep", "--dry-run"]])
+def test_an_out_folder_under_a_file_is_refused_like_a_file(tmp_path, command):
+    # review of issue 14, finding 10: no folder can be made under a regular file
+    afile = tmp_path / "afile"
+    afile.write_text("not a folder", encoding="utf-8")
+    cfg = str(ROOT / ("configs/fig5_4.yaml" if command[0] == "sweep" else "configs/fig5_3.yaml"))
+    for out in (afile, afile / "sub" / "deeper"):
+        res = CliRunner().invoke(app, [*command, cfg, "--fast", "--out", str(out)])
+        assert res.exit_code == 2, res.output
+        assert "Invalid value for '--out'" in res.output
+        assert "Traceback" not in res.output
+    assert afile.read_text(encoding="utf-8") == "not a folder"
+
+
+def test_run_scenario_under_a_file_raises_a_trace_error(tmp_path):
+    from delaycomp.api import run_scenario
+    from delaycomp.errors import DelaycompError, TraceError
+
+    afile = tmp_path / "afile"
+    afile.write_text("", encoding="utf-8")
+    with pytest.raises(TraceError, match="expected a folder") as err:
+        run_scenario(ROOT / "configs/fig5_3.yaml", fast=True, out_dir=afile / "sub", plot=False)
+    assert isinstance(err.value, DelaycompError)

@@ -253,3 +253,39 @@ def test_every_shipped_config_fits_the_default_limit(fast):
         sc = load_scenario(cfg, fast=fast)
         total = fp.check_scenario(sc).total
         assert total < fp.default_memory_limit(), cfg
+
+
+def test_the_optimisers_grid_is_counted_and_refused_before_the_design_runs(monkeypatch):
+    # review of issue 14, finding 1: `approximation: optimise` allocates its own frequency grid
+    def refuse(*_args, **_kwargs):
+        raise AssertionError("the guard let the MP approximation be designed")
+
+    monkeypatch.setattr("delaycomp.design.mp_approx.mp_approximation", refuse)
+    cfg = str(ROOT / "configs/fig5_11.yaml")
+    key = "cases.optimised.controller.optimise.n_omega"
+    sc = load_scenario(cfg, overrides=[f"{key}=20000"])
+    term = next(t for t in fp.scenario_footprint(sc).terms if "optimiser" in t.name)
+    assert (term.case, term.key) == ("optimised", "controller.optimise.n_omega")
+    # 20 000 points × (320 + 32 · 4 coefficients of degrees 2/1) B
+    assert term.nbytes == 20000 * (16 * 20 + 32 * 4)
+    need = fp.scenario_footprint(sc).total
+    res = CliRunner().invoke(app, ["validate", cfg, "--set", f"{key}=20000",
+                                   "--max-memory", str(need - 1)])
+    assert res.exit_code == 2, res.output
+    assert f"--set {key}=20000: {key}: " in res.stderr
+    assert "the MP-approximation optimiser's grid" in res.stderr
+    assert "use a smaller controller.optimise.n_omega" in res.stderr
+    assert "Traceback" not in res.output
+
+
+@pytest.mark.parametrize(("value", "expected"), [
+    ("1e400", "expected a finite size"), ("1e-9", "at least 1 byte"), ("0", "at least 1 byte"),
+])
+def test_a_limit_must_be_finite_and_at_least_a_byte(value, expected):
+    res = CliRunner().invoke(app, ["validate", "--no-build", str(ROOT / "configs/fig5_3.yaml"),
+                                   "--max-memory", value])
+    assert res.exit_code == 2, res.output
+    assert "--max-memory" in res.output and expected in res.output
+    with pytest.raises(ValueError, match=expected):
+        fp.parse_size(value)
+    assert fp.parse_size("1") == 1

@@ -210,3 +210,45 @@ def test_simulate_takes_a_mapping_a_path_or_yaml_text(tmp_path):
     assert short.cases["main"].t[-1] == pytest.approx(1.0)
     with pytest.raises(TypeError, match="overrides"):
         simulate(load_scenario(text), overrides=["time.t_end=1"])
+
+
+@pytest.mark.parametrize(("value", "fragment"), [
+    (5, "found 5"), (None, "found null"), ([1, 2], "found [1, 2]"), (b"x.yaml", "found"),
+    ("", "found an empty string"), ("  ", "found an empty string"),
+])
+def test_what_is_no_scenario_is_a_scenario_error(value, fragment):
+    # review of issue 14, finding 15: not a TypeError, nor "cannot read: Is a directory"
+    for call in (load_scenario, simulate):
+        with pytest.raises(ScenarioError, match="expected a scenario: a file path, YAML text "
+                                                "or a mapping") as err:
+            call(value)
+        assert fragment in str(err.value)
+
+
+def test_a_folder_is_not_a_scenario_file(tmp_path):
+    with pytest.raises(ScenarioError, match="it is a folder; expected a scenario"):
+        load_scenario(tmp_path)
+
+
+def test_a_mapping_that_contains_itself_is_a_scenario_error():
+    scenario = {"time": {"dt": 0.05, "t_end": 5.0}, "plant": control.tf([1.0], [1.0, 1.0]),
+                "controller": control.tf([1.0], [1.0])}
+    scenario["cases"] = {"main": scenario}
+    with pytest.raises(ScenarioError, match="contains itself") as err:
+        load_scenario(scenario)
+    assert err.value.key.startswith("cases.main")
+    # a value shared by two keys is no cycle
+    shared = {"type": "step"}
+    ok = load_scenario({**{k: v for k, v in scenario.items() if k != "cases"},
+                        "reference": shared, "cases": {"a": {"reference": shared}}})
+    assert list(ok.cases) == ["a"]
+
+
+def test_a_mapping_nested_too_deeply_is_a_scenario_error():
+    deep: dict = {}
+    inner = deep
+    for _ in range(5000):
+        inner["x"] = {}
+        inner = inner["x"]
+    with pytest.raises(ScenarioError, match="nested at most 100 levels deep"):
+        load_scenario({"time": {"dt": 0.05, "t_end": 5.0}, "description": deep})

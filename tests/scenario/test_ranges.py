@@ -18,7 +18,15 @@ from delaycomp.errors import DesignError, DesignInputError, ScenarioError
 from delaycomp.registry import names
 from delaycomp.scenario import KEYS, load_scenario
 from delaycomp.scenario.docs import render_scenarios_md
-from delaycomp.scenario.ranges import MAX_COEFFICIENT
+from delaycomp.blocks.parameters import MAX_MP_GRID, MAX_MP_ITERATIONS, MAX_MP_STARTS
+from delaycomp.scenario.ranges import (
+    MAX_COEFFICIENT,
+    MAX_MODEL_ORDER,
+    MAX_POLYNOMIAL_LENGTH,
+    MAX_SEED,
+)
+from delaycomp.scenario.sections import LEGEND_LOCATIONS
+from delaycomp.traces.layout import MAX_FIGURE_ITEMS, MAX_LABEL_CHARS
 
 CONFIGS = Path(__file__).resolve().parents[2] / "configs"
 HUGE = "1.7976931348623157e308"
@@ -35,6 +43,27 @@ REPRODUCTIONS = [
     ("fig5_3", f"figure.ylim=[-2.5, {HUGE}]", "figure.ylim.1", "expected a value <= 1e+100"),
     ("fig5_3", "figure.ylim=[1.7, -2.5]", "figure.ylim", "low < high"),
     ("fig5_3", "figure.ylim=[-2.5, .inf]", "figure.ylim.1", "finite"),
+    # review of issue 14: the optimiser's grid and starts (1, 2), a model's order (3), a seed
+    # that overflows the trace file's int64 attribute (5), figure texts the reader refuses (7)
+    ("fig5_11", "cases.optimised.controller.optimise.n_omega=1000000000",
+     "cases.optimised.controller.optimise.n_omega", f"expected a value <= {MAX_MP_GRID}"),
+    ("fig5_11", "cases.optimised.controller.optimise.starts=1000000000",
+     "cases.optimised.controller.optimise.starts", f"expected a value <= {MAX_MP_STARTS}"),
+    ("fig5_11", "cases.optimised.controller.optimise.maxiter=1000000000",
+     "cases.optimised.controller.optimise.maxiter", f"expected a value <= {MAX_MP_ITERATIONS}"),
+    ("fig5_11", f"plant.den=[{', '.join(['1'] + ['0'] * MAX_POLYNOMIAL_LENGTH)}]", "plant.den",
+     f"at most {MAX_POLYNOMIAL_LENGTH} items"),
+    ("fig5_11", f"plant.den=[{', '.join(['1'] * (MAX_POLYNOMIAL_LENGTH + 1))}]", "plant.den",
+     f"at most {MAX_POLYNOMIAL_LENGTH} items"),
+    ("fig5_3", f"seed={MAX_SEED + 1}", "seed", "expected an integer 0 … 2**63 − 1"),
+    ("fig5_3", f"figure.title={'x' * 5000}", "figure.title",
+     f"at most {MAX_LABEL_CHARS} characters (MAX_LABEL_CHARS), found 5000"),
+    ("fig5_3", f"figure.labels.nominal={'x' * 1500}", "figure.labels.nominal",
+     f"at most {MAX_LABEL_CHARS} characters"),
+    ("fig6_8", f"figure.signals=[{', '.join(['y'] * (MAX_FIGURE_ITEMS + 1))}]",
+     "figure.signals", f"expected at most {MAX_FIGURE_ITEMS} items"),
+    ("fig6_8", "figure.legend_loc=upper rigth", "figure.legend_loc",
+     "did you mean 'upper right'"),
 ]
 
 
@@ -246,3 +275,77 @@ def test_the_optimise_options_declare_the_design_s_costs_and_are_documented():
     assert tuple(MPOptionValues.model_fields) == MP_OPTION_NAMES
     text = render_scenarios_md()
     assert "| `min_damping` | number (>= 0, <= 1) or null |" in text
+
+
+def test_the_bounds_leave_the_shipped_configs_and_the_defaults_well_inside():
+    # every shipped model far below the order cap, the optimiser's defaults far below theirs
+    orders = []
+    for path in sorted(CONFIGS.glob("*.yaml")):
+        for case in load_scenario(path).cases.values():
+            for blk in (case.plant, case.controller, *case.compensators):
+                for name in ("num", "den"):
+                    value = getattr(getattr(blk, "params", None), name, None)
+                    if isinstance(value, tuple):
+                        orders.append(len(value) - 1)
+    assert orders and max(orders) <= MAX_MODEL_ORDER / 10
+    assert (200, 8, 500) < (MAX_MP_GRID / 10, MAX_MP_STARTS / 10, MAX_MP_ITERATIONS / 10)
+
+
+def test_the_largest_order_and_seed_are_accepted():
+    den = "[" + ", ".join(["1"] + ["0"] * (MAX_MODEL_ORDER - 1) + ["1"]) + "]"
+    sc = load_scenario(CONFIGS / "fig5_11.yaml", overrides=[f"plant.den={den}",
+                                                            f"seed={MAX_SEED}"])
+    case = sc.cases["original"]
+    assert len(case.plant.params.den) == MAX_POLYNOMIAL_LENGTH
+    assert case.seed == MAX_SEED
+
+
+@pytest.mark.parametrize(("override", "key"), [
+    (f"poles=[{', '.join(['-1'] * (MAX_MODEL_ORDER + 1))}]", "plant.poles"),
+    (f"zeros=[{', '.join(['-1'] * (MAX_MODEL_ORDER + 1))}]", "plant.zeros"),
+])
+def test_a_zpk_model_has_the_order_cap(override, key):
+    res = _cli("validate", "--no-build", str(CONFIGS / "fig5_3.yaml"), "--set",
+               "plant={type: zpk, poles: [-1], gain: 1}", "--set", f"plant.{override}")
+    assert res.exit_code == 2, res.output
+    assert f"{key}: expected at most {MAX_MODEL_ORDER} items" in res.output
+    assert "Traceback" not in res.output
+
+
+def test_a_lone_surrogate_in_a_figure_text_is_refused_at_its_line(tmp_path):
+    text = (CONFIGS / "fig5_3.yaml").read_text(encoding="utf-8")
+    bad = tmp_path / "bad.yaml"
+    title = 'title: "Fig 5.3 — Nyquist diagram of the nominal system"'
+    assert title in text
+    bad.write_text(text.replace(title, 'title: "bad \\ud800 title"'), encoding="utf-8")
+    line = next(i for i, ln in enumerate(bad.read_text(encoding="utf-8").splitlines(), 1)
+                if "ud800" in ln)
+    out = tmp_path / "out"
+    for args in (["validate", "--no-build", str(bad)], ["run", str(bad), "--out", str(out)]):
+        res = _cli(*args)
+        assert res.exit_code == 2, res.output
+        assert f"{bad}:{line}: figure.title: expected text (valid UTF-8)" in res.output
+        assert "Traceback" not in res.output
+    assert not out.exists()
+
+
+def test_every_matplotlib_legend_location_is_accepted():
+    import matplotlib.legend
+
+    # the names listed (validate does not import matplotlib) are matplotlib's own
+    assert set(LEGEND_LOCATIONS) == set(matplotlib.legend.Legend.codes)
+    for loc in LEGEND_LOCATIONS:
+        sc = load_scenario(CONFIGS / "fig6_8.yaml", overrides=[f"figure.legend_loc={loc}"])
+        assert sc.figure.legend_loc == loc
+
+
+def test_a_sweep_seed_beyond_int64_is_refused_by_validate_and_sweep(tmp_path):
+    override = f"sweep.seed={MAX_SEED + 1}"
+    path = str(CONFIGS / "fig5_4.yaml")
+    out = tmp_path / "out"
+    for args in (["validate", "--no-build", path], ["sweep", path, "--out", str(out)]):
+        res = _cli(*args, "--fast", "--set", override)
+        assert res.exit_code == 2, res.output
+        assert f"--set {override}: sweep.seed: expected a value <= {MAX_SEED}" in res.output
+        assert "Traceback" not in res.output
+    assert not out.exists()
