@@ -14,12 +14,12 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from . import blocks  # noqa: F401  (registers the built-in blocks)
+from .errors import TraceError
 from .figures import plot_traces
 from .runner import simulate as _simulate_scenario
 from .scenario import Scenario, load_scenario
 from .sweeps.study import SweepResult
 from .sweeps.study import run_sweep as _run_sweep_file
-from .errors import TraceError
 from .traces import read_traces, write_traces
 
 __all__ = [

@@ -23,7 +23,13 @@ from ..design.polynomials import as_polynomial, companion_form
 from ..errors import DesignInputError, ScenarioError
 from ..loop import DISCRETISATION_METHODS
 from ..registry import register
-from ..scenario.ranges import MAX_COEFFICIENT, MAX_MODEL_ORDER, Coefficient, MultipleOfDt, Polynomial
+from ..scenario.ranges import (
+    MAX_COEFFICIENT,
+    MAX_MODEL_ORDER,
+    Coefficient,
+    MultipleOfDt,
+    Polynomial,
+)
 from .base import LTIBlock, Params
 
 __all__ = [

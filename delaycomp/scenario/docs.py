@@ -26,7 +26,15 @@ from pydantic_core import PydanticUndefined
 
 from ..registry import KINDS, figure_kind_summary, figure_kinds, names
 from .model import KEYS, KeySpec
-from .ranges import MAX_AXIS_LIMIT, MAX_COEFFICIENT, Range, range_text
+from .ranges import (
+    MAX_AXIS_LIMIT,
+    MAX_COEFFICIENT,
+    MAX_INT64,
+    MAX_MODEL_ORDER,
+    MAX_POLYNOMIAL_LENGTH,
+    Range,
+    range_text,
+)
 from .sections import STANDARD_SIGNALS, FigureConfig, TypeName
 from .strict_yaml import Dumper
 
@@ -157,10 +165,11 @@ def _annotated_range(metadata) -> str:
 
 
 def _constraints(field) -> str:
-    return _bounds(field.metadata)
+    text = field.annotation in (str, str | None)
+    return _bounds(field.metadata, text=text)
 
 
-def _bounds(metadata) -> str:
+def _bounds(metadata, *, text: bool = False) -> str:
     out = []
     for m in metadata:
         if range_text(m):
@@ -172,11 +181,13 @@ def _bounds(metadata) -> str:
         elif isinstance(m, annotated_types.Lt):
             out.append(f"< {m.lt:g}")
         elif isinstance(m, annotated_types.Le):
-            out.append(f"<= {m.le:g}")
+            # an int64 bound as its power of two, not 9.22337e+18
+            out.append("<= 2**63 − 1" if m.le == MAX_INT64 else f"<= {m.le:g}")
         elif isinstance(m, annotated_types.MinLen) and m.min_length:
             out.append(f"at least {m.min_length} item{'s' if m.min_length != 1 else ''}")
         elif isinstance(m, annotated_types.MaxLen):
-            out.append(f"at most {m.max_length} items")
+            out.append(f"at most {m.max_length} "
+                       f"{'characters' if text else 'items'}")
     return ", ".join(out)
 
 
@@ -426,8 +437,16 @@ def render_scenarios_md() -> str:
         "declared with the parameter (`delaycomp/scenario/ranges.py` holds the shared ones). "
         f"Polynomial coefficients, zeros, poles, gains and state-space entries are limited to "
         f"|c| <= {MAX_COEFFICIENT:g} (MAX_COEFFICIENT: far beyond any physical model, and far "
-        "enough from float overflow that realisations and designs stay finite); a figure's "
-        f"axis limits are `[low, high]` with low < high and |v| <= {MAX_AXIS_LIMIT:g}. A range "
+        "enough from float overflow that realisations and designs stay finite); a model written "
+        f"in a scenario has order at most {MAX_MODEL_ORDER} (MAX_MODEL_ORDER: at most "
+        f"{MAX_POLYNOMIAL_LENGTH} coefficients per polynomial, {MAX_MODEL_ORDER} zeros, poles or "
+        "states; `validate` of an order-200 plant measured 3.0 s, order 500 4.4 s, order 3000 "
+        "more than 300 s in the review); seeds and the integers stored in trace and sweep files are at most "
+        "2**63 − 1 (int64). A figure section's texts are at most 1000 characters and valid "
+        "UTF-8, its lists and mappings at most 1000 items (what the trace reader accepts, "
+        "MAX_LABEL_CHARS and MAX_FIGURE_ITEMS); `legend_loc` is one of matplotlib's legend "
+        f"locations. A figure's axis limits are `[low, high]` with low < high and "
+        f"|v| <= {MAX_AXIS_LIMIT:g}. A range "
         "that depends on the loop step (`a whole multiple of time.dt`, `>= time.dt`) is checked "
         "when the case is validated, at the parameter's key path and line.",
         "",
@@ -437,8 +456,9 @@ def render_scenarios_md() -> str:
         "memory it needs (`delaycomp/loop/footprint.py`): the time grid and every per-step "
         "array (exogenous signals and their compiled copy, delay schedules, the result's time "
         "vector), the recorded signals (8 bytes × steps each), the delay lines (max τ/dt), the "
-        "noise draws (t_end/hold), the frequency grids (`analysis.n_omega` × analysed loops) "
-        "and a fixed 4 MiB; once the loop is built, before it is compiled, the same model "
+        "noise draws (t_end/hold), the frequency grids (`analysis.n_omega` × analysed loops), "
+        "the grid of every `approximation: optimise` (`optimise.n_omega` × 320 B + 32 B per "
+        "fitted coefficient, measured 401–446 B per point at degrees 2/1) and a fixed 4 MiB; once the loop is built, before it is compiled, the same model "
         "again from the built diagram, adding what compensators bring (an RLS estimator's "
         "covariance n², θ history and delay lines; model delays; scheduled models). A run "
         "keeps every case's signals until the trace file is written, so a scenario's estimate "
@@ -448,7 +468,7 @@ def render_scenarios_md() -> str:
         "Over the limit the scenario is refused before anything is allocated, exit 2: "
         "`ResourceError` (a `ScenarioError`) names the file, the key path and line of the "
         "largest term (`time.t_end`, `record.signals`, `analysis.n_omega`, `noise.hold`, "
-        "`compensators.0`), the estimate, the limit, the terms per case and how to shrink the "
+        "`compensators.0`, `controller.optimise.n_omega`), the estimate, the limit, the terms per case and how to shrink the "
         "largest one (a larger dt or a shorter t_end, fewer recorded signals, a longer hold, a "
         "slower estimator rate, a smaller n_omega). The limit is half the machine's physical "
         "memory (`os.sysconf`; 8 GiB assumed where the system does not say), or "

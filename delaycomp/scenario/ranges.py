@@ -134,8 +134,7 @@ Coefficient = Annotated[float, Field(allow_inf_nan=False), AfterValidator(check_
 #: Polynomial coefficients, descending powers of s, as blocks take them (checked by the block's
 #: validator: numbers, finite, not all zero, each |c| <= MAX_COEFFICIENT).
 Polynomial = Annotated[tuple[float, ...], Field(max_length=MAX_POLYNOMIAL_LENGTH),
-                       Range(f"coefficients finite, not all zero, |c| <= {MAX_COEFFICIENT:g}, "
-                             f"at most {MAX_POLYNOMIAL_LENGTH} coefficients")]
+                       Range(f"coefficients finite, not all zero, |c| <= {MAX_COEFFICIENT:g}")]
 _AxisValue = Annotated[float, Field(ge=-MAX_AXIS_LIMIT, le=MAX_AXIS_LIMIT,
                                     allow_inf_nan=False)]
 #: Axis limits ``[low, high]``: finite, |v| <= MAX_AXIS_LIMIT, low < high.

@@ -13,12 +13,12 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
+from delaycomp.blocks.parameters import MAX_MP_GRID, MAX_MP_ITERATIONS, MAX_MP_STARTS
 from delaycomp.cli import app
 from delaycomp.errors import DesignError, DesignInputError, ScenarioError
 from delaycomp.registry import names
 from delaycomp.scenario import KEYS, load_scenario
 from delaycomp.scenario.docs import render_scenarios_md
-from delaycomp.blocks.parameters import MAX_MP_GRID, MAX_MP_ITERATIONS, MAX_MP_STARTS
 from delaycomp.scenario.ranges import (
     MAX_COEFFICIENT,
     MAX_MODEL_ORDER,
@@ -288,7 +288,7 @@ def test_the_bounds_leave_the_shipped_configs_and_the_defaults_well_inside():
                     if isinstance(value, tuple):
                         orders.append(len(value) - 1)
     assert orders and max(orders) <= MAX_MODEL_ORDER / 10
-    assert (200, 8, 500) < (MAX_MP_GRID / 10, MAX_MP_STARTS / 10, MAX_MP_ITERATIONS / 10)
+    assert (MAX_MP_GRID / 10, MAX_MP_STARTS / 10, MAX_MP_ITERATIONS / 10) > (200, 8, 500)
 
 
 def test_the_largest_order_and_seed_are_accepted():
