@@ -285,7 +285,8 @@ def test_a_limit_must_be_finite_and_at_least_a_byte(value, expected):
     res = CliRunner().invoke(app, ["validate", "--no-build", str(ROOT / "configs/fig5_3.yaml"),
                                    "--max-memory", value])
     assert res.exit_code == 2, res.output
-    assert "--max-memory" in res.output and expected in res.output
+    assert "--max-memory" in res.output
+    assert expected in res.output
     with pytest.raises(ValueError, match=expected):
         fp.parse_size(value)
     assert fp.parse_size("1") == 1

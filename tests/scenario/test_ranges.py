@@ -287,8 +287,12 @@ def test_the_bounds_leave_the_shipped_configs_and_the_defaults_well_inside():
                     value = getattr(getattr(blk, "params", None), name, None)
                     if isinstance(value, tuple):
                         orders.append(len(value) - 1)
-    assert orders and max(orders) <= MAX_MODEL_ORDER / 10
-    assert (MAX_MP_GRID / 10, MAX_MP_STARTS / 10, MAX_MP_ITERATIONS / 10) > (200, 8, 500)
+    assert orders
+    assert max(orders) <= MAX_MODEL_ORDER / 10
+    # the optimiser's defaults (n_omega 200, starts 8, maxiter 500) at least 10× inside
+    assert MAX_MP_GRID >= 10 * 200
+    assert MAX_MP_STARTS >= 10 * 8
+    assert MAX_MP_ITERATIONS >= 10 * 500
 
 
 def test_the_largest_order_and_seed_are_accepted():
