@@ -203,7 +203,7 @@ def _figure(value: Any, origins: Origins, sweep_kind: str | None) -> FigureConfi
 def _seed(value: Any, path: tuple[str, ...], origins: Origins, case: str | None = None) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_SEED:
         # the seed is stored as an int64 attribute of the trace file
-        raise _fail(f"expected an integer 0 … 2**63 − 1 (MAX_SEED), found "
+        raise _fail(f"expected a non-negative integer <= 2**63 − 1 (MAX_SEED), found "
                     f"{describe_value(value)}", path, origins, case)
     return value
 

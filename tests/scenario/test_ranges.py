@@ -55,7 +55,7 @@ REPRODUCTIONS = [
      f"at most {MAX_POLYNOMIAL_LENGTH} items"),
     ("fig5_11", f"plant.den=[{', '.join(['1'] * (MAX_POLYNOMIAL_LENGTH + 1))}]", "plant.den",
      f"at most {MAX_POLYNOMIAL_LENGTH} items"),
-    ("fig5_3", f"seed={MAX_SEED + 1}", "seed", "expected an integer 0 … 2**63 − 1"),
+    ("fig5_3", f"seed={MAX_SEED + 1}", "seed", "expected a non-negative integer <= 2**63 − 1"),
     ("fig5_3", f"figure.title={'x' * 5000}", "figure.title",
      f"at most {MAX_LABEL_CHARS} characters (MAX_LABEL_CHARS), found 5000"),
     ("fig5_3", f"figure.labels.nominal={'x' * 1500}", "figure.labels.nominal",
