@@ -9,6 +9,7 @@ expected — with "did you mean …" for misspelt keys and block types. The form
 from __future__ import annotations
 
 import copy
+import os
 import re
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -43,6 +44,7 @@ from .model import (
     Scenario,
 )
 from .plain import DICT_FILE, check_discrete, plain_data
+from .ranges import MAX_SEED
 from .sections import (
     FIGURE_COMMON_KEYS,
     SWEEP_FIGURE_DEFAULTS,
@@ -50,6 +52,7 @@ from .sections import (
     MetricsConfig,
     Section,
     TimeConfig,
+    figure_text_problem,
 )
 from .strict_yaml import compose, dotted, to_data
 
@@ -182,6 +185,10 @@ def _figure(value: Any, origins: Origins, sweep_kind: str | None) -> FigureConfi
                  "null)" if takes else "")
         raise _fail(f"unknown key {k!r} for a {kind!r} figure{whose}{suggest(k, allowed)} "
                     f"(expected one of: {', '.join(allowed)})", ("figure", k), origins)
+    # the limits the trace reader holds figure_json to, at the key the user wrote
+    problem = figure_text_problem(value)
+    if problem:
+        raise _fail(problem[1], ("figure", *problem[0]), origins)
     common = {k: v for k, v in value.items() if k in FIGURE_COMMON_KEYS}
     options = _section(options_model, {k: v for k, v in value.items()
                                        if k in options_model.model_fields}, "figure", origins)
@@ -194,9 +201,10 @@ def _figure(value: Any, origins: Origins, sweep_kind: str | None) -> FigureConfi
 
 
 def _seed(value: Any, path: tuple[str, ...], origins: Origins, case: str | None = None) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-        raise _fail(f"expected a non-negative integer, found {describe_value(value)}", path,
-                    origins, case)
+    if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= MAX_SEED:
+        # the seed is stored as an int64 attribute of the trace file
+        raise _fail(f"expected a non-negative integer <= 2**63 − 1 (MAX_SEED), found "
+                    f"{describe_value(value)}", path, origins, case)
     return value
 
 
@@ -523,8 +531,17 @@ def load_scenario(source: str | Path | Mapping[str, Any], *, overrides: Sequence
         return parse_mapping(source, overrides=overrides, fast=fast)
     if isinstance(source, str) and ("\n" in source or source.lstrip().startswith("{")):
         return parse_scenario(source, overrides=overrides, fast=fast)
+    if not isinstance(source, str | os.PathLike):
+        raise ScenarioError("expected a scenario: a file path, YAML text or a mapping, found "
+                            f"{describe_value(source)}")
     path = source
     file = str(path)
+    if not file.strip():
+        raise ScenarioError("expected a scenario: a file path, YAML text or a mapping, found "
+                            "an empty string")
+    if Path(path).is_dir():
+        raise ScenarioError("cannot read the scenario: it is a folder; expected a scenario "
+                            "(YAML) file", file=file)
     try:
         text = Path(path).read_text(encoding="utf-8")
     except UnicodeDecodeError as err:
