@@ -122,6 +122,29 @@ def _error(text: str) -> None:
     Output().error(text)
 
 
+def _check_figure(tf) -> None:
+    """The file's figure section as ``plot`` would take it: options of their kinds' types and
+    a kind that draws this sort of file (a sweep kind in a sweep file, a run's kind in a trace
+    file), so that ``inspect``, ``report`` and ``compare`` refuse what ``plot`` refuses.
+
+    Raises
+    ------
+    TraceError
+        ``<file>: /@figure_json: …``.
+    """
+    from .errors import TraceError
+    from .figures import check_figure_options
+    from .registry import figure_kinds
+
+    check_figure_options(tf)
+    kind = str(tf.figure.get("kind", "time"))
+    if (kind in figure_kinds(sweep=True)) != tf.is_sweep:
+        drawn, found = (("a sweep kind", "a sweep file") if tf.is_sweep
+                        else ("a run's figure kind", "a trace file"))
+        raise TraceError(f"{tf.path}: /@figure_json: kind {kind!r:.60} in {found}; expected "
+                         f"{drawn} ({', '.join(sorted(figure_kinds(sweep=tf.is_sweep)))})")
+
+
 def _fail(err: Exception, out: Output | None = None, command: str | None = None) -> None:
     """A user error: one line on stderr (and the error document with ``--json``), exit 2."""
     _error(str(err))
@@ -554,13 +577,12 @@ def inspect(trace: Annotated[Path, typer.Argument(help="traces.h5 written by `ru
                                                    metavar="TRACES")],
             json: JsonOpt = False, quiet: QuietOpt = False):
     """Summarise a trace file: cases, status, signals, margins, metrics."""
-    from .figures import check_figure_options
     from .traces import inspect_traces, read_traces
 
     output = _output(json, quiet)
     try:
         tf = read_traces(trace)
-        check_figure_options(tf)  # a file every reader refuses or none (docs/traces.md)
+        _check_figure(tf)  # a file every reader refuses or none (docs/traces.md)
         if json:
             from .cli_output import trace_document
 
@@ -611,7 +633,6 @@ def report(traces: Annotated[list[Path] | None, typer.Argument(
                              "it); a path ending in .md is that file", )] = Path("docs"),
            quiet: QuietOpt = False):
     """Write docs/reproduction.md: every thesis number beside ours, with the reason for gaps."""
-    from .figures import check_figure_options
     from .report import write_report
     from .traces import read_traces
 
@@ -621,7 +642,7 @@ def report(traces: Annotated[list[Path] | None, typer.Argument(
     try:
         read = [read_traces(f) for f in files]
         for tf in read:  # a file every reader refuses or none (docs/traces.md)
-            check_figure_options(tf)
+            _check_figure(tf)
         path = write_report(read, target)
     except DelaycompError as err:
         _fail(err)
@@ -863,10 +884,14 @@ def compare(a: Annotated[Path, typer.Argument(help="Trace file A (traces.h5 or s
     """Overlay two runs (a figure) and print the differences of their metrics, B − A."""
     del quiet  # accepted as everywhere; this command prints its result and errors only
     from .figures.compare import plot_compare
+    from .traces import read_traces
     from .traces.compare import comparison_text
 
     try:
-        comp, files = plot_compare(a, b, out if out is not None else a.parent, signal=signal,
+        read = [read_traces(a), read_traces(b)]
+        for tf in read:  # a file every reader refuses or none (docs/traces.md)
+            _check_figure(tf)
+        comp, files = plot_compare(*read, out if out is not None else a.parent, signal=signal,
                                    cases=case)
     except DelaycompError as err:
         _fail(err)

@@ -18,10 +18,26 @@ from ..traces import TraceFile
 from ..traces.compare import Comparison, compare_traces, signal_difference
 from .common import case_colors, line, signal_label
 from .plots import FORMATS, render_figure
-from .rules import finish_legends
+from .rules import finish_legends, limits
 from .style import DPI, SAVE_METADATA, project_style
 
 __all__ = ["compare_figure_data", "plot_compare"]
+
+# Largest |y| an axis shows: matplotlib's tick locator overflows (``arange: cannot compute
+# length``) on an axis spanning ~1e308; values beyond are drawn cut at the axis edge.
+_MAX_SHOWN = 1e300
+
+
+def _shown_limits(values: list) -> tuple[float, float] | None:
+    """None (matplotlib's own limits) for an axis drawing ``values``, unless some finite value
+    is beyond ±:data:`_MAX_SHOWN`: then :func:`~.rules.limits` within ±:data:`_MAX_SHOWN`."""
+    lim = limits(values)
+    if lim is None or max(abs(lim[0]), abs(lim[1])) <= _MAX_SHOWN:
+        return None
+    lo, hi = (min(max(v, -_MAX_SHOWN), _MAX_SHOWN) for v in lim)
+    if hi <= lo:  # all beyond one edge: a band at that edge
+        return (lo - 0.05 * abs(lo), lo) if lo > 0 else (lo, lo + 0.05 * abs(lo))
+    return (lo, hi)
 
 
 def compare_figure_data(a: str | os.PathLike | TraceFile | Comparison,
@@ -75,6 +91,8 @@ def compare_figure_data(a: str | os.PathLike | TraceFile | Comparison,
     axes = [{"id": "signal", "xlabel": "t [s]", "ylabel": signal_label(signal, unit),
              "legend": True},
             {"id": "diff", "xlabel": "t [s]", "ylabel": f"B − A: {signal}{shown_unit}"}]
+    for ax in axes:
+        ax["ylim"] = _shown_limits([ln["y"] for ln in lines if ln["axis"] == ax["id"]])
     title = (f"A: {fa.scenario} ({fa.path.name}) vs B: {fb.scenario} ({fb.path.name})"
              if fa.scenario != fb.scenario or fa.path.name != fb.path.name else
              f"{fa.scenario}: A vs B")

@@ -62,10 +62,90 @@ def has_definition(path: str | os.PathLike) -> bool:
         return False
     try:
         with h5py.File(path, "r") as f:
+            # a soft or external link named sweep is not followed: it counts as a definition,
+            # and the writer's checks refuse the file
+            link = f.get("sweep", getlink=True)
+            if link is None:
+                return False
+            if not isinstance(link, h5py.HardLink):
+                return True
             g = f.get("sweep")
             return isinstance(g, h5py.Group) and "digest" in g.attrs
-    except OSError:
+    except (OSError, RuntimeError):
         return True
+
+
+_RESUME_HINT = "delete it or run without --resume to start over"
+_KIND_WORDS = {"b": "booleans", "f": "floating point", "O": "text"}
+
+
+def check_partial(path: Path, plan) -> None:
+    """Refuse a partial file ``--resume`` must not trust: one the readers refuse (links out of
+    the file, external storage, wrong types or lengths: :func:`~delaycomp.traces.read_sweep`),
+    one of another definition (``sweep@digest``), or one whose datasets are not those
+    :class:`SweepWriter` creates for ``plan`` (names, shapes, data types), which writing the
+    remaining samples into would need.
+
+    Raises
+    ------
+    SweepError
+        What is wrong, and what to do (delete the file or run without ``--resume``).
+    """
+    from ..traces import read_sweep
+
+    try:
+        data = read_sweep(path, max_rows=0)
+    except TraceError as err:
+        raise SweepError(f"{err}; the partial sweep file cannot be resumed: "
+                         f"{_RESUME_HINT}") from None
+    if data.attrs.get("digest") != plan.digest:
+        raise SweepError(f"{path}: this partial sweep was started with a different definition "
+                         "(scenario, sweep section, overrides or delaycomp version); run "
+                         "without --resume to start over")
+    problem = _partial_problem(path, plan, data)
+    if problem:
+        raise SweepError(f"{path}: {problem}: not the partial file this sweep writes; "
+                         f"{_RESUME_HINT}")
+
+
+def _partial_problem(path: Path, plan, data) -> str | None:
+    """What differs between the partial file and the layout :meth:`SweepWriter._create`
+    makes for ``plan`` (None: nothing)."""
+    from .samples import METRIC_KEYS
+
+    n = plan.n
+    if data.kind != plan.kind or data.n != n:
+        return f"/sweep: a {data.kind} sweep of {data.n} samples, expected {plan.kind} of {n}"
+    if tuple(data.cases) != tuple(plan.case_names):
+        return (f"/sweep@case_order: cases {list(data.cases)!r:.200}, expected "
+                f"{list(plan.case_names)!r:.200}")
+    expected: dict[str, tuple[str, tuple[int, ...]]] = {"done": ("b", (n,))}
+    for cp in plan.cases:
+        c = f"cases/{cp.name}/"
+        expected |= {c + "status": ("O", (n,)), c + "reason": ("O", (n,)),
+                     c + "plant_num": ("f", (n, len(cp.plant_num))),
+                     c + "plant_den": ("f", (n, len(cp.plant_den)))}
+        if plan.kind == "time":
+            expected[c + "diverged_at"] = ("f", (n,))
+            expected |= {c + "metrics/" + k: ("f", (n,)) for k in METRIC_KEYS}
+            m = data.cases[cp.name].t
+            width = (-1,) if m is None else (m.size,)
+            expected |= {c + "signals/" + s: ("f", (n, *width)) for s in plan.record_signals}
+            if plan.config.margins:
+                expected |= {c + "margins/" + k: ("f", (n,)) for k in _MARGIN_UNITS}
+                expected[c + "margins/stable"] = ("b", (n,))
+    with h5py.File(path, "r") as f:  # checked by read_sweep: hard links inside the file only
+        g = f["sweep"]
+        for name, (kind, shape) in expected.items():
+            ds = g.get(name)
+            if not isinstance(ds, h5py.Dataset):
+                return f"/sweep/{name}: missing (expected a dataset)"
+            ok_kind = (h5py.check_string_dtype(ds.dtype) is not None if kind == "O"
+                       else ds.dtype.kind == kind)
+            if not ok_kind or ds.shape != shape:
+                return (f"/sweep/{name}: {ds.dtype} of shape {ds.shape}, expected "
+                        f"{_KIND_WORDS[kind]} of shape {shape}")
+    return None
 
 
 def _dataset(g: h5py.Group, name: str, shape: tuple[int, ...], dtype, *, units: str = "",
@@ -125,18 +205,12 @@ class SweepWriter:
         self.plan = plan
         self.resumed = False
         if resume and self.path.exists():
+            check_partial(self.path, plan)
             try:
                 self.f = h5py.File(self.path, "a")
             except OSError as err:
                 raise SweepError(f"{self.path}: the partial sweep file is unreadable ({err}); "
                                  "delete it or run without --resume") from None
-            g = self.f.get("sweep")
-            digest = None if g is None else g.attrs.get("digest")
-            if digest != plan.digest:
-                self.f.close()
-                raise SweepError(f"{self.path}: this partial sweep was started with a different "
-                                 "definition (scenario, sweep section, overrides or delaycomp "
-                                 "version); run without --resume to start over")
             self.resumed = True
         else:
             if nominal is None:

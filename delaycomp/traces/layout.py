@@ -9,7 +9,8 @@ traceback, a hang or an allocation the file does not back. What is checked (docs
 
 * **links** — only hard links inside the file, one per object (no aliases, no loops); a soft
   or external link (and a named datatype) is refused without being followed; at most
-  :data:`MAX_LINKS` links;
+  :data:`MAX_LINKS` links, and at most :data:`MAX_ATTRIBUTES` attributes an object (counted
+  before any is read);
 * **storage** — no external raw storage, no virtual datasets, only the gzip, shuffle and
   fletcher32 filters;
 * **types and ranks** — datasets are numeric, boolean or string arrays; each attribute and
@@ -20,7 +21,10 @@ traceback, a hang or an allocation the file does not back. What is checked (docs
   bytes it stores (gzip's own limit is ≈ 1032:1);
 * **text** — strings are strict UTF-8; JSON attributes at most :data:`MAX_JSON_CHARS` long and
   :data:`MAX_JSON_DEPTH` deep (checked before parsing); names and labels at most
-  :data:`MAX_LABEL_CHARS` characters.
+  :data:`MAX_LABEL_CHARS` characters;
+* **corruption** — an error of HDF5 itself while the checker visits links, objects or
+  attributes or reads an array (a damaged file: ``RuntimeError``, ``OSError``) is refused as
+  a corrupted file.
 """
 
 from __future__ import annotations
@@ -42,6 +46,7 @@ if TYPE_CHECKING:
     import h5py
 
 __all__ = [
+    "MAX_ATTRIBUTES",
     "MAX_FILL_BYTES",
     "MAX_INFLATE",
     "MAX_JSON_CHARS",
@@ -57,6 +62,10 @@ __all__ = [
 
 #: Most links (groups, datasets) a file may hold; the writers' files hold hundreds.
 MAX_LINKS = 200_000
+#: Most attributes one object may hold; the writers' objects hold at most a few dozen (19 on
+#: the root, 11 on a case, 16 on a sweep group). HDF5 reads an object's attributes in time
+#: quadratic in their number (20 000 take 4.7 s), so the count is checked before any is read.
+MAX_ATTRIBUTES = 1000
 #: Most bytes of never-written (fill-value) array a reader materialises.
 MAX_FILL_BYTES = 64 * 2**20
 #: Most bytes an array may declare per byte it stores (gzip inflates at most ≈ 1032 : 1).
@@ -73,6 +82,21 @@ _FILTERS = {1: "gzip", 2: "shuffle", 3: "fletcher32"}
 _JSON_STRING = re.compile(r'"(?:[^"\\]|\\.)*"', re.S)
 _BRACKETS = re.compile(r"[\[\]{}]")
 _MISSING: Any = object()
+# what h5py raises on a damaged file: RuntimeError from its low-level visits and attribute
+# iteration ("Link visitation failed", "addr overflow"), OSError from reads
+_HDF5_ERRORS = (RuntimeError, OSError, KeyError, ValueError, TypeError)
+
+
+@contextlib.contextmanager
+def _corruption(where: str) -> Iterator[None]:
+    """An error of HDF5 itself inside the block → :class:`TraceError` ``<where>: corrupted``."""
+    try:
+        yield
+    except TraceError:
+        raise
+    except _HDF5_ERRORS as err:
+        raise TraceError(f"{where}: corrupted HDF5 file (the HDF5 library failed: "
+                         f"{type(err).__name__}: {str(err)[:200]})") from None
 
 
 def _check_text(s: str, where: str) -> str:
@@ -172,7 +196,8 @@ class Checker:
 
     def _member(self, parent: h5py.Group, name: str, cls: type, what: str,
                 required: bool) -> Any:
-        obj = parent.get(name)
+        with _corruption(self.where(parent)):
+            obj = parent.get(name)
         if obj is None:
             if required:
                 raise self.fail(parent, None, f"no {what} {name!r}")
@@ -189,7 +214,15 @@ class Checker:
         key = obj.name
         if key not in self._all:
             out = {}
-            for k in obj.attrs:
+            with _corruption(self.where(obj)):
+                from h5py import h5o
+
+                n_attrs = h5o.get_info(obj.id).num_attrs
+                if n_attrs > MAX_ATTRIBUTES:
+                    raise self.fail(obj, None, f"{n_attrs} attributes, more than "
+                                               f"{MAX_ATTRIBUTES}")
+                names = list(obj.attrs)
+            for k in names:
                 _check_text(k, self.where(obj))
                 out[k] = self._attr(obj, k)
             self._all[key] = out
@@ -198,13 +231,17 @@ class Checker:
     def _attr(self, obj: Any, name: str) -> Any:
         try:
             v = obj.attrs[name]
-        except (OSError, TypeError, ValueError) as err:
+        except (OSError, TypeError, ValueError, RuntimeError, KeyError) as err:
             raise self.fail(obj, name, f"unreadable attribute: {err}") from None
         return _plain(v, self.where(obj, name))
 
     def _get(self, obj: Any, name: str, default: Any) -> Any:
         known = self._all.get(obj.name)
-        present = name in known if known is not None else name in obj.attrs
+        if known is None:
+            with _corruption(self.where(obj, name)):
+                present = name in obj.attrs
+        else:
+            present = name in known
         if not present:
             if default is _MISSING:
                 raise self.fail(obj, name, "missing")
@@ -295,7 +332,7 @@ class Checker:
             return ds[sel]
         except UnicodeDecodeError:
             raise self.fail(ds, None, "text is not valid UTF-8") from None
-        except (OSError, ValueError, TypeError) as err:
+        except (OSError, ValueError, TypeError, RuntimeError) as err:
             raise self.fail(ds, None, f"unreadable: {err}") from None
 
     def time(self, ds: h5py.Dataset) -> np.ndarray:
@@ -316,7 +353,8 @@ class Checker:
     def _backed(self, ds: h5py.Dataset, nbytes: int) -> None:
         if nbytes <= MAX_FILL_BYTES:
             return
-        stored = ds.id.get_storage_size()
+        with _corruption(self.where(ds)):
+            stored = ds.id.get_storage_size()
         if nbytes > MAX_INFLATE * stored:
             raise self.fail(ds, None, f"declares {nbytes} bytes but stores {stored}: not "
                                       f"backed by the file (more than {MAX_FILL_BYTES} bytes "
@@ -382,7 +420,8 @@ def _check_objects(f: h5py.File, checker: Checker) -> None:
         links.append((name, info.type))
         return True if len(links) > MAX_LINKS else None
 
-    f.id.links.visit(on_link, info=True)
+    with _corruption(f"{checker.path}: /"):
+        f.id.links.visit(on_link, info=True)
     if len(links) > MAX_LINKS:
         raise TraceError(f"{checker.path}: more than {MAX_LINKS} links (groups and datasets)")
     for name, kind in links:
@@ -399,20 +438,28 @@ def _check_objects(f: h5py.File, checker: Checker) -> None:
     objects: list[tuple[bytes, int, int]] = []
 
     def on_object(name: bytes, info: Any) -> None:
-        objects.append((name, info.type, info.rc))
+        objects.append((name, info.type, info.rc, info.num_attrs))
 
-    h5o.visit(f.id, on_object, info=True)
-    if h5o.get_info(f.id).rc != 1 or len(objects) != len(links):
-        alias = next((n for n, _, rc in objects if rc != 1), None)
+    with _corruption(f"{checker.path}: /"):
+        h5o.visit(f.id, on_object, info=True)
+        root = h5o.get_info(f.id)
+    if root.num_attrs > MAX_ATTRIBUTES:
+        raise TraceError(f"{checker.path}: /: {root.num_attrs} attributes, more than "
+                         f"{MAX_ATTRIBUTES}")
+    if root.rc != 1 or len(objects) != len(links):
+        alias = next((n for n, _, rc, _ in objects if rc != 1), None)
         at = where(alias) if alias is not None else f"{checker.path}: /"
         raise TraceError(f"{at}: an object under more than one name (a hard-link alias or "
                          "loop); every part of the layout has exactly one")
-    for name, kind, rc in objects:
+    for name, kind, rc, n_attrs in objects:
         if rc != 1:
             raise TraceError(f"{where(name)}: an object with {rc} names (hard links); every part"
                              " of the layout has exactly one")
+        if n_attrs > MAX_ATTRIBUTES:
+            raise TraceError(f"{where(name)}: {n_attrs} attributes, more than {MAX_ATTRIBUTES}")
         if kind == h5o.TYPE_DATASET:
-            _check_dataset(h5d.open(f.id, name), where(name))
+            with _corruption(where(name)):
+                _check_dataset(h5d.open(f.id, name), where(name))
         elif kind != h5o.TYPE_GROUP:
             raise TraceError(f"{where(name)}: a named datatype or other object, not a group or "
                              "dataset")
@@ -446,6 +493,15 @@ def _is_string(dt: np.dtype) -> bool:
     return h5py.check_string_dtype(dt) is not None
 
 
+def complex_of(re: np.ndarray, im: np.ndarray) -> np.ndarray:
+    """``re + j·im`` built part by part: ``re + 1j * im`` multiplies ``1j`` by an infinite
+    ``im`` (0·inf: NaN, with a RuntimeWarning) and would turn ``inf`` into ``nan + inf j``."""
+    out = np.empty(np.broadcast_shapes(re.shape, im.shape), dtype=np.complex128)
+    out.real = re
+    out.imag = im
+    return out
+
+
 def _kind(obj: Any) -> str:
     import h5py
 
@@ -472,6 +528,19 @@ def list_of_str(v: Any) -> str | None:
     if not isinstance(v, list) or not all(isinstance(x, str) for x in v):
         return f"expected a JSON list of strings, found {_describe(v)}"
     return None
+
+
+def signal_names(v: Any) -> str | None:
+    """:func:`names_list` of signal names as the writer stores them: ``/``-separated parts
+    (a block's ``dob/d_hat``), none empty, ``.`` or ``..`` — so a name is a path inside its
+    case's group, never ``./y``, ``//cases/other/u`` or ``y/`` (one dataset under two names,
+    or another case's)."""
+    problem = names_list(v)
+    if problem:
+        return problem
+    bad = [x for x in v if any(p in ("", ".", "..") for p in x.split("/"))]
+    return (f"{bad[0][:60]!r}: a signal name is '/'-separated parts, none empty, '.' or '..'"
+            if bad else None)
 
 
 def names_list(v: Any) -> str | None:
@@ -515,10 +584,12 @@ def object_(v: Any) -> str | None:
 
 
 def numbers(v: Any) -> str | None:
-    """A JSON object of numbers (null: missing; booleans count as numbers)."""
+    """A JSON object of numbers (null: missing; a boolean is not a number: the writers store
+    every metric and timing as a number, ``truncated`` as 0.0/1.0)."""
     if not isinstance(v, dict):
         return object_(v)
-    bad = [k for k, x in v.items() if x is not None and not isinstance(x, (int, float))]
+    bad = [k for k, x in v.items()
+           if x is not None and (isinstance(x, bool) or not isinstance(x, (int, float)))]
     return f"{bad[0]!r}: expected a number, found {_describe(v[bad[0]])}" if bad else None
 
 

@@ -153,6 +153,18 @@ def read_sweep(path: str | os.PathLike, *, max_rows: int | None = None) -> Sweep
         if kind not in ("time", "frequency"):
             raise check.fail(g, "kind", f"expected time or frequency, found {kind!r:.60}")
         rows = slice(None) if max_rows is None else slice(0, max_rows)
+        complete = check.boolean(g, "complete")
+        done_ds = check.dataset(g, "done")
+        done = check.array(done_ds, ndim=1, kinds="biu", length=n).astype(bool)
+        if complete and not done.all():
+            raise check.fail(done_ds, None, f"{int(n - done.sum())} of {n} samples not done in "
+                                            "a file marked complete")
+        for key in ("sample", "index"):  # the writer's sample numbers 0 … n − 1, in order
+            ds = check.dataset(g, key, required=False)
+            if ds is not None and not np.array_equal(
+                    check.array(ds, ndim=1, kinds="iu", length=n), np.arange(n)):
+                raise check.fail(ds, None, f"expected the sample numbers 0 … {n - 1} in order "
+                                           "(each once)")
         order = check.json(g, "parameter_order", check=layout.names_list)
         pg = check.group(g, "params") if order else None
         params, info = {}, {}
@@ -165,20 +177,23 @@ def read_sweep(path: str | os.PathLike, *, max_rows: int | None = None) -> Sweep
         case_order = check.json(g, "case_order", check=layout.names_list)
         cg = check.group(g, "cases") if case_order else None
         for name in case_order:
-            cases[name] = _read_case(check, check.group(cg, name), n, rows)
+            cases[name] = _read_case(check, check.group(cg, name), n, rows, done)
         return SweepData(
             path=path, scenario=check.text(f, "scenario", "",
                                            max_chars=layout.MAX_LABEL_CHARS),
-            kind=kind, n=n, complete=check.boolean(g, "complete"),
-            done=check.array(check.dataset(g, "done"), ndim=1, kinds="biu",
-                             length=n).astype(bool),
+            kind=kind, n=n, complete=complete, done=done,
             parameters=params, parameter_info=info,
             definition=check.json(g, "definition_json", {}, check=layout.object_),
             summary=check.json(g, "summary_json", {}, check=layout.object_), cases=cases,
             attrs=attrs)
 
 
-def _read_case(check: Checker, c: h5py.Group, n: int, rows: slice) -> SweepCaseData:
+#: A sample's status as the writers store it ("": not run yet, in a partial file).
+SAMPLE_STATUSES = ("ok", "diverged", "error", "")
+
+
+def _read_case(check: Checker, c: h5py.Group, n: int, rows: slice,
+               done: np.ndarray) -> SweepCaseData:
     """One swept case: every per-sample array runs along the n samples."""
     def per_sample(g: h5py.Group, key: str, ndim: int = 1, kinds: str = "fiub",
                    sel: slice | None = None) -> np.ndarray:
@@ -189,6 +204,12 @@ def _read_case(check: Checker, c: h5py.Group, n: int, rows: slice) -> SweepCaseD
         reason=per_sample(c, "reason", kinds="OS").astype(str),
         plant_num=per_sample(c, "plant_num", 2, "fi"),
         plant_den=per_sample(c, "plant_den", 2, "fi"), attrs=check.attrs(c))
+    known = np.isin(cd.status, SAMPLE_STATUSES[:-1])
+    bad = ~known & (done | (cd.status != ""))
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise check.fail(c["status"], None, f"sample {i}: status {cd.status[i]!r:.60}; expected "
+                         "ok, diverged or error (\"\" only for a sample not done)")
     mg = check.group(c, "metrics", required=False)
     if mg is not None:
         cd.metrics = {k: per_sample(mg, k, kinds="fiub") for k in mg}
@@ -217,6 +238,9 @@ def _read_case(check: Checker, c: h5py.Group, n: int, rows: slice) -> SweepCaseD
         index = check.array(check.dataset(c, "stored_index"), ndim=1, kinds="iu")
         if index.size and (index.min() < 0 or index.max() >= max(n, 1)):
             raise check.fail(c["stored_index"], None, f"expected sample numbers 0 … {n - 1}")
+        if index.size > 1 and not np.all(index[1:] > index[:-1]):
+            raise check.fail(c["stored_index"], None, "expected increasing sample numbers "
+                                                      "(each stored once)")
         cd.stored_index = index[rows]
         parts = []
         for part in ("L_re", "L_im"):
@@ -225,5 +249,5 @@ def _read_case(check: Checker, c: h5py.Group, n: int, rows: slice) -> SweepCaseD
                 raise check.fail(ds, None, f"expected shape ({index.size}, {cd.omega.size}), "
                                            f"found {ds.shape}")
             parts.append(check.array(ds, ndim=2, kinds="fi", rows=rows))
-        cd.L = parts[0] + 1j * parts[1]
+        cd.L = layout.complex_of(parts[0], parts[1])
     return cd

@@ -233,6 +233,8 @@ class TraceFile:
     created_by : str
     attrs : dict
         Every root attribute, as stored.
+    is_sweep : bool
+        The file holds a ``sweep`` group (a sweep file: its figure kind is a sweep kind).
     """
 
     path: Path
@@ -248,6 +250,7 @@ class TraceFile:
     git_commit: str | None
     created_by: str
     attrs: dict[str, Any]
+    is_sweep: bool = False
 
     def to_xarray(self):
         """As :meth:`delaycomp.results.SimResult.to_xarray`, the cases in file order."""
@@ -659,6 +662,7 @@ def _read_file(path: Path, f: h5py.File, check: Checker) -> TraceFile:
         git_commit=check.text(f, "git_commit", None, max_chars=layout.MAX_LABEL_CHARS),
         created_by=check.text(f, "created_by", ""),
         attrs=attrs,
+        is_sweep=check.group(f, "sweep", required=False) is not None,
     )
 
 
@@ -739,7 +743,7 @@ def _read_case(check: Checker, g: h5py.Group) -> CaseTrace:
     if status not in ("ok", "diverged", "failed"):
         raise check.fail(g, "status", f"expected ok, diverged or failed, found {status!r:.60}")
     if "signal_order" in g.attrs:
-        order = check.json(g, "signal_order", check=layout.names_list)
+        order = check.json(g, "signal_order", check=layout.signal_names)
     else:
         # Files without the order attribute: every dataset outside the reserved groups.
         order = []
@@ -752,13 +756,20 @@ def _read_case(check: Checker, g: h5py.Group) -> CaseTrace:
         g.visititems(visit)
     t_ds = check.dataset(g, "t")
     t = check.time(t_ds)
+    if status == "ok" and t.size == 0:
+        raise check.fail(t_ds, None, "an empty time vector in a case whose status is ok (a run "
+                                     "that finished has its samples)")
     units = {"t": check.text(t_ds, "units", "", max_chars=layout.MAX_LABEL_CHARS)}
     signals: dict[str, np.ndarray] = {}
     for sig in order:
         if sig == "t" or sig.split("/")[0] in RESERVED_GROUPS:
             raise check.fail(g, "signal_order", f"{sig!r} is no signal name (reserved)")
         ds = check.dataset(g, sig)
-        signals[sig] = check.array(ds, ndim=1, kinds="fiub", length=t.size)
+        # the writer stores every signal as float64; an integer, boolean or enum one is not
+        # a signal, and float16 (3 significant digits) is refused too
+        signals[sig] = check.array(ds, ndim=1, kinds="f", length=t.size)
+        if ds.dtype.itemsize < 4:
+            raise check.fail(ds, None, f"data type {ds.dtype}: a signal is float32 or float64")
         units[sig] = check.text(ds, "units", "", max_chars=layout.MAX_LABEL_CHARS)
 
     margins, frequency = _read_loop(check, g)
@@ -843,6 +854,11 @@ def _read_loop(check: Checker, g: h5py.Group):
         for k, v in stored.items():
             if k != "stable" and isinstance(v, (bool, str)) and k in _MARGIN_NUMBERS:
                 raise check.fail(mg, k, f"expected a number, found {v!r:.60}")
+        z = stored.get("unstable_poles")
+        if z is not None and not (isinstance(z, int) and z >= 0) and not (
+                isinstance(z, float) and math.isnan(z)):
+            raise check.fail(mg, "unstable_poles", f"expected a count of poles (an integer ≥ "
+                                                   f"0), found {z!r:.60}")
         for k in mg:
             ds = check.dataset(mg, k)
             if is_dimension_only(ds):
@@ -874,7 +890,7 @@ def _read_loop(check: Checker, g: h5py.Group):
         frequency = {}
         for k, arr in stored.items():
             if k.endswith("_re") and f"{k[:-3]}_im" in stored:
-                frequency[k[:-3]] = arr + 1j * stored[f"{k[:-3]}_im"]
+                frequency[k[:-3]] = layout.complex_of(arr, stored[f"{k[:-3]}_im"])
             elif k.endswith("_im") and f"{k[:-3]}_re" in stored:
                 continue
             else:
