@@ -208,8 +208,8 @@ def _read_case(check: Checker, c: h5py.Group, n: int, rows: slice,
     bad = ~known & (done | (cd.status != ""))
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise check.fail(c["status"], None, f"sample {i}: status {cd.status[i]!r:.60}; expected "
-                         "ok, diverged or error (\"\" only for a sample not done)")
+        raise check.fail(c["status"], None, f"sample {i}: status {str(cd.status[i])!r:.60}; "
+                         "expected ok, diverged or error (\"\" only for a sample not done)")
     mg = check.group(c, "metrics", required=False)
     if mg is not None:
         cd.metrics = {k: per_sample(mg, k, kinds="fiub") for k in mg}

@@ -756,9 +756,11 @@ def _read_case(check: Checker, g: h5py.Group) -> CaseTrace:
         g.visititems(visit)
     t_ds = check.dataset(g, "t")
     t = check.time(t_ds)
-    if status == "ok" and t.size == 0:
-        raise check.fail(t_ds, None, "an empty time vector in a case whose status is ok (a run "
-                                     "that finished has its samples)")
+    if status == "ok" and t.size == 0 and order:
+        # a frequency sweep's nominal case records no time at all (no signals); a run that
+        # finished recording signals has their samples
+        raise check.fail(t_ds, None, f"an empty time vector in a case whose status is ok and "
+                                     f"that records {len(order)} signal(s)")
     units = {"t": check.text(t_ds, "units", "", max_chars=layout.MAX_LABEL_CHARS)}
     signals: dict[str, np.ndarray] = {}
     for sig in order:

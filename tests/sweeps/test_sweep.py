@@ -460,3 +460,70 @@ def test_missing_dask_is_a_clear_error(tmp_path, monkeypatch):
     with pytest.raises(SweepError, match=r"pip install 'delaycomp\[dask\]'"):
         run_sweep(_write(tmp_path, SMALL), out_dir=tmp_path / "o", n=2,
                   scheduler="tcp://127.0.0.1:1", plot=False)
+
+
+def _undone(f: h5py.File) -> None:
+    f["sweep/done"][2:] = False
+
+
+def _replace_ds(path: str, data) -> object:
+    def m(f: h5py.File) -> None:
+        del f[path]
+        f.create_dataset(path, data=data)
+    return m
+
+
+# a partial file --resume must not trust: each breaks one thing the writer relies on
+_PARTIAL_MUTATIONS = {
+    "done_shorter": _replace_ds("sweep/done", np.zeros(3, bool)),
+    "done_missing": lambda f: f["sweep"].__delitem__("done"),
+    "done_soft_link": lambda f: (f["sweep"].__delitem__("done"),
+                                 f["sweep"].__setitem__("done", h5py.SoftLink("/sweep/index"))),
+    "done_external_link": lambda f: (f["sweep"].__delitem__("done"), f["sweep"].__setitem__(
+        "done", h5py.ExternalLink(str(f.filename) + ".other", "/x"))),
+    "status_missing": lambda f: f["sweep/cases/a"].__delitem__("status"),
+    "status_shorter": _replace_ds("sweep/cases/a/status",
+                                  np.array(["ok"], dtype=h5py.string_dtype())),
+    "metric_missing": lambda f: f["sweep/cases/b/metrics"].__delitem__("iae"),
+    "signal_missing": lambda f: f["sweep/cases/a/signals"].__delitem__("u"),
+    "signal_integer": _replace_ds("sweep/cases/a/signals/y", np.zeros((12, 61), np.int64)),
+    "plant_num_wider": _replace_ds("sweep/cases/a/plant_num", np.zeros((12, 5))),
+    "status_unknown": lambda f: f["sweep/cases/a/status"].__setitem__(0, "exploded"),
+}
+
+
+@pytest.fixture(scope="module")
+def small_partial(tmp_path_factory) -> tuple[Path, Path]:
+    """A partial file of SMALL stopped after 2 samples."""
+    d = tmp_path_factory.mktemp("partial")
+    cfg = _write(d, SMALL)
+    part = run_sweep(cfg, out_dir=d / "o", workers=1, plot=False, stop_after=2,
+                     overrides=["sweep.chunk=2"])
+    assert not part.complete
+    return cfg, part.path
+
+
+@pytest.mark.parametrize("name", list(_PARTIAL_MUTATIONS))
+def test_resume_refuses_a_partial_file_it_cannot_trust(small_partial, tmp_path, name):
+    """Review finding 9: --resume checks the partial file as the readers do (links, types,
+    lengths) and against the layout its writer makes, before writing a sample into it."""
+    cfg, base = small_partial
+    out = tmp_path / "o"
+    out.mkdir()
+    partial = out / base.name
+    partial.write_bytes(base.read_bytes())
+    with h5py.File(partial, "a") as f:
+        with h5py.File(str(partial) + ".other", "w") as other:
+            other["x"] = np.ones(12, bool)
+        _undone(f) if "done" in f["sweep"] else None
+        _PARTIAL_MUTATIONS[name](f)
+    before = partial.read_bytes()
+    res = CliRunner().invoke(app, ["sweep", str(cfg), "--workers", "1", "--resume",
+                                   "--no-plot", "--quiet", "--out", str(out)])
+    assert res.exit_code == 2, (res.exit_code, res.output[-1500:], res.exception)
+    assert isinstance(res.exception, SystemExit)
+    assert "Traceback" not in res.output
+    assert str(partial) in res.output
+    assert "delete it or run without --resume" in res.output
+    assert partial.read_bytes() == before  # refused before it was opened for writing
+    assert not (out / "sweep.h5").exists()

@@ -159,6 +159,33 @@ def _hard_link_alias(f: h5py.File, _: Path) -> None:
     f.attrs["case_order"] = '["nominal", "again"]'
 
 
+def _many_attributes(path: str, n: int) -> Mutation:
+    def m(f: h5py.File, _: Path) -> None:
+        obj = f[path]
+        for k in range(n):
+            obj.attrs[f"a{k}"] = np.int8(0)
+    return m
+
+
+def _signal(path: str, make: Callable[[int], np.ndarray]) -> Mutation:
+    """Signal ``path`` replaced by ``make(len(t))`` (its attributes kept)."""
+    def m(f: h5py.File, base: Path) -> None:
+        _replace(path, data=make(f[f"{CASE}/t"].shape[0]))(f, base)
+    return m
+
+
+def _ok_without_samples(f: h5py.File, base: Path) -> None:
+    """A case that finished (status ok) recording its signals, with no sample of them."""
+    for sig in [*json_list(f[CASE].attrs["signal_order"]), "t"]:
+        _replace(f"{CASE}/{sig}", data=np.zeros(0))(f, base)
+
+
+def json_list(text) -> list[str]:
+    import json
+
+    return json.loads(text)
+
+
 TRACE: dict[str, Mutation] = {
     # types of root attributes
     "format_int": _attr("/", "format", np.int64(3)),
@@ -213,6 +240,21 @@ TRACE: dict[str, Mutation] = {
     "signal_order_numbers": _attr(CASE, "signal_order", "[1]"),
     "signal_order_reserved": _attr(CASE, "signal_order", '["metrics"]'),
     "signal_order_missing_signal": _attr(CASE, "signal_order", '["y", "ghost"]'),
+    # review 14 finding 12: a signal name is a path inside its case (one dataset, one name)
+    "signal_order_dot": _attr(CASE, "signal_order", '["./y"]'),
+    "signal_order_other_case": _attr(CASE, "signal_order", '["//cases/nominal/u"]'),
+    "signal_order_trailing_slash": _attr(CASE, "signal_order", '["y/"]'),
+    "signal_order_dotdot": _attr(CASE, "signal_order", '["../nominal/y"]'),
+    "metrics_json_boolean": _attr(CASE, "metrics_json", '{"iae": true}'),
+    "unstable_poles_fraction": _attr(f"{CASE}/margins", "unstable_poles", 1.5),
+    "unstable_poles_negative": _attr(f"{CASE}/margins", "unstable_poles", np.int64(-1)),
+    "y_boolean": _signal(f"{CASE}/y", lambda n: np.zeros(n, bool)),
+    "y_integer": _signal(f"{CASE}/y", lambda n: np.zeros(n, np.int64)),
+    "y_enum": lambda f, base: _replace(f"{CASE}/y", data=np.zeros(f[f"{CASE}/t"].shape[0], "i1"),
+                                       dtype=h5py.enum_dtype({"lo": 0, "hi": 1},
+                                                             basetype="i1"))(f, base),
+    "y_float16": _signal(f"{CASE}/y", lambda n: np.zeros(n, np.float16)),
+    "status_ok_no_samples": _ok_without_samples,
     "reason_int": _attr(CASE, "reason", np.int64(4)),
     "units_int": _attr(f"{CASE}/y", "units", np.int64(1)),
     "margins_stable_str": _attr(f"{CASE}/margins", "stable", "yes"),
@@ -263,6 +305,9 @@ TRACE: dict[str, Mutation] = {
     "figure_many_signals": _attr("/", "figure_json", '{"kind": "time", "signals": ['
                                  + ", ".join(['"y"'] * 5000) + "]}"),
     "scenario_long": _attr("/", "scenario", "s" * 5000),
+    # review 14 finding 11: attributes are counted before any is read
+    "case_attributes_over_cap": _many_attributes(CASE, layout.MAX_ATTRIBUTES + 1),
+    "signal_attributes_over_cap": _many_attributes(f"{CASE}/u", layout.MAX_ATTRIBUTES + 1),
     # links
     "soft_link_loop": _link("cases/loop", lambda _: h5py.SoftLink("/cases/loop"),
                             list_case="loop"),
@@ -313,6 +358,15 @@ SWEEP: dict[str, Mutation] = {
                                                 dtype="f8", chunks=(2**16, 2)),
     "sweep_soft_link": _link("sweep/cases/alias", lambda _: h5py.SoftLink(f"/{SWEEP_CASE}")),
     "sweep_external_storage": _external_done,
+    # review 14 finding 12: statuses the writer uses, sample numbers once each, complete = done
+    "sweep_status_unknown": lambda f, _: f[f"{SWEEP_CASE}/status"].__setitem__(0, "exploded"),
+    "sweep_status_empty_when_done": lambda f, _: f[f"{SWEEP_CASE}/status"].__setitem__(0, ""),
+    "sweep_index_duplicate": lambda f, _: f["sweep/index"].__setitem__(1, 0),
+    "sweep_sample_duplicate": lambda f, _: f["sweep/sample"].__setitem__(1, 0),
+    "sweep_stored_index_duplicate": _replace(f"{SWEEP_CASE}/stored_index",
+                                             data=np.array([0, 0], dtype=np.int64)),
+    "sweep_complete_none_done": lambda f, _: f["sweep/done"].__setitem__(slice(None), False),
+    "sweep_attributes_over_cap": _many_attributes("sweep", layout.MAX_ATTRIBUTES + 1),
 }
 
 # figure options of the wrong type: read_traces gives the data (the options are the figure's),
@@ -323,6 +377,13 @@ FIGURE_OPTIONS: dict[str, Mutation] = {
                                          '{"kind": "nyquist", "view_radius": -1}'),
     "figure_marks_list": _attr("/", "figure_json", '{"kind": "bode", "marks": [1]}'),
     "figure_kind_unknown": _attr("/", "figure_json", '{"kind": "pie"}'),
+}
+
+# a figure kind of the other sort of file (review 14 finding 12): the data reads, and every
+# command refuses the file — plot could not draw it, inspect and report said nothing
+KIND_MISMATCH: dict[str, tuple[str, Mutation]] = {
+    "trace_with_a_sweep_kind": ("trace", _attr("/", "figure_json", '{"kind": "sweep_time"}')),
+    "sweep_with_a_run_kind": ("sweep", _attr("/", "figure_json", '{"kind": "time"}')),
 }
 
 
@@ -398,11 +459,33 @@ def test_figure_options_of_the_wrong_type_are_refused_by_every_command(bases, tm
     path = _craft(tmp_path, bases["trace"], name, FIGURE_OPTIONS[name])
     assert read_traces(path).cases  # the data reads: the options are the figure's to check
     runner = CliRunner()
-    for what, cmd in _commands(path, tmp_path).items():
+    commands = {**_commands(path, tmp_path),
+                "compare": ["compare", str(bases["trace"]), str(path), "--out",
+                            str(tmp_path / "cmp")]}
+    for what, cmd in commands.items():
         result = runner.invoke(app, cmd)
         _refused(result, path)
         assert "figure_json" in result.output, what
     assert not (tmp_path / "report").exists()  # refused before anything was written
+    assert not (tmp_path / "cmp").exists()
+
+
+@pytest.mark.parametrize("name", list(KIND_MISMATCH))
+def test_a_figure_kind_of_the_other_sort_of_file_is_refused_by_every_command(bases, tmp_path,
+                                                                             name):
+    which, mutation = KIND_MISMATCH[name]
+    path = _craft(tmp_path, bases[which], name, mutation)
+    assert read_traces(path).cases
+    runner = CliRunner()
+    commands = {**_commands(path, tmp_path),
+                "compare": ["compare", str(path), str(path), "--out", str(tmp_path / "cmp")]}
+    for what, cmd in commands.items():
+        result = runner.invoke(app, cmd)
+        _refused(result, path)
+        if what != "plot":  # plot says it in its own words (no sweep group, …)
+            assert "/@figure_json: kind" in result.output, (what, result.output)
+    assert not (tmp_path / "report").exists()
+    assert not (tmp_path / "cmp").exists()
 
 
 def test_design_values_the_rows_cannot_use_are_a_trace_error(bases):
@@ -478,3 +561,85 @@ def _esc(path: Path) -> str:
     import re
 
     return re.escape(str(path))
+
+
+# --------------------------------------------------------------------------------------------
+# Corrupted files (review 14 finding 8): bytes overwritten where HDF5 keeps its structure
+# --------------------------------------------------------------------------------------------
+
+def _at_signature(signature: bytes, offset: int) -> Callable[[bytes, Path], int]:
+    """The byte ``offset`` past the first ``signature`` (an HDF5 structure's magic bytes)."""
+    return lambda data, _: data.index(signature) + offset
+
+
+def _before_text(text: bytes, offset: int) -> Callable[[bytes, Path], int]:
+    """``offset`` bytes before the first ``text`` (an attribute's name in its message)."""
+    return lambda data, _: data.index(text) - offset
+
+
+def _object_header(path: str) -> Callable[[bytes, Path], int]:
+    def at(_: bytes, file: Path) -> int:
+        from h5py import h5o
+
+        with h5py.File(file, "r") as f:
+            return h5o.get_info(f[path].id).addr
+    return at
+
+
+# each overwrites 4 bytes (XOR 0xA5) at a place found in the file, so the corruption is the
+# same whatever the run's numbers; each made h5py raise RuntimeError before the fix (measured
+# on a fig5_3 --fast trace: "Link visitation failed", "Error iterating over attributes", …)
+CORRUPTIONS: dict[str, Callable[[bytes, Path], int]] = {
+    "local_heap_version": _at_signature(b"HEAP", 4),
+    "local_heap_free_list": _at_signature(b"HEAP", 16),
+    "btree_node_type": _at_signature(b"TREE", 4),
+    "btree_address": _at_signature(b"TREE", 16),
+    "symbol_table_node_version": _at_signature(b"SNOD", 4),
+    "symbol_table_entry": _at_signature(b"SNOD", 24),
+    "attribute_message_of_case": _before_text(b"metrics_json", 8),
+    "attribute_message_of_root": _before_text(b"case_order", 4),
+    "case_object_header": _object_header(CASE),
+    "signal_object_header": _object_header(f"{CASE}/y"),
+}
+
+
+def _h5py_walk(path: Path) -> None:
+    """Every link, object and attribute name of the file, through h5py alone."""
+    with h5py.File(path, "r") as f:
+        names = [f]
+        f.visit(lambda name: names.append(f[name]) and None)
+        for obj in names:
+            list(obj.attrs)
+
+
+@pytest.mark.parametrize("name", list(CORRUPTIONS))
+def test_a_corrupted_file_is_refused_by_every_reader(bases, tmp_path, name):
+    data = bytearray(bases["trace"].read_bytes())
+    pos = CORRUPTIONS[name](bytes(data), bases["trace"])
+    for k in range(4):
+        data[pos + k] ^= 0xA5
+    path = tmp_path / "traces.h5"
+    path.write_bytes(bytes(data))
+    with pytest.raises(RuntimeError):  # h5py's own error: the corruption is real
+        _h5py_walk(path)
+    with pytest.raises(TraceError, match=r"^" + _esc(path) + r": /.*corrupted HDF5 file"):
+        read_traces(path)
+    runner = CliRunner()
+    for cmd in _commands(path, tmp_path).values():
+        _refused(runner.invoke(app, cmd), path)
+
+
+def test_attributes_are_counted_before_they_are_read(bases, tmp_path):
+    """Review 14 finding 11: 20 000 attributes took read_traces 4.7 s (HDF5 reads them in
+    quadratic time); over the cap the file is refused before any is read."""
+    import time
+
+    n = 4 * layout.MAX_ATTRIBUTES
+    path = _craft(tmp_path, bases["trace"], "attrs", _many_attributes(CASE, n))
+    with h5py.File(path, "r") as f:
+        held = len(f[CASE].attrs)  # the writer's 11 and the n added
+    t0 = time.perf_counter()
+    with pytest.raises(TraceError, match=f"/{CASE}: {held} attributes, more than "
+                                         f"{layout.MAX_ATTRIBUTES}"):
+        read_traces(path)
+    assert time.perf_counter() - t0 < 1.0
