@@ -196,3 +196,25 @@ def test_metrics_over_different_horizons_are_marked(diverged_files):
     iae = next(ln for ln in comparison_text(comp).splitlines()
                if ln.split()[:2] == ["tau10", "iae"])
     assert iae.endswith(note)
+
+
+def test_values_near_the_largest_float_are_drawn(files, tmp_path):
+    """Review 14 finding 13: y ≡ 1e308 in A (B − A ≈ −1e308) made matplotlib's tick locator
+    fail (``arange: cannot compute length``); the axes now stop at ±1e300."""
+    import h5py
+
+    a, b = files
+    huge = tmp_path / "huge" / "traces.h5"
+    huge.parent.mkdir()
+    huge.write_bytes(a.read_bytes())
+    with h5py.File(huge, "a") as f:
+        f["cases/no_delay/y"][:] = 1e308
+    data = compare_figure_data(huge, b)
+    lims = {ax["id"]: ax["ylim"] for ax in data["axes"]}
+    for lo, hi in lims.values():
+        assert -1e300 <= lo < hi <= 1e300
+    # ordinary values keep matplotlib's own limits
+    assert all(ax["ylim"] is None for ax in compare_figure_data(a, b)["axes"])
+    result = CliRunner().invoke(app, ["compare", str(huge), str(b), "--out", str(tmp_path)])
+    assert result.exit_code == 0, (result.output[-1000:], result.exception)
+    assert (tmp_path / "compare_synthetic_y.png").exists()

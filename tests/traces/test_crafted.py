@@ -643,3 +643,22 @@ def test_attributes_are_counted_before_they_are_read(bases, tmp_path):
                                          f"{layout.MAX_ATTRIBUTES}"):
         read_traces(path)
     assert time.perf_counter() - t0 < 1.0
+
+
+def test_non_finite_responses_read_as_stored_without_a_warning(bases, tmp_path):
+    """Review 14 finding 13: ``L_re + 1j * L_im`` turned an infinite L_im into NaN + inf·j
+    with a RuntimeWarning (0·inf); responses may hold NaN and ±inf (docs/traces.md), read
+    part by part, and every command takes them (warnings are errors in the suite)."""
+    def m(f: h5py.File, _: Path) -> None:
+        g = f[f"{CASE}/frequency"]
+        g["L_re"][3], g["L_im"][3] = 2.0, np.inf
+        g["L_re"][4], g["L_im"][4] = np.nan, -np.inf
+
+    path = _craft(tmp_path, bases["trace"], "inf_L", m)
+    L = read_traces(path).cases["nominal"].frequency["L"]
+    assert (L[3].real, L[3].imag) == (2.0, np.inf)
+    assert np.isnan(L[4].real) and L[4].imag == -np.inf
+    runner = CliRunner()
+    for what, cmd in _commands(path, tmp_path).items():
+        result = runner.invoke(app, cmd)
+        assert result.exit_code == 0, (what, result.output[-1000:], result.exception)
