@@ -88,9 +88,10 @@ def compare_figure_data(a: str | os.PathLike | TraceFile | Comparison,
                          f"for any compared case (A records: {', '.join(have) or 'none'})")
     unit = next((fa.cases[c].units.get(signal, "") for c in drawn), "")
     shown_unit = f" [{unit}]" if unit and "units" not in unit else ""  # as signal_label
-    axes = [{"id": "signal", "xlabel": "t [s]", "ylabel": signal_label(signal, unit),
-             "legend": True},
-            {"id": "diff", "xlabel": "t [s]", "ylabel": f"B − A: {signal}{shown_unit}"}]
+    axes: list[dict[str, Any]] = [
+        {"id": "signal", "xlabel": "t [s]", "ylabel": signal_label(signal, unit),
+         "legend": True},
+        {"id": "diff", "xlabel": "t [s]", "ylabel": f"B − A: {signal}{shown_unit}"}]
     for ax in axes:
         ax["ylim"] = _shown_limits([ln["y"] for ln in lines if ln["axis"] == ax["id"]])
     title = (f"A: {fa.scenario} ({fa.path.name}) vs B: {fb.scenario} ({fb.path.name})"

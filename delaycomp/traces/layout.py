@@ -435,7 +435,7 @@ def _check_objects(f: h5py.File, checker: Checker) -> None:
         if kind != h5l.TYPE_HARD:
             raise TraceError(f"{where(name)}: a link of unknown type; readers follow only hard "
                              "links")
-    objects: list[tuple[bytes, int, int]] = []
+    objects: list[tuple[bytes, int, int, int]] = []
 
     def on_object(name: bytes, info: Any) -> None:
         objects.append((name, info.type, info.rc, info.num_attrs))

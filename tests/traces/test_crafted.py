@@ -657,7 +657,8 @@ def test_non_finite_responses_read_as_stored_without_a_warning(bases, tmp_path):
     path = _craft(tmp_path, bases["trace"], "inf_L", m)
     L = read_traces(path).cases["nominal"].frequency["L"]
     assert (L[3].real, L[3].imag) == (2.0, np.inf)
-    assert np.isnan(L[4].real) and L[4].imag == -np.inf
+    assert np.isnan(L[4].real)
+    assert L[4].imag == -np.inf
     runner = CliRunner()
     for what, cmd in _commands(path, tmp_path).items():
         result = runner.invoke(app, cmd)
