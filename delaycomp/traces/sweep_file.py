@@ -212,7 +212,7 @@ def _read_case(check: Checker, c: h5py.Group, n: int, rows: slice,
                          "expected ok, diverged or error (\"\" only for a sample not done)")
     mg = check.group(c, "metrics", required=False)
     if mg is not None:
-        cd.metrics = {k: per_sample(mg, k, kinds="fiub") for k in mg}
+        cd.metrics = {k: per_sample(mg, k, kinds="fi") for k in mg}  # numbers, not booleans
     if "diverged_at" in c:
         cd.diverged_at = per_sample(c, "diverged_at", kinds="fi")
     sg = check.group(c, "signals", required=False)
@@ -221,7 +221,10 @@ def _read_case(check: Checker, c: h5py.Group, n: int, rows: slice,
         for k in sg:
             if k == "t":
                 continue
-            arr = per_sample(sg, k, 2, "fi", rows)
+            arr = per_sample(sg, k, 2, "f", rows)  # as a trace's signals: float32/64
+            if sg[k].dtype.itemsize < 4:
+                raise check.fail(sg[k], None, f"data type {sg[k].dtype}: a signal is float32 "
+                                              "or float64")
             if arr.shape[1] != cd.t.size:
                 raise check.fail(sg[k], None, f"expected {cd.t.size} values a sample (as t), "
                                               f"found shape {sg[k].shape}")

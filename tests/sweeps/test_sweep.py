@@ -11,7 +11,7 @@ from typer.testing import CliRunner
 
 from delaycomp.api import run_sweep
 from delaycomp.cli import app
-from delaycomp.errors import ScenarioError, SweepError
+from delaycomp.errors import ScenarioError, SweepError, TraceError
 from delaycomp.sweeps.study import load_sweep
 from delaycomp.traces import read_sweep
 
@@ -527,3 +527,20 @@ def test_resume_refuses_a_partial_file_it_cannot_trust(small_partial, tmp_path, 
     assert "delete it or run without --resume" in res.output
     assert partial.read_bytes() == before  # refused before it was opened for writing
     assert not (out / "sweep.h5").exists()
+
+
+@pytest.mark.parametrize(("name", "mutation"), [
+    ("metric_boolean", _replace_ds("sweep/cases/a/metrics/iae", np.zeros(12, bool))),
+    ("signal_float16", _replace_ds("sweep/cases/a/signals/y", np.zeros((12, 61), np.float16))),
+    ("signal_integer", _PARTIAL_MUTATIONS["signal_integer"]),
+])
+def test_a_time_sweep_file_holds_numbers_as_the_writer_stores_them(small_partial, tmp_path,
+                                                                   name, mutation):
+    """Review 14 finding 12: metrics are numbers (not booleans), signals float32/float64."""
+    _, base = small_partial
+    path = tmp_path / "sweep.h5"
+    path.write_bytes(base.read_bytes())
+    with h5py.File(path, "a") as f:
+        mutation(f)
+    with pytest.raises(TraceError, match=f"^{path}: /sweep/cases/a/"):
+        read_sweep(path)
