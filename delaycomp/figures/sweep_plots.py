@@ -26,6 +26,7 @@ from .common import (
     pair,
     signal_label,
 )
+from .rules import separate_coinciding
 from .style import REFERENCE_COLOR
 
 #: The nominal loop of an overlay, drawn over the coloured samples.
@@ -242,8 +243,40 @@ def _sweep_time(tf: TraceFile) -> dict[str, Any]:
         for ax in axes:
             ax["xlim"] = (min(float(np.nanmin(x)) for x in xs),
                           max(float(np.nanmax(x)) for x in xs))
+    for ax in axes:  # the cases' nominal runs stay visible where they coincide
+        _separate_nominal(ax, lines, {n: str(labels.get(n, n)) for n in names})
     title = str(fig.get("title") or f"{data.scenario}: {data.n} samples")
     return {"kind": "time", "sweep_kind": "sweep_time", "axes": axes, "lines": lines,
-            "texts": [], "title": f"{title}\n{'; '.join(parts)}"}
+            "texts": [], "title": "\n".join([title, *_status_rows(parts)])}
+
+
+def _separate_nominal(ax: dict[str, Any], lines: list[dict[str, Any]], who: dict[str, str]) -> None:
+    """Nominal runs of different cases that lie on one another: the more covered one on top in
+    a dash pattern, its legend saying which it coincides with (the time figures' rule)."""
+    nominal = [ln for ln in lines if ln["axis"] == ax["id"] and ln["role"] == "nominal"]
+    ys = [np.asarray(ln["y"], float) for ln in lines if ln["axis"] == ax["id"]]
+    ys = [y[np.isfinite(y)] for y in ys]
+    ys = [y for y in ys if y.size]
+    if len(nominal) < 2 or not ys:
+        return
+    ylim = ax.get("ylim") or (min(float(y.min()) for y in ys), max(float(y.max()) for y in ys))
+    view = [dict(ln, role="trace") for ln in nominal]
+    notes = separate_coinciding(view, ax.get("xlim"), ylim, who=who)
+    for i, (ln, v) in enumerate(zip(nominal, view, strict=True)):
+        ln["zorder"], ln["linestyle"] = v["zorder"], v["linestyle"]
+        if i in notes and ln.get("label"):
+            ln["label"] += f" ({notes[i]})"
+
+
+def _status_rows(parts: list[str], width: int = 100) -> list[str]:
+    """The cases' divergence counts, ``; ``-joined into rows of at most ``width`` characters
+    (a part is never split), so a long list is not clipped at the figure's edges."""
+    rows: list[str] = []
+    for part in parts:
+        if rows and len(rows[-1]) + 2 + len(part) <= width:
+            rows[-1] += f"; {part}"
+        else:
+            rows.append(part)
+    return rows
 
 
