@@ -951,13 +951,15 @@ ConnectTimeoutOpt = Annotated[float, typer.Option(
     "--connect-timeout", metavar="S",
     help="Seconds to wait for the other process: then exit 1")]
 RealtimeOutOpt = Annotated[Path | None, typer.Option(
-    "--out", help="Output folder of the record (default results/<scenario>/)", file_okay=False)]
+    "--out", help="Output folder of the record (default results/<scenario>/)", file_okay=False,
+    callback=_out_folder)]
 
 
 def _positive(value: float | None, option: str, upper: float | None = None) -> None:
-    """A usage error (exit 2) unless ``value`` is None or in (0, upper)."""
-    if value is not None and not (value > 0 and (upper is None or value < upper)):
-        bound = f"in (0, {upper:g})" if upper is not None else "> 0"
+    """A usage error (exit 2) unless ``value`` is None or a finite number in (0, upper)."""
+    if value is not None and not (value > 0 and math.isfinite(value)
+                                  and (upper is None or value < upper)):
+        bound = f"in (0, {upper:g})" if upper is not None else "finite and > 0"
         raise typer.BadParameter(f"expected {bound}, found {value:g}", param_hint=f"'{option}'")
 
 
@@ -1125,8 +1127,15 @@ def serve_controller(scenario: ScenarioArg, case: CaseOpt = None, set_: SetOpt =
                 if port_file is not None:
                     atomic_write_text(port_file, f"{link.port}\n")
 
-            rec = run_controller(ctrl, link, network_delay=delay,
-                                 connect_timeout=connect_timeout, log=output.log, ready=ready)
+            if port_file is not None:  # a previous run's port is no port of this one
+                port_file.unlink(missing_ok=True)
+            try:
+                rec = run_controller(ctrl, link, network_delay=delay,
+                                     connect_timeout=connect_timeout, log=output.log,
+                                     ready=ready)
+            finally:
+                if port_file is not None:
+                    port_file.unlink(missing_ok=True)
     except KeyboardInterrupt:
         output.document({"command": "serve-controller", "ok": False, "interrupted": True,
                          "exit_code": EXIT_INTERRUPTED})

@@ -53,7 +53,7 @@ class DelayEstimatingSmithPredictor(Compensator):
                                   description="the confidence's runner-up is the best "
                                               "candidate more than this from the chosen one",
                                   json_schema_extra={"unit": "s"})
-        excitation_rate: float = Field(1e-3, gt=0, allow_inf_nan=False,
+        excitation_rate: float = Field(1e-3, ge=1e-100, le=1e100, allow_inf_nan=False,
                                        description="RMS rate of change of y_n (in the window) "
                                                    "at which the excitation factor is 1/2",
                                        json_schema_extra={"unit": "plant output units/s"})

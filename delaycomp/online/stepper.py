@@ -243,6 +243,10 @@ class _Stepped:
             raise OnlineError(f"{m['kind']} {m['name']}: step {k} is beyond the scenario's "
                               f"horizon ({h} steps, t_end = {h * m['dt']:g} s): it reads "
                               "per-step data of the scenario; lengthen time.t_end")
+        for v in values:
+            if not math.isfinite(v):  # the kernel trusts its exogenous signals to be finite
+                raise OnlineError(f"{m['kind']} {m['name']}: step {k}: an input is {v!r}; "
+                                  "expected a finite number (the state is unchanged)")
         row = self._row
         if self._exo is not None and self._exo.shape[0]:
             row[:] = self._exo[k if k < self._exo.shape[0] else -1]

@@ -13,6 +13,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ..errors import OnlineError, PeerError
+from ..scenario.sections import MAX_STEPS
 from .link import Link
 from .messages import Datagram, Kind
 from .network import NetworkDelay
@@ -78,8 +79,9 @@ def run_controller(controller: ControllerLike, link: Link, *,
     if not math.isclose(plant_dt, dt, rel_tol=1e-12):
         raise PeerError(f"the plant at {plant[0]}:{plant[1]} runs dt = {plant_dt:g} s, the "
                         f"controller dt = {dt:g} s: start both from the same scenario and case")
-    if not (steps >= 0 and period > 0):
-        raise PeerError(f"the plant's HELLO asks for {steps} steps at a {period} s period")
+    if not (0 <= steps <= MAX_STEPS and period > 0 and math.isfinite(period)):
+        raise PeerError(f"the plant's HELLO asks for {steps} steps at a {period} s period "
+                        f"(expected 0 … {MAX_STEPS} steps at a finite period > 0)")
     link.session, link.dt = session, dt
     scale = period / dt
     link.delay_line.delay, link.delay_line.time_scale = network_delay, scale

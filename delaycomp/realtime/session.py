@@ -78,7 +78,7 @@ class RealtimeRun:
 
     report: LoopReport
     files: dict[str, Path]
-    exit_codes: dict[str, int]
+    exit_codes: dict[str, int | None]
 
 
 def _delay_args(delay: float | None, profile: str | None) -> list[str]:
@@ -131,7 +131,7 @@ def run_realtime(config: str | Path, case: str, steps: int, out: Path, *,
     files = record_paths(out, case)
     base = [sys.executable, "-m", "delaycomp", *(["--quiet"] if quiet else [])]
     common = [str(config), "--case", case, *[a for o in overrides for a in ("--set", o)]]
-    codes: dict[str, int] = {}
+    codes: dict[str, int | None] = {}
     with tempfile.TemporaryDirectory(prefix="delaycomp-realtime-") as tmp:
         port_file = Path(tmp) / "port"
         ctrl = subprocess.Popen([*base, "serve-controller", *common, "--port", "0",
@@ -156,14 +156,23 @@ def run_realtime(config: str | Path, case: str, steps: int, out: Path, *,
             plant = subprocess.Popen([*base, "serve-plant", *common, *args],
                                      stdout=subprocess.DEVNULL, start_new_session=True)
             codes["plant"] = plant.wait()
-            codes["controller"] = ctrl.wait(timeout=start_timeout)
+            if codes["plant"] not in (0, 1):  # refused before it ran: no plant will come
+                ctrl.terminate()
+            try:
+                codes["controller"] = ctrl.wait(timeout=start_timeout)
+            except subprocess.TimeoutExpired:
+                codes["controller"] = None  # stopped below; its record is not read
         finally:
             # the children run in sessions of their own: a Ctrl-C reaches this process only,
             # which stops them here (one "interrupted" line, not three)
             for proc in (plant, ctrl):
                 if proc is not None and proc.poll() is None:
                     proc.terminate()
-                    proc.wait(timeout=10)
+                    try:
+                        proc.wait(timeout=10)
+                    except subprocess.TimeoutExpired:
+                        proc.kill()
+                        proc.wait()
     if codes["plant"] not in (0, 1) or not files["plant"].exists():
         raise PeerError(f"serve-plant exited with status {codes['plant']} and no record "
                         "(its error is above)")

@@ -936,7 +936,14 @@ def _bank_element(el: DelayBankElement, index: dict[str, int], dt: float) -> _Ba
     if el.gain not in gains:
         raise TopologyError(f"{where}: gain = {el.gain!r}, expected one of {', '.join(gains)}")
     lam = float(el.forgetting)
-    e0 = (float(el.excitation_rate) * dt) ** 2 / (1.0 - lam)
+    rate = float(el.excitation_rate) * dt
+    with np.errstate(over="ignore", under="ignore"):
+        e0 = float(np.float64(rate) * rate / (1.0 - lam))  # overflows to inf, does not raise
+    if not 0.0 < e0 < math.inf:
+        raise TopologyError(f"{where}: excitation_rate = {el.excitation_rate!r} gives an "
+                            f"excitation scale E0 = {e0:g} (with dt = {dt:g} s, forgetting = "
+                            f"{lam:g}); expected a rate whose window energy is a positive "
+                            "finite number")
     s0 = float(el.tau_initial) / dt
     if abs(s0 - round(s0)) <= _SNAP_RTOL * max(1.0, round(s0)):
         s0 = float(round(s0))

@@ -467,7 +467,10 @@ def _variable_forgetting(P, pb, ld, phi, h, wo, n, c, e, sigma0, lam_min):  # pr
         for i in range(nn):
             hp += h[wo + i] * phi[wo + i]
         q = c * (q - hp * hp)
-    lam = 1.0 - e * e / (sigma0 * (1.0 + q))
+    den = sigma0 * (1.0 + q)
+    if not den > 0.0:  # 1 + φᵀPφ lost to round-off, or an underflow: forget the most
+        return lam_min
+    lam = 1.0 - e * e / den
     if not lam >= lam_min:  # also a NaN from a non-finite P or an overflowing e²
         return lam_min
     return 1.0 if lam > 1.0 else lam
@@ -835,7 +838,8 @@ def _bank_update(j, port_ptr, term_sig, term_gain, sig, bank_tab, bank_par, bank
     else:
         contrast = 0.0  # a far candidate fits perfectly too (at rest: nothing fits anything)
     energy = bank_acc[ca]
-    conf = contrast * energy / (energy + bank_par[po + BANK_PAR_E0])
+    den = energy + bank_par[po + BANK_PAR_E0]
+    conf = contrast * energy / den if den > 0.0 else 0.0  # E0 > 0 (compile): a guard only
     bank_state[j, BANK_S_CONF] = conf
     if conf >= bank_par[po + BANK_PAR_HOLD]:
         # refine between c and the neighbour whose two-tap fit leaves the smaller residual

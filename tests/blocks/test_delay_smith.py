@@ -66,3 +66,26 @@ def test_grid_must_be_a_multiple_of_dt():
 def test_tau_initial_beyond_tau_max_is_refused():
     with pytest.raises(ScenarioError, match=r"tau_initial = 5.0 s exceeds tau_max = 3.0 s"):
         _scenario("{type: delay_estimating_smith, tau_max: 3.0, tau_initial: 5.0}")
+
+
+@pytest.mark.parametrize("rate", [1e200, 1e-170])
+def test_an_excitation_rate_whose_window_energy_over_or_underflows_is_refused(rate):
+    # E0 = (rate·dt)²/(1 − λ): inf made Python's ** raise, 0 made the kernel divide 0/0 at rest
+    with pytest.raises(ScenarioError, match=r"excitation_rate: expected a value"):
+        _scenario(f"{{type: delay_estimating_smith, tau_max: 3.0, excitation_rate: {rate}}}")
+
+
+def test_the_compiler_refuses_a_window_energy_that_is_not_positive_and_finite():
+    from delaycomp.errors import TopologyError
+    from delaycomp.loop import build_case
+    from delaycomp.sim import compile_diagram
+
+    sc = _scenario("{type: delay_estimating_smith, tau_max: 3.0, excitation_rate: 1e-100, "
+                   "forgetting: 0.5}")
+    built = build_case(sc.cases["bank"])
+    # (1e-100 · 0.01)² / 0.5 = 2e-204: representable, the check passes
+    compile_diagram(built.diagram)
+    bank = next(e for e in built.diagram.elements if type(e).__name__ == "DelayBankElement")
+    object.__setattr__(bank, "excitation_rate", 1e-170)  # below the schema: the compiler's guard
+    with pytest.raises(TopologyError, match=r"excitation scale E0 = 0"):
+        compile_diagram(built.diagram)

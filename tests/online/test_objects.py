@@ -172,3 +172,18 @@ noise: {type: uniform, amplitude: 0.01, hold: 0.1}
     np.testing.assert_array_equal(got[:, 2], np.clip(run.signals["u"], -0.5, 0.5))
     assert np.abs(run.signals["u"]).max() > 0.5  # the saturation acted
     assert np.abs(run.signals["noise"]).max() > 0.0
+
+
+def test_a_non_finite_input_is_refused_and_leaves_the_state_as_it_was(cache_dir):
+    # the kernel tests loop signals, not its inputs: a NaN command would sit in the delay line
+    # for τ before anything noticed, and be saved with the state
+    src = CONFIGS / "fig6_9.yaml"
+    c, p = pair(src, "adaptive_sp", overrides=["time.t_end=20"], cache_dir=str(cache_dir))
+    for _ in range(10):
+        p.apply(c.step(c.reference(), p.measure()))
+    before_c, before_p = c.to_json(), p.to_json()
+    with pytest.raises(OnlineError, match=r"step 10: an input is nan; expected a finite number"):
+        c.step(c.reference(), float("nan"))
+    with pytest.raises(OnlineError, match=r"an input is inf"):
+        p.apply(float("inf"))
+    assert (c.to_json(), p.to_json()) == (before_c, before_p)

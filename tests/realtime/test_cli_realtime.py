@@ -30,7 +30,11 @@ def scenario(tmp_path):
 @pytest.mark.parametrize(("args", "message"), [
     (["realtime", "{f}", "--case", "nope"], "--case: no case 'nope', expected one of slow, fast"),
     (["realtime", "{f}"], "--case: the scenario has 2 cases (slow, fast); name one"),
-    (["realtime", "{f}", "--case", "slow", "--period", "0"], "expected > 0, found 0"),
+    (["realtime", "{f}", "--case", "slow", "--period", "0"], "expected finite and > 0, found 0"),
+    (["realtime", "{f}", "--case", "slow", "--period", "inf"],
+     "expected finite and > 0, found inf"),
+    (["serve-controller", "{f}", "--case", "slow", "--connect-timeout", "1e400"],
+     "expected finite and > 0, found inf"),
     (["realtime", "{f}", "--case", "slow", "--period", "0.01", "--speed", "2"],
      "give --period or --speed, not both"),
     (["realtime", "{f}", "--case", "slow", "--steps", "5", "--t-end", "1"],
@@ -45,7 +49,7 @@ def scenario(tmp_path):
     (["serve-plant", "{f}", "--case", "slow", "--controller", ":1", "--deadline", "1.5"],
      "expected in (0, 1), found 1.5"),
     (["serve-controller", "{f}", "--case", "slow", "--connect-timeout", "-1"],
-     "expected > 0, found -1"),
+     "expected finite and > 0, found -1"),
 ])
 def test_usage_errors_exit_2_with_one_message(scenario, args, message):
     res = CliRunner().invoke(app, [str(scenario) if a == "{f}" else a for a in args])
